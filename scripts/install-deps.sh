@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Installs the Debian packages modevo needs to build, test and run.
+# Idempotent: packages already present are left alone and apt is not touched.
+set -euo pipefail
+
+PACKAGES=(
+  libmujoco-dev      # MuJoCo 2.2 headers + libmujoco.so (the physics engine)
+  libmujoco-samples  # mujoco-testspeed / mujoco-testxml (benchmark baseline, MJCF checks)
+  libclang-dev       # libclang for bindgen in build.rs
+  pkg-config
+)
+
+if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>&1; then
+  echo "install-deps: this is not a Debian-based system (no dpkg/apt-get)." >&2
+  echo "install-deps: install by hand: ${PACKAGES[*]} (MuJoCo 2.2.x headers and library, libclang)," >&2
+  echo "install-deps: then point MUJOCO_INCLUDE_DIR / MUJOCO_LIB_DIR at MuJoCo if it is not in /usr." >&2
+  exit 1
+fi
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all Debian packages present."
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null 2>&1; then
+      SUDO="sudo"
+    else
+      echo "install-deps: need root to install: ${missing[*]} (and sudo is not available)." >&2
+      exit 1
+    fi
+  fi
+  echo "install-deps: installing ${missing[*]}"
+  $SUDO env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+  $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+if ! command -v cargo >/dev/null 2>&1; then
+  echo "install-deps: cargo is not on PATH; install Rust (https://rustup.rs) and re-run." >&2
+  exit 1
+fi

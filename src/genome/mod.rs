@@ -1,0 +1,130 @@
+//! The Sims-style directed-graph genome (paper §2, Sims 1994; DESIGN §3).
+//!
+//! A node is one module type (size, recursion limit, the joint to its parent, sensor
+//! selection, local MLP); an edge says "grow a child of node `to` on face `face` of node
+//! `from`". Cycles and self-loops give repetition, bounded by recursion limits. The genome
+//! also holds the global controller (run in the root) and the oscillation frequency range.
+
+pub mod mlp;
+
+pub use mlp::{Layer, Mlp};
+
+use serde::{Deserialize, Serialize};
+
+/// Format version written in every genome file; bumped on incompatible changes.
+pub const GENOME_FORMAT_VERSION: u32 = 1;
+
+/// Number of sensor slots of a local controller (DESIGN §4); plus 3 communication inputs = 10.
+pub const SENSOR_SLOTS: usize = 7;
+/// MLP input width (paper §2).
+pub const MLP_INPUTS: usize = 10;
+/// MLP output width (paper §2): communication, amplitude, phase (local) or broadcast, gain,
+/// frequency (global).
+pub const MLP_OUTPUTS: usize = 3;
+/// Module edge bounds in metres (paper §2.2).
+pub const MIN_SIZE: f64 = 0.05;
+pub const MAX_SIZE: f64 = 0.10;
+/// Recursion limit bounds.
+pub const MIN_RECURSION: u8 = 1;
+pub const MAX_RECURSION: u8 = 4;
+/// Largest symmetric joint half-range, radians.
+pub const MAX_JOINT_RANGE: f64 = std::f64::consts::FRAC_PI_2;
+/// Hidden layers: 0..=3 layers of 3..=10 neurons (paper §2).
+pub const MAX_HIDDEN_LAYERS: usize = 3;
+pub const MIN_HIDDEN_NEURONS: usize = 3;
+pub const MAX_HIDDEN_NEURONS: usize = 10;
+
+/// One face of a cuboid, in the module's own frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Face {
+    PosX,
+    NegX,
+    PosY,
+    NegY,
+    PosZ,
+    NegZ,
+}
+
+/// Hinge axis of the joint that attaches a module to its parent, relative to the parent face
+/// it grows on: one of the two face-tangent directions or the face normal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointAxis {
+    TangentU,
+    TangentV,
+    Normal,
+}
+
+/// One channel a sensor slot can read (DESIGN §4). Values are normalised to about [-1, 1].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorChannel {
+    None,
+    JointAngle,
+    JointSpeed,
+    JointTorque,
+    GravityX,
+    GravityY,
+    GravityZ,
+    LinVelX,
+    LinVelY,
+    LinVelZ,
+    AngVelX,
+    AngVelY,
+    AngVelZ,
+    Touch,
+}
+
+/// The joint gene of a node: how an instance of this node hinges on its parent.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JointGene {
+    pub axis: JointAxis,
+    /// Symmetric range ±`range` radians, in (0, π/2].
+    pub range: f64,
+}
+
+/// A module type.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Node {
+    /// Full edge lengths (x, y, z) in metres, each in [0.05, 0.10].
+    pub size: [f64; 3],
+    /// How many times this node may repeat along one path of the developed tree (1..=4).
+    pub recursion_limit: u8,
+    pub joint: JointGene,
+    pub sensors: [SensorChannel; SENSOR_SLOTS],
+    /// Local controller: 10 inputs (7 sensor slots + parent comm, children comm mean,
+    /// global broadcast), 3 outputs (comm out, amplitude, phase).
+    pub controller: Mlp,
+}
+
+/// A connection: grow an instance of node `to` on face `face` of an instance of node `from`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Edge {
+    pub from: usize,
+    pub to: usize,
+    pub face: Face,
+    /// Attachment point on the face, each in [-1, 1], scaled so the child's face stays on
+    /// the parent's.
+    pub u: f64,
+    pub v: f64,
+    /// Rotation of the child about the face normal, in quarter turns (0..=3).
+    pub rotation: u8,
+    /// Also grow the mirror image on the opposite face.
+    pub reflect: bool,
+    /// Grow only where the source node's recursion limit is reached.
+    pub terminal_only: bool,
+}
+
+/// The whole genome. Node 0 is the root.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Genome {
+    pub format_version: u32,
+    pub nodes: Vec<Node>,
+    pub edges: Vec<Edge>,
+    /// Global controller run in the root: inputs root orientation (3), linear velocity (3),
+    /// angular velocity (3), mean communication (1); outputs broadcast, gain, frequency.
+    pub global: Mlp,
+    /// Oscillation frequency range in Hz (default 0.25–2).
+    pub freq_range: [f64; 2],
+}

@@ -1,0 +1,13 @@
+//! modevo: co-evolution of the bodies and brains of simulated modular robots that keep
+//! walking in the same direction when any one motor fails (Akrour & Djedi, JAMRIS 2019).
+//!
+//! Data flow (docs/architecture.md): genome → phenotype → MJCF / backends → controller →
+//! evaluation protocol → objectives → NSGA-II.
+
+pub mod genome;
+pub mod moo;
+pub mod mujoco;
+pub mod phenotype;
+
+pub use genome::Genome;
+pub use phenotype::Phenotype;

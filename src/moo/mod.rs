@@ -1,0 +1,1 @@
+//! Generic multi-objective optimisation (NSGA-II). Knows nothing of robots.

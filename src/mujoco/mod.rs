@@ -1,0 +1,1 @@
+//! Safe layer over MuJoCo 2.2.

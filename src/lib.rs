@@ -4,8 +4,12 @@
 //! Data flow (docs/architecture.md): genome → phenotype → MJCF / backends → controller →
 //! evaluation protocol → objectives → NSGA-II.
 
+#![deny(unsafe_code)]
+
+pub mod cli;
 pub mod genome;
 pub mod moo;
+#[allow(unsafe_code)]
 pub mod mujoco;
 pub mod phenotype;
 

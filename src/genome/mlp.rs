@@ -23,14 +23,24 @@ pub struct Mlp {
 impl Layer {
     /// A layer of zeros.
     pub fn zeros(inputs: usize, outputs: usize) -> Self {
-        Layer { inputs, outputs, weights: vec![0.0; inputs * outputs], biases: vec![0.0; outputs] }
+        Layer {
+            inputs,
+            outputs,
+            weights: vec![0.0; inputs * outputs],
+            biases: vec![0.0; outputs],
+        }
     }
 }
 
 impl Mlp {
     /// An MLP of zero weights with the given layer widths (`widths[0]` inputs, last = outputs).
     pub fn zeros(widths: &[usize]) -> Self {
-        Mlp { layers: widths.windows(2).map(|w| Layer::zeros(w[0], w[1])).collect() }
+        Mlp {
+            layers: widths
+                .windows(2)
+                .map(|w| Layer::zeros(w[0], w[1]))
+                .collect(),
+        }
     }
 
     pub fn inputs(&self) -> usize {
@@ -43,7 +53,11 @@ impl Mlp {
 
     /// Width of the widest layer: the scratch size `forward` needs per buffer.
     pub fn max_width(&self) -> usize {
-        self.layers.iter().map(|l| l.inputs.max(l.outputs)).max().unwrap_or(0)
+        self.layers
+            .iter()
+            .map(|l| l.inputs.max(l.outputs))
+            .max()
+            .unwrap_or(0)
     }
 
     /// Forward pass without allocation. `scratch` holds two buffers of at least

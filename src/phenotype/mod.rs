@@ -22,7 +22,11 @@ pub struct DevelopConfig {
 
 impl Default for DevelopConfig {
     fn default() -> Self {
-        DevelopConfig { max_modules: 20, joint_gap: 0.01, density: 1000.0 }
+        DevelopConfig {
+            max_modules: 20,
+            joint_gap: 0.01,
+            density: 1000.0,
+        }
     }
 }
 

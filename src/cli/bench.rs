@@ -1,0 +1,126 @@
+//! `modevo bench`: the speed of modevo's stepping loop against MuJoCo's own
+//! `mujoco-testspeed` (Debian's libmujoco-samples) on the same MJCF, run side by side.
+//!
+//! `ratio` = testspeed steps/s ÷ modevo steps/s, i.e. modevo's time per step relative to
+//! MuJoCo's C loop (1.0 = as fast, 1.05 = 5% slower).
+
+use super::Outcome;
+use crate::mujoco::{Data, Model};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use rand::{Rng, SeedableRng};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The benchmark model shipped with modevo.
+pub(crate) const DEFAULT_MODEL: &str = "benches/models/snake5.xml";
+
+#[derive(Args, Debug)]
+pub(crate) struct BenchArgs {
+    /// MJCF model to step (default: the 5-module snake of benches/models/).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Steps per measurement.
+    #[arg(long, default_value_t = 20_000)]
+    steps: u64,
+    /// Measurements per side; the best of each side is compared.
+    #[arg(long, default_value_t = 3)]
+    repeats: u32,
+    /// Uniform control noise amplitude (testspeed's `ctrlnoise`).
+    #[arg(long, default_value_t = 0.01)]
+    ctrl_noise: f64,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Report {
+    model: String,
+    steps: u64,
+    modevo_steps_per_s: f64,
+    testspeed_steps_per_s: f64,
+    ratio: f64,
+}
+
+/// Steps `data` `steps` times with the pre-drawn control sequence `ctrl` (nu per step) and
+/// returns steps per second. This is the loop shape of the evaluation: set controls, step.
+pub(crate) fn stepping_loop(data: &mut Data, ctrl: &[f64], steps: u64) -> Result<f64> {
+    let nu = data.model().nu();
+    data.reset();
+    let start = Instant::now();
+    for s in 0..steps as usize {
+        if nu > 0 {
+            data.ctrl_mut().copy_from_slice(&ctrl[s * nu..(s + 1) * nu]);
+        }
+        data.step()?;
+    }
+    Ok(steps as f64 / start.elapsed().as_secs_f64())
+}
+
+fn testspeed(model: &Path, steps: u64, noise: f64) -> Result<f64> {
+    let out = Command::new("mujoco-testspeed")
+        .arg(model)
+        .arg(steps.to_string())
+        .arg("1")
+        .arg(noise.to_string())
+        .output()
+        .context(
+            "cannot run mujoco-testspeed: install Debian's libmujoco-samples (scripts/install-deps.sh)",
+        )?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines()
+        .find_map(|l| {
+            l.trim()
+                .strip_prefix("Steps per second")
+                .map(|r| r.trim_start_matches([' ', ':']))
+        })
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .with_context(|| format!("mujoco-testspeed printed no 'Steps per second' line:\n{text}"))
+}
+
+pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
+    if a.steps == 0 || a.repeats == 0 {
+        bail!("--steps and --repeats must be at least 1");
+    }
+    let path = a
+        .model
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
+    let model = Arc::new(Model::from_xml_file(&path)?);
+    let mut data = Data::new(model.clone())?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let ctrl: Vec<f64> = (0..a.steps as usize * model.nu())
+        .map(|_| a.ctrl_noise * rng.random_range(-1.0..=1.0))
+        .collect();
+    let (mut best_m, mut best_t) = (0.0f64, 0.0f64);
+    for _ in 0..a.repeats {
+        best_m = best_m.max(stepping_loop(&mut data, &ctrl, a.steps)?);
+        best_t = best_t.max(testspeed(&path, a.steps, a.ctrl_noise)?);
+    }
+    let r = Report {
+        model: path.display().to_string(),
+        steps: a.steps,
+        modevo_steps_per_s: best_m.round(),
+        testspeed_steps_per_s: best_t.round(),
+        ratio: best_t / best_m,
+    };
+    if a.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!(
+            "model {} ({} steps, best of {})",
+            r.model, r.steps, a.repeats
+        );
+        println!("modevo loop      : {:>10.0} steps/s", r.modevo_steps_per_s);
+        println!(
+            "mujoco-testspeed : {:>10.0} steps/s",
+            r.testspeed_steps_per_s
+        );
+        println!("ratio (modevo time per step / testspeed's): {:.3}", r.ratio);
+    }
+    Ok(Outcome::Ok)
+}

@@ -1,0 +1,74 @@
+//! Command-line interface: argument parsing (clap) and one function per subcommand.
+//!
+//! Exit codes: 0 success, 1 bad input or failure (one-paragraph message on stderr),
+//! 2 the command ran but found a problem it reports (e.g. `sim` saw an instability).
+
+mod bench;
+mod sim;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "modevo",
+    version,
+    about = "Co-evolve modular robots that keep walking when a motor fails"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Load any MJCF file, step it, print steps/s and instability warnings.
+    Sim(sim::SimArgs),
+    /// Measure modevo's stepping loop against mujoco-testspeed on the same model.
+    Bench(bench::BenchArgs),
+}
+
+/// Outcome of a subcommand that ran to the end.
+pub(crate) enum Outcome {
+    Ok,
+    /// Ran, but what it found is a problem (exit code 2).
+    Problem,
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            // clap formats help/version/usage errors itself and picks the stream.
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    let result = match cli.command {
+        Command::Sim(a) => sim::run(a),
+        Command::Bench(a) => bench::run(a),
+    };
+    match result {
+        Ok(Outcome::Ok) => ExitCode::SUCCESS,
+        Ok(Outcome::Problem) => ExitCode::from(2),
+        Err(e) => {
+            if is_broken_pipe(&e) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}

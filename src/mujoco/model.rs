@@ -1,0 +1,337 @@
+//! Compiled MuJoCo models.
+
+use super::{ffi, handlers, init, MujocoError};
+use std::ffi::{c_char, CStr, CString};
+use std::path::Path;
+use std::ptr::NonNull;
+
+/// MuJoCo's error buffer size; the docs' examples use 1000 and messages fit in it.
+const ERROR_BUF: usize = 1000;
+/// Name the MJCF text gets inside the in-memory VFS.
+const VFS_NAME: &str = "model.xml";
+
+/// Kinds of named objects looked up with [`Model::id`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObjectKind {
+    Body,
+    Joint,
+    Geom,
+    Actuator,
+    Sensor,
+}
+
+impl ObjectKind {
+    fn raw(self) -> ffi::mjtObj {
+        match self {
+            ObjectKind::Body => ffi::mjtObj::mjOBJ_BODY,
+            ObjectKind::Joint => ffi::mjtObj::mjOBJ_JOINT,
+            ObjectKind::Geom => ffi::mjtObj::mjOBJ_GEOM,
+            ObjectKind::Actuator => ffi::mjtObj::mjOBJ_ACTUATOR,
+            ObjectKind::Sensor => ffi::mjtObj::mjOBJ_SENSOR,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            ObjectKind::Body => "body",
+            ObjectKind::Joint => "joint",
+            ObjectKind::Geom => "geom",
+            ObjectKind::Actuator => "actuator",
+            ObjectKind::Sensor => "sensor",
+        }
+    }
+}
+
+/// A compiled model (`mjModel`), freed on drop.
+pub struct Model {
+    ptr: NonNull<ffi::mjModel>,
+}
+
+// SAFETY: an mjModel is a plain heap block with no thread affinity; after compilation modevo
+// only mutates it through `&mut self`, so shared references are read-only.
+unsafe impl Send for Model {}
+// SAFETY: see above: `&Model` gives read-only access; MuJoCo reads mjModel concurrently
+// from many threads in its own samples (one mjData per thread).
+unsafe impl Sync for Model {}
+
+impl Drop for Model {
+    fn drop(&mut self) {
+        // SAFETY: ptr came from mj_loadXML/mj_copyModel and is freed exactly once here.
+        unsafe { ffi::mj_deleteModel(self.ptr.as_ptr()) }
+    }
+}
+
+impl Clone for Model {
+    fn clone(&self) -> Self {
+        // SAFETY: mj_copyModel with a null destination allocates a deep copy of a valid model.
+        let p = unsafe { ffi::mj_copyModel(std::ptr::null_mut(), self.ptr.as_ptr()) };
+        Model {
+            ptr: NonNull::new(p).expect("mj_copyModel ran out of memory"),
+        }
+    }
+}
+
+impl std::fmt::Debug for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Model")
+            .field("nbody", &self.nbody())
+            .field("njnt", &self.njnt())
+            .field("nu", &self.nu())
+            .field("nsensor", &self.nsensor())
+            .finish()
+    }
+}
+
+fn error_text(buf: &[c_char]) -> String {
+    // SAFETY: MuJoCo writes a NUL-terminated string into the zero-initialised buffer; the
+    // last byte is never written, so a terminator exists.
+    let s = unsafe { CStr::from_ptr(buf.as_ptr()) }
+        .to_string_lossy()
+        .trim()
+        .to_owned();
+    if s.is_empty() {
+        String::from("unknown error (MuJoCo gave no message)")
+    } else {
+        s
+    }
+}
+
+impl Model {
+    /// Compiles MJCF text, read through an in-memory VFS (no temporary files). `label`
+    /// names the model in error messages (e.g. the file it came from).
+    pub fn from_xml_str(xml: &str, label: &str) -> Result<Model, MujocoError> {
+        init()?;
+        let bytes = xml.as_bytes();
+        let size = i32::try_from(bytes.len()).map_err(|_| MujocoError::Load {
+            model: label.to_owned(),
+            message: "MJCF text larger than 2 GiB".into(),
+        })?;
+        // mjVFS is ~2 MB: allocate it zeroed on the heap, never on the stack.
+        let mut vfs: Box<ffi::mjVFS> = zeroed_box();
+        let name = CString::new(VFS_NAME).expect("no NUL in constant");
+        let mut err = vec![0 as c_char; ERROR_BUF];
+        let result = handlers::guard(|| {
+            // SAFETY: vfs is a valid, exclusively owned mjVFS; mj_makeEmptyFileVFS allocates
+            // `size` bytes for slot 0, which we fill with exactly `size` bytes; mj_loadXML
+            // reads the VFS and writes at most ERROR_BUF-1 bytes into `err`; the VFS is
+            // deleted before the box is dropped.
+            unsafe {
+                ffi::mj_defaultVFS(vfs.as_mut());
+                if ffi::mj_makeEmptyFileVFS(vfs.as_mut(), name.as_ptr(), size) != 0 {
+                    ffi::mj_deleteVFS(vfs.as_mut());
+                    return std::ptr::null_mut();
+                }
+                let slot = (vfs.nfile - 1) as usize;
+                std::ptr::copy_nonoverlapping(
+                    bytes.as_ptr(),
+                    vfs.filedata[slot] as *mut u8,
+                    bytes.len(),
+                );
+                let m = ffi::mj_loadXML(
+                    name.as_ptr(),
+                    vfs.as_ref(),
+                    err.as_mut_ptr(),
+                    (ERROR_BUF - 1) as i32,
+                );
+                ffi::mj_deleteVFS(vfs.as_mut());
+                m
+            }
+        });
+        Self::finish(result, &err, label)
+    }
+
+    /// Compiles an MJCF file (relative includes and assets resolve against its folder).
+    pub fn from_xml_file(path: &Path) -> Result<Model, MujocoError> {
+        init()?;
+        let label = path.display().to_string();
+        std::fs::metadata(path)
+            .and_then(|m| {
+                if m.is_file() {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::other("not a regular file"))
+                }
+            })
+            .map_err(|source| MujocoError::Read {
+                path: path.to_owned(),
+                source,
+            })?;
+        let cpath =
+            CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| MujocoError::Load {
+                model: label.clone(),
+                message: "path contains a NUL byte".into(),
+            })?;
+        let mut err = vec![0 as c_char; ERROR_BUF];
+        let result = handlers::guard(|| {
+            // SAFETY: cpath is NUL-terminated; a null VFS makes MuJoCo read the file itself;
+            // `err` has ERROR_BUF bytes and MuJoCo writes at most ERROR_BUF-1.
+            unsafe {
+                ffi::mj_loadXML(
+                    cpath.as_ptr(),
+                    std::ptr::null(),
+                    err.as_mut_ptr(),
+                    (ERROR_BUF - 1) as i32,
+                )
+            }
+        });
+        Self::finish(result, &err, &label)
+    }
+
+    fn finish(
+        result: Result<*mut ffi::mjModel, MujocoError>,
+        err: &[c_char],
+        label: &str,
+    ) -> Result<Model, MujocoError> {
+        match result {
+            Ok(p) => match NonNull::new(p) {
+                Some(ptr) => Ok(Model { ptr }),
+                None => Err(MujocoError::Load {
+                    model: label.to_owned(),
+                    message: error_text(err),
+                }),
+            },
+            Err(MujocoError::Runtime(message)) => Err(MujocoError::Load {
+                model: label.to_owned(),
+                message,
+            }),
+            Err(e) => Err(e),
+        }
+    }
+
+    pub(crate) fn raw(&self) -> &ffi::mjModel {
+        // SAFETY: ptr is a valid mjModel for the lifetime of self.
+        unsafe { self.ptr.as_ref() }
+    }
+
+    fn raw_mut(&mut self) -> &mut ffi::mjModel {
+        // SAFETY: ptr is valid and `&mut self` guarantees exclusive access.
+        unsafe { self.ptr.as_mut() }
+    }
+
+    pub(crate) fn as_ptr(&self) -> *const ffi::mjModel {
+        self.ptr.as_ptr()
+    }
+
+    pub fn nq(&self) -> usize {
+        self.raw().nq as usize
+    }
+    pub fn nv(&self) -> usize {
+        self.raw().nv as usize
+    }
+    pub fn nu(&self) -> usize {
+        self.raw().nu as usize
+    }
+    pub fn nbody(&self) -> usize {
+        self.raw().nbody as usize
+    }
+    pub fn njnt(&self) -> usize {
+        self.raw().njnt as usize
+    }
+    pub fn ngeom(&self) -> usize {
+        self.raw().ngeom as usize
+    }
+    pub fn nsensor(&self) -> usize {
+        self.raw().nsensor as usize
+    }
+    pub fn nsensordata(&self) -> usize {
+        self.raw().nsensordata as usize
+    }
+
+    /// Physics timestep (s).
+    pub fn timestep(&self) -> f64 {
+        self.raw().opt.timestep
+    }
+    pub fn set_timestep(&mut self, dt: f64) {
+        self.raw_mut().opt.timestep = dt;
+    }
+
+    /// Gravity vector (m/s²).
+    pub fn gravity(&self) -> [f64; 3] {
+        self.raw().opt.gravity
+    }
+
+    /// Size of the mjData stack in mjtNums, used by the next `Data::new`.
+    pub fn set_nstack(&mut self, nstack: usize) {
+        self.raw_mut().nstack = nstack.min(i32::MAX as usize) as i32;
+    }
+
+    /// Index of the named object, or `NoSuchName`.
+    pub fn id(&self, kind: ObjectKind, name: &str) -> Result<usize, MujocoError> {
+        let missing = || MujocoError::NoSuchName {
+            kind: kind.name(),
+            name: name.to_owned(),
+        };
+        let c = CString::new(name).map_err(|_| missing())?;
+        // SAFETY: model pointer valid; c is NUL-terminated.
+        let id = unsafe { ffi::mj_name2id(self.as_ptr(), kind.raw() as i32, c.as_ptr()) };
+        usize::try_from(id).map_err(|_| missing())
+    }
+
+    /// Name of object `id` of `kind`, if it has one.
+    pub fn name(&self, kind: ObjectKind, id: usize) -> Option<String> {
+        // SAFETY: mj_id2name returns null or a pointer into the model's name buffer.
+        let p = unsafe { ffi::mj_id2name(self.as_ptr(), kind.raw() as i32, id as i32) };
+        if p.is_null() {
+            None
+        } else {
+            // SAFETY: non-null names are NUL-terminated inside the model.
+            Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+        }
+    }
+
+    /// `(address, dimension)` of sensor `id` in `Data::sensordata`.
+    pub fn sensor_slice(&self, id: usize) -> (usize, usize) {
+        assert!(id < self.nsensor(), "sensor index out of range");
+        let m = self.raw();
+        // SAFETY: sensor_adr and sensor_dim are arrays of nsensor ints; id < nsensor.
+        unsafe {
+            (
+                *m.sensor_adr.add(id) as usize,
+                *m.sensor_dim.add(id) as usize,
+            )
+        }
+    }
+
+    /// `(address, dimension)` of the named sensor in `Data::sensordata`.
+    pub fn sensor(&self, name: &str) -> Result<(usize, usize), MujocoError> {
+        Ok(self.sensor_slice(self.id(ObjectKind::Sensor, name)?))
+    }
+
+    /// Total mass of all bodies (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.body_masses().iter().sum()
+    }
+
+    /// Mass of every body, world (0) first.
+    pub fn body_masses(&self) -> &[f64] {
+        // SAFETY: body_mass is an array of nbody mjtNums owned by the model.
+        unsafe { std::slice::from_raw_parts(self.raw().body_mass, self.nbody()) }
+    }
+
+    /// qpos address of joint `id`.
+    pub fn joint_qpos_adr(&self, id: usize) -> usize {
+        assert!(id < self.njnt(), "joint index out of range");
+        // SAFETY: jnt_qposadr has njnt entries.
+        unsafe { *self.raw().jnt_qposadr.add(id) as usize }
+    }
+
+    /// qvel (dof) address of joint `id`.
+    pub fn joint_dof_adr(&self, id: usize) -> usize {
+        assert!(id < self.njnt(), "joint index out of range");
+        // SAFETY: jnt_dofadr has njnt entries.
+        unsafe { *self.raw().jnt_dofadr.add(id) as usize }
+    }
+}
+
+fn zeroed_box<T>() -> Box<T> {
+    let layout = std::alloc::Layout::new::<T>();
+    // SAFETY: T here is a plain C struct (mjVFS) for which all-zero bytes is a valid value;
+    // the layout is non-zero-sized; a null return is handled by handle_alloc_error.
+    unsafe {
+        let p = std::alloc::alloc_zeroed(layout) as *mut T;
+        if p.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        Box::from_raw(p)
+    }
+}

@@ -69,13 +69,11 @@ impl Mlp {
         a[..n_in].copy_from_slice(&input[..n_in]);
         let (mut cur, mut next) = (a, &mut b[..w]);
         for layer in &self.layers {
-            for o in 0..layer.outputs {
-                let row = &layer.weights[o * layer.inputs..(o + 1) * layer.inputs];
-                let mut s = layer.biases[o];
-                for (wi, xi) in row.iter().zip(cur[..layer.inputs].iter()) {
-                    s += wi * xi;
-                }
-                next[o] = s.tanh();
+            let x = &cur[..layer.inputs];
+            let rows = layer.weights.chunks_exact(layer.inputs.max(1));
+            for ((n, row), b) in next[..layer.outputs].iter_mut().zip(rows).zip(&layer.biases) {
+                let s: f64 = row.iter().zip(x).fold(*b, |acc, (wi, xi)| acc + wi * xi);
+                *n = s.tanh();
             }
             std::mem::swap(&mut cur, &mut next);
         }

@@ -8,10 +8,12 @@
 
 pub mod cli;
 pub mod genome;
+pub mod mjcf;
 pub mod moo;
 #[allow(unsafe_code)]
 pub mod mujoco;
 pub mod phenotype;
+pub mod physics;
 
 pub use genome::Genome;
 pub use phenotype::Phenotype;

@@ -71,7 +71,11 @@ impl Mlp {
         for layer in &self.layers {
             let x = &cur[..layer.inputs];
             let rows = layer.weights.chunks_exact(layer.inputs.max(1));
-            for ((n, row), b) in next[..layer.outputs].iter_mut().zip(rows).zip(&layer.biases) {
+            for ((n, row), b) in next[..layer.outputs]
+                .iter_mut()
+                .zip(rows)
+                .zip(&layer.biases)
+            {
                 let s: f64 = row.iter().zip(x).fold(*b, |acc, (wi, xi)| acc + wi * xi);
                 *n = s.tanh();
             }

@@ -1,0 +1,105 @@
+//! The `[physics]` config section: the paper's physical constants (§2.2, DESIGN §2).
+//! Both the MJCF writer and the Rapier backend read these; defaults are the paper's.
+
+use serde::{Deserialize, Serialize};
+
+/// Physical parameters of the world and the robots.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicsConfig {
+    /// Physics timestep (s).
+    pub timestep: f64,
+    /// Gravity magnitude (m/s², pointing down −z).
+    pub gravity: f64,
+    /// Module density (kg/m³): water.
+    pub density: f64,
+    /// Sliding friction coefficient of module surfaces and the floor.
+    pub friction: f64,
+    /// Dry friction of every hinge (N·m).
+    pub joint_friction: f64,
+    /// Viscous damping of every hinge (N·m·s/rad).
+    pub joint_damping: f64,
+    /// Motor torque limit (N·m).
+    pub torque_limit: f64,
+    /// Speed at which a motor's torque along the motion falls to zero (rad/s).
+    pub max_joint_speed: f64,
+    /// Height of the robot's lowest point above the floor when it is dropped (m).
+    pub drop_height: f64,
+    /// MuJoCo integrator: "Euler" (MuJoCo's default) or "RK4".
+    pub integrator: Integrator,
+}
+
+/// MuJoCo integrators accepted by both MuJoCo 2.2 and current MuJoCo.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Integrator {
+    Euler,
+    RK4,
+}
+
+impl Integrator {
+    pub fn mjcf_name(self) -> &'static str {
+        match self {
+            Integrator::Euler => "Euler",
+            Integrator::RK4 => "RK4",
+        }
+    }
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        PhysicsConfig {
+            timestep: 0.002,
+            gravity: 9.81,
+            density: 1000.0,
+            friction: 0.5,
+            joint_friction: 0.2,
+            joint_damping: 0.02,
+            torque_limit: 1.75,
+            max_joint_speed: 5.0,
+            drop_height: 0.01,
+            integrator: Integrator::Euler,
+        }
+    }
+}
+
+impl PhysicsConfig {
+    /// Checks ranges; the error names the field (`physics.<field>`) and the reason.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let positive = [
+            ("timestep", self.timestep),
+            ("density", self.density),
+            ("torque_limit", self.torque_limit),
+            ("max_joint_speed", self.max_joint_speed),
+        ];
+        for (k, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err((
+                    format!("physics.{k}"),
+                    format!("must be a positive number, got {v}"),
+                ));
+            }
+        }
+        let non_negative = [
+            ("gravity", self.gravity),
+            ("friction", self.friction),
+            ("joint_friction", self.joint_friction),
+            ("joint_damping", self.joint_damping),
+            ("drop_height", self.drop_height),
+        ];
+        for (k, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((
+                    format!("physics.{k}"),
+                    format!("must be a number ≥ 0, got {v}"),
+                ));
+            }
+        }
+        if self.timestep > 0.05 {
+            return Err((
+                "physics.timestep".into(),
+                format!("{} s is too coarse (max 0.05)", self.timestep),
+            ));
+        }
+        Ok(())
+    }
+}

@@ -7,6 +7,7 @@
 #![deny(unsafe_code)]
 
 pub mod cli;
+pub mod control;
 pub mod genome;
 pub mod mjcf;
 pub mod moo;

@@ -157,3 +157,28 @@ fn snapshot_copy_branches_identically() {
     assert_eq!(run(&mut b1), run(&mut b2));
     assert_eq!(b1.subtree_com(0), b2.subtree_com(0));
 }
+
+#[test]
+fn state_snapshot_restores_the_future_exactly() {
+    let m = snake();
+    let mut d = Data::new(m.clone()).unwrap();
+    for _ in 0..300 {
+        d.step().unwrap();
+    }
+    let snap = d.snapshot().unwrap();
+    let run = |d: &mut Data| {
+        for s in 0..300 {
+            d.ctrl_mut()[1] = (s as f64 * 0.05).sin();
+            d.step().unwrap();
+        }
+        d.qpos().iter().map(|q| q.to_bits()).collect::<Vec<_>>()
+    };
+    let mut a = Data::new(m.clone()).unwrap();
+    a.restore(&snap);
+    let mut b = Data::new(m).unwrap();
+    b.restore(&snap);
+    let (ra, rb) = (run(&mut a), run(&mut b));
+    assert_eq!(ra, rb);
+    // Continuing the original run gives the same future as the restored copies.
+    assert_eq!(run(&mut d), ra);
+}

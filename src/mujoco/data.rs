@@ -32,6 +32,21 @@ impl std::fmt::Display for Instability {
     }
 }
 
+/// A frozen copy of a [`Data`], only ever read (by `Data::restore`), hence `Sync`.
+pub struct Snapshot(Data);
+
+// SAFETY: a Snapshot exposes no mutation: its Data is only read, by mj_copyData in
+// `Data::restore`, which MuJoCo's source shows reads `src` without writing to it. Concurrent
+// reads of one mjData from several threads are therefore sound.
+unsafe impl Sync for Snapshot {}
+
+impl Snapshot {
+    /// Simulation time when the snapshot was taken.
+    pub fn time(&self) -> f64 {
+        self.0.time()
+    }
+}
+
 /// The state of one simulation of a [`Model`], which it keeps alive.
 pub struct Data {
     ptr: NonNull<ffi::mjData>,
@@ -140,6 +155,20 @@ impl Data {
         r
     }
 
+    /// A full copy of this data (mj_copyData) that many threads can branch from.
+    pub fn snapshot(&self) -> Result<Snapshot, MujocoError> {
+        let mut d = Data::new(self.model.clone())?;
+        d.copy_from(self);
+        Ok(Snapshot(d))
+    }
+
+    /// Continues from `snap` (same model): everything, positions and sensors included, is
+    /// as it was when the snapshot was taken, so the run that follows is bit-identical to
+    /// continuing the original.
+    pub fn restore(&mut self, snap: &Snapshot) {
+        self.copy_from(&snap.0);
+    }
+
     /// Simulation time (s).
     pub fn time(&self) -> f64 {
         self.raw().time
@@ -151,6 +180,12 @@ impl Data {
     slice!(
         /// Generalised velocities.
         qvel, qvel_mut, qvel, |m: &ffi::mjModel| m.nv as usize);
+    slice!(
+        /// Actuator activations (empty for plain motors).
+        act, act_mut, act, |m: &ffi::mjModel| m.na as usize);
+    slice!(
+        /// Solver warm start: part of the state that determines the next step exactly.
+        qacc_warmstart, qacc_warmstart_mut, qacc_warmstart, |m: &ffi::mjModel| m.nv as usize);
     slice!(
         /// Actuator controls (for a `motor` with gear 1: the torque in N·m).
         ctrl, ctrl_mut, ctrl, |m: &ffi::mjModel| m.nu as usize);

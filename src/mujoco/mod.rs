@@ -14,7 +14,7 @@ mod ffi;
 mod handlers;
 mod model;
 
-pub use data::{Data, Instability};
+pub use data::{Data, Instability, Snapshot};
 pub use model::{Model, ObjectKind};
 
 use std::path::PathBuf;
@@ -82,4 +82,5 @@ const _: () = {
     const fn send<T: Send>() {}
     send_sync::<Model>();
     send::<Data>();
+    send_sync::<Snapshot>();
 };

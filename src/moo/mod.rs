@@ -10,6 +10,8 @@
 //! - [`RankCrowding`], [`crowded_tournament`]: parent selection.
 //! - [`survive`]: elitist (μ+λ) truncation.
 //! - [`hypervolume_2d`]: quality indicator for two objectives.
+//! - [`run`] with a [`Problem`]: a complete, sequential NSGA-II loop.
+//! - [`real`]: SBX and polynomial mutation; [`zdt`]: the ZDT1–3 benchmarks.
 //!
 //! Everything is deterministic for a given RNG state: ties are broken by index or by the
 //! RNG passed in, never by hash or thread order. Objective values must not be NaN (map a
@@ -18,11 +20,15 @@
 mod crowding;
 mod dominance;
 mod hypervolume;
+mod nsga2;
+pub mod real;
 mod selection;
+pub mod zdt;
 
 pub use crowding::crowding_distance;
 pub use dominance::{dominates, fast_non_dominated_sort, ranks_from_fronts};
 pub use hypervolume::hypervolume_2d;
+pub use nsga2::{make_offspring, run, Nsga2Config, Population, Problem, Variation};
 pub use selection::{crowded_compare, crowded_tournament, survive, RankCrowding};
 
 use serde::{Deserialize, Serialize};

@@ -8,6 +8,7 @@
 
 pub mod cli;
 pub mod control;
+pub mod eval;
 pub mod genome;
 pub mod mjcf;
 pub mod moo;
@@ -15,6 +16,7 @@ pub mod moo;
 pub mod mujoco;
 pub mod phenotype;
 pub mod physics;
+pub mod sim;
 
 pub use genome::Genome;
 pub use phenotype::Phenotype;

@@ -45,6 +45,11 @@ impl Snapshot {
     pub fn time(&self) -> f64 {
         self.0.time()
     }
+
+    /// The model of the snapshotted data.
+    pub fn model_arc(&self) -> &Arc<Model> {
+        self.0.model_arc()
+    }
 }
 
 /// The state of one simulation of a [`Model`], which it keeps alive.

@@ -1,0 +1,171 @@
+//! The MuJoCo backend: the phenotype is emitted as MJCF (src/mjcf), compiled, and read
+//! through the sensors the writer names.
+
+use super::{gravity_in_frame, Backend, SimError, World, SANE_EXTENT};
+use crate::control::ModuleReading;
+use crate::mjcf;
+use crate::mujoco::{Data, Model, ObjectKind, Snapshot};
+use crate::phenotype::Phenotype;
+use crate::physics::PhysicsConfig;
+use std::sync::Arc;
+
+/// Builds MuJoCo worlds.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MujocoBackend;
+
+/// Where one module's sensors live in `sensordata`.
+#[derive(Clone, Copy, Debug)]
+struct ModuleSensors {
+    joint: Option<[usize; 3]>, // jpos, jvel, jtrq
+    quat: usize,
+    vel: usize,
+    gyro: usize,
+    touch: usize,
+}
+
+/// A frozen MuJoCo world: the data plus the sensor map needed to fork it.
+pub struct MujocoSnapshot {
+    snap: Snapshot,
+    sensors: Arc<Vec<ModuleSensors>>,
+    dofs: Arc<Vec<usize>>,
+}
+
+/// One robot in MuJoCo.
+pub struct MujocoWorld {
+    data: Data,
+    sensors: Arc<Vec<ModuleSensors>>,
+    /// qvel address of every joint (joint j ↔ hinge of module j + 1).
+    dofs: Arc<Vec<usize>>,
+}
+
+impl MujocoWorld {
+    /// Compiles `xml` (from the MJCF writer) into a world.
+    pub fn from_mjcf(xml: &str, label: &str, modules: usize) -> Result<Self, SimError> {
+        let model = Arc::new(Model::from_xml_str(xml, label)?);
+        let sensor = |name: String| -> Result<usize, SimError> { Ok(model.sensor(&name)?.0) };
+        let mut sensors = Vec::with_capacity(modules);
+        let mut dofs = Vec::new();
+        for m in 0..modules {
+            let joint = if m == 0 {
+                None
+            } else {
+                let jid = model.id(ObjectKind::Joint, &format!("m{m}_hinge"))?;
+                dofs.push(model.joint_dof_adr(jid));
+                Some([
+                    sensor(format!("m{m}_jpos"))?,
+                    sensor(format!("m{m}_jvel"))?,
+                    sensor(format!("m{m}_jtrq"))?,
+                ])
+            };
+            sensors.push(ModuleSensors {
+                joint,
+                quat: sensor(format!("m{m}_quat"))?,
+                vel: sensor(format!("m{m}_vel"))?,
+                gyro: sensor(format!("m{m}_gyro"))?,
+                touch: sensor(format!("m{m}_touch"))?,
+            });
+        }
+        let mut data = Data::new(model)?;
+        data.forward()?;
+        Ok(MujocoWorld { data, sensors: Arc::new(sensors), dofs: Arc::new(dofs) })
+    }
+
+    /// The underlying MuJoCo data (for tests and tools).
+    pub fn data(&self) -> &Data {
+        &self.data
+    }
+}
+
+impl Backend for MujocoBackend {
+    type World = MujocoWorld;
+
+    fn name(&self) -> &'static str {
+        "mujoco"
+    }
+
+    fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<MujocoWorld, SimError> {
+        let xml = mjcf::to_mjcf(body, physics, "robot")?;
+        MujocoWorld::from_mjcf(&xml, "robot", body.modules.len())
+    }
+}
+
+impl World for MujocoWorld {
+    type Snapshot = MujocoSnapshot;
+
+    fn timestep(&self) -> f64 {
+        self.data.model().timestep()
+    }
+    fn time(&self) -> f64 {
+        self.data.time()
+    }
+    fn modules(&self) -> usize {
+        self.sensors.len()
+    }
+    fn joints(&self) -> usize {
+        self.dofs.len()
+    }
+    fn reset(&mut self) {
+        self.data.reset();
+        // Derived quantities of the initial posture; a forward pass on a valid model at
+        // rest cannot raise an error.
+        let _ = self.data.forward();
+    }
+    fn snapshot(&self) -> Result<MujocoSnapshot, SimError> {
+        Ok(MujocoSnapshot {
+            snap: self.data.snapshot()?,
+            sensors: self.sensors.clone(),
+            dofs: self.dofs.clone(),
+        })
+    }
+    fn fork(s: &MujocoSnapshot) -> Result<Self, SimError> {
+        let mut data = Data::new(s.snap.model_arc().clone())?;
+        data.restore(&s.snap);
+        Ok(MujocoWorld { data, sensors: s.sensors.clone(), dofs: s.dofs.clone() })
+    }
+    fn restore(&mut self, s: &MujocoSnapshot) {
+        self.data.restore(&s.snap);
+    }
+
+    fn read_sensors(&self, out: &mut [ModuleReading]) {
+        let s = self.data.sensordata();
+        let v3 = |a: usize| [s[a], s[a + 1], s[a + 2]];
+        for (r, ms) in out.iter_mut().zip(self.sensors.iter()) {
+            if let Some([p, v, t]) = ms.joint {
+                r.joint_angle = s[p];
+                r.joint_speed = s[v];
+                r.joint_torque = s[t];
+            }
+            r.gravity = gravity_in_frame([s[ms.quat], s[ms.quat + 1], s[ms.quat + 2], s[ms.quat + 3]]);
+            r.linvel = v3(ms.vel);
+            r.angvel = v3(ms.gyro);
+            r.touch = s[ms.touch];
+        }
+    }
+
+    fn joint_speeds(&self, out: &mut [f64]) {
+        let qvel = self.data.qvel();
+        for (o, &d) in out.iter_mut().zip(self.dofs.iter()) {
+            *o = qvel[d];
+        }
+    }
+
+    fn set_torques(&mut self, torques: &[f64]) {
+        // Actuators are emitted in joint order, one motor (gear 1) per hinge.
+        self.data.ctrl_mut().copy_from_slice(torques);
+    }
+
+    #[inline]
+    fn step(&mut self) -> Result<(), SimError> {
+        Ok(self.data.step()?)
+    }
+
+    fn com(&self) -> [f64; 3] {
+        self.data.subtree_com(0)
+    }
+
+    fn unstable(&self) -> bool {
+        let c = self.com();
+        self.data.instability().any()
+            || !c.iter().all(|x| x.is_finite() && x.abs() < SANE_EXTENT)
+    }
+}

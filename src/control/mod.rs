@@ -71,6 +71,20 @@ pub fn motor_torque(tau: f64, omega: f64, limits: &MotorLimits) -> f64 {
     t.clamp(-limits.torque_limit, limits.torque_limit)
 }
 
+/// The speed–torque curve evaluated at the start of a step cannot stop a light module
+/// from overshooting ω_max within that step (an 8 cm cube under 1.75 N·m gains ~6 rad/s in
+/// 2 ms). So the torque is also capped to what brings the joint, on its own, exactly to
+/// ω_max by the end of the step: |τ| ≤ (ω_max − sgn(τ)·ω) / (dt · (M⁻¹)_jj).
+#[inline]
+pub fn cap_for_step(tau: f64, omega: f64, inv_inertia: f64, dt: f64, limits: &MotorLimits) -> f64 {
+    if tau == 0.0 || inv_inertia <= 0.0 {
+        return tau;
+    }
+    let headroom = (limits.max_joint_speed - tau.signum() * omega).max(0.0);
+    let cap = headroom / (dt * inv_inertia);
+    tau.signum() * tau.abs().min(cap)
+}
+
 #[inline]
 fn clamp1(x: f64) -> f64 {
     x.clamp(-1.0, 1.0)
@@ -265,14 +279,22 @@ impl Controller {
         self.theta += 2.0 * PI * self.frequency * dt;
     }
 
-    /// Motor torque of module `m`'s joint (m ≥ 1) whose speed is `omega`:
-    /// τ = τ_max · g · (a+1)/2 · sin(θ + πφ), then the speed–torque curve and clamp.
+    /// Motor torque of module `m`'s joint (m ≥ 1) whose speed is `omega` and effective
+    /// inverse inertia `inv_inertia`, for a step of `dt`:
+    /// τ = τ_max · g · (a+1)/2 · sin(θ + πφ), then the speed–torque curve, the clamp and
+    /// the one-step speed cap ([`cap_for_step`]).
     #[inline]
-    pub fn torque(&self, m: usize, omega: f64) -> f64 {
+    pub fn torque(&self, m: usize, omega: f64, inv_inertia: f64, dt: f64) -> f64 {
         let a = (self.amplitude[m] + 1.0) / 2.0;
         let tau =
             self.limits.torque_limit * self.gain * a * (self.theta + PI * self.phase[m]).sin();
-        motor_torque(tau, omega, &self.limits)
+        cap_for_step(
+            motor_torque(tau, omega, &self.limits),
+            omega,
+            inv_inertia,
+            dt,
+            &self.limits,
+        )
     }
 
     /// Current global gain g ∈ [0, 1] and frequency f (Hz).
@@ -298,5 +320,16 @@ mod tests {
         assert_eq!(motor_torque(1.0, 6.0, &L), 0.0); // beyond 5 rad/s: none
         assert_eq!(motor_torque(9.0, 0.0, &L), 1.75);
         assert_eq!(motor_torque(-9.0, 1.0, &L), -1.75);
+    }
+
+    #[test]
+    fn one_step_cap_stops_at_the_speed_limit() {
+        // I⁻¹ = 1000, dt = 0.002: full torque 1.75 would add 3.5 rad/s in a step.
+        assert_eq!(cap_for_step(1.75, 0.0, 1000.0, 0.002, &L), 1.75);
+        assert!((cap_for_step(1.75, 4.0, 1000.0, 0.002, &L) - 0.5).abs() < 1e-12);
+        assert_eq!(cap_for_step(1.75, 6.0, 1000.0, 0.002, &L), 0.0);
+        // Braking is never reduced below what stops at −ω_max.
+        assert_eq!(cap_for_step(-1.75, 4.0, 1000.0, 0.002, &L), -1.75);
+        assert_eq!(cap_for_step(1.0, 0.0, 0.0, 0.002, &L), 1.0);
     }
 }

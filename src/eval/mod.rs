@@ -78,7 +78,7 @@ pub struct Protocol {
 }
 
 impl Protocol {
-    fn limits(&self) -> MotorLimits {
+    pub fn limits(&self) -> MotorLimits {
         MotorLimits {
             torque_limit: self.physics.torque_limit,
             max_joint_speed: self.physics.max_joint_speed,
@@ -133,50 +133,59 @@ struct RunOutcome {
 }
 
 /// Steps a world for `duration` seconds under the controller, joint `failed` (if any)
-/// getting zero torque. Buffers are allocated once per run, never per step.
-fn drive<W: World>(
+/// getting zero motor torque. `on_step(world, torques)` is called after every physics step
+/// with the torques that step applied. Returns false if the world became unstable.
+/// Buffers are allocated once per run, never per step.
+pub fn drive<W: World>(
     world: &mut W,
     ctrl: &mut Controller,
     failed: Option<usize>,
     duration: f64,
     control_rate: f64,
-    record: bool,
-) -> Result<(bool, Option<Trajectory>), SimError> {
+    mut on_step: impl FnMut(&W, &[f64]),
+) -> Result<bool, SimError> {
     let dt = world.timestep();
     let steps = (duration / dt).round() as usize;
     let every = ((1.0 / (control_rate * dt)).round() as usize).max(1);
     let mut readings = vec![ModuleReading::default(); world.modules()];
     let mut speeds = vec![0.0; world.joints()];
     let mut torques = vec![0.0; world.joints()];
-    let mut traj = record.then(|| Vec::with_capacity(steps / every + 2));
-    let t0 = world.time();
-    let sample = |w: &W, traj: &mut Option<Trajectory>| {
-        if let Some(t) = traj.as_mut() {
-            let c = w.com();
-            t.push([w.time() - t0, c[0], c[1], c[2]]);
-        }
-    };
-    sample(world, &mut traj);
+    let mut inv_inertia = vec![0.0; world.joints()];
     for s in 0..steps {
         if s % every == 0 {
             world.read_sensors(&mut readings);
+            world.joint_inverse_inertias(&mut inv_inertia);
             ctrl.tick(&readings);
         }
         world.joint_speeds(&mut speeds);
-        for (j, (t, &w)) in torques.iter_mut().zip(speeds.iter()).enumerate() {
-            *t = if failed == Some(j) { 0.0 } else { ctrl.torque(j + 1, w) };
+        for (j, t) in torques.iter_mut().enumerate() {
+            *t = if failed == Some(j) {
+                0.0
+            } else {
+                ctrl.torque(j + 1, speeds[j], inv_inertia[j], dt)
+            };
         }
         world.set_torques(&torques);
         world.step()?;
         ctrl.advance(dt);
-        if (s + 1) % every == 0 {
-            sample(world, &mut traj);
-        }
+        on_step(world, &torques);
         if world.unstable() {
-            return Ok((false, traj));
+            return Ok(false);
         }
     }
-    Ok((true, traj))
+    Ok(true)
+}
+
+/// Samples of the centre of mass every `every` steps, times relative to the run start.
+fn recorder<W: World>(t0: f64, every: usize, out: &mut Trajectory) -> impl FnMut(&W, &[f64]) + '_ {
+    let mut n = 0usize;
+    move |w: &W, _| {
+        n += 1;
+        if n % every == 0 {
+            let c = w.com();
+            out.push([w.time() - t0, c[0], c[1], c[2]]);
+        }
+    }
 }
 
 /// A robot after the drop and the passive settle.
@@ -186,8 +195,14 @@ struct Settled<W: World> {
     runs: usize,
 }
 
-fn settle<B: Backend>(backend: &B, robot: &Robot, p: &Protocol) -> Result<Settled<B::World>, String> {
-    let mut world = backend.build(&robot.body, &p.physics).map_err(|e| e.to_string())?;
+fn settle<B: Backend>(
+    backend: &B,
+    robot: &Robot,
+    p: &Protocol,
+) -> Result<Settled<B::World>, String> {
+    let mut world = backend
+        .build(&robot.body, &p.physics)
+        .map_err(|e| e.to_string())?;
     world.reset();
     let zeros = vec![0.0; world.joints()];
     world.set_torques(&zeros);
@@ -219,9 +234,25 @@ fn run_task<W: World>(
             RunKind::Intact => None,
             RunKind::Failed(j) => Some(j),
         };
-        let (stable, trajectory) =
-            drive(&mut world, &mut ctrl, failed, p.eval.duration, p.control.rate, record)?;
-        Ok((world.com(), stable, trajectory))
+        let (d, rate) = (p.eval.duration, p.control.rate);
+        if record {
+            let every = ((1.0 / (rate * world.timestep())).round() as usize).max(1);
+            let c = world.com();
+            let mut traj = vec![[0.0, c[0], c[1], c[2]]];
+            let t0 = world.time();
+            let stable = drive(
+                &mut world,
+                &mut ctrl,
+                failed,
+                d,
+                rate,
+                recorder(t0, every, &mut traj),
+            )?;
+            Ok((world.com(), stable, Some(traj)))
+        } else {
+            let stable = drive(&mut world, &mut ctrl, failed, d, rate, |_, _| {})?;
+            Ok((world.com(), stable, None))
+        }
     });
     let seconds = t.elapsed().as_secs_f64();
     match result {
@@ -275,7 +306,8 @@ pub fn evaluate_with<B: Backend>(
         .filter_map(|(i, s)| s.as_ref().ok().map(|s| (i, s.runs)))
         .filter(|&(_, runs)| runs > 1)
         .flat_map(|(i, runs)| {
-            std::iter::once((i, RunKind::Intact)).chain((0..runs - 1).map(move |j| (i, RunKind::Failed(j))))
+            std::iter::once((i, RunKind::Intact))
+                .chain((0..runs - 1).map(move |j| (i, RunKind::Failed(j))))
         })
         .collect();
     let outcomes: Vec<RunOutcome> = tasks
@@ -344,5 +376,8 @@ pub fn evaluate_with<B: Backend>(
 
 /// Evaluates robots in parallel (see [`evaluate_with`]), without trajectories.
 pub fn evaluate<B: Backend>(backend: &B, robots: &[Robot], p: &Protocol) -> Vec<Evaluation> {
-    evaluate_with(backend, robots, p, false).into_iter().map(|(e, _)| e).collect()
+    evaluate_with(backend, robots, p, false)
+        .into_iter()
+        .map(|(e, _)| e)
+        .collect()
 }

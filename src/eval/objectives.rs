@@ -15,7 +15,11 @@ pub struct ObjectiveParams {
 
 impl Default for ObjectiveParams {
     fn default() -> Self {
-        ObjectiveParams { target_distance: 1.0, penalty_below: 0.20, penalty_factor: 1.5 }
+        ObjectiveParams {
+            target_distance: 1.0,
+            penalty_below: 0.20,
+            penalty_factor: 1.5,
+        }
     }
 }
 
@@ -52,37 +56,80 @@ pub const MIN_DIRECTION_DISTANCE: f64 = 1e-9;
 /// Computes Eq. 1–3 from the start `i`, the intact end `f` and the failure ends `f^j`.
 /// With no failure runs (a robot without joints) rem is the penalised target distance
 /// (1.5 m with the paper's constants): the robot cannot move toward the target at all.
-pub fn objectives(i: [f64; 2], f: [f64; 2], failures: &[[f64; 2]], p: &ObjectiveParams) -> Objectives {
+pub fn objectives(
+    i: [f64; 2],
+    f: [f64; 2],
+    failures: &[[f64; 2]],
+    p: &ObjectiveParams,
+) -> Objectives {
     let dx = f[0] - i[0];
     let dy = f[1] - i[1];
     let dis = (dx * dx + dy * dy).sqrt();
-    let d = if dis > MIN_DIRECTION_DISTANCE { [dx / dis, dy / dis] } else { [1.0, 0.0] };
-    let o = [i[0] + p.target_distance * d[0], i[1] + p.target_distance * d[1]];
+    let d = if dis > MIN_DIRECTION_DISTANCE {
+        [dx / dis, dy / dis]
+    } else {
+        [1.0, 0.0]
+    };
+    let o = [
+        i[0] + p.target_distance * d[0],
+        i[1] + p.target_distance * d[1],
+    ];
     let outcomes: Vec<FailureOutcome> = failures
         .iter()
         .enumerate()
         .map(|(j, fj)| {
             let rem = ((o[0] - fj[0]).powi(2) + (o[1] - fj[1]).powi(2)).sqrt();
             let progress = (fj[0] - i[0]) * d[0] + (fj[1] - i[1]) * d[1];
-            FailureOutcome { joint: j, final_xy: *fj, rem, progress }
+            FailureOutcome {
+                joint: j,
+                final_xy: *fj,
+                rem,
+                progress,
+            }
         })
         .collect();
-    let worst = outcomes.iter().map(|o| o.rem).fold(f64::NEG_INFINITY, f64::max);
-    let worst = if outcomes.is_empty() { p.target_distance } else { worst };
-    let rem = if dis < p.penalty_below { worst * p.penalty_factor } else { worst };
-    Objectives { dis, rem, direction: d, target: o, failures: outcomes }
+    let worst = outcomes
+        .iter()
+        .map(|o| o.rem)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let worst = if outcomes.is_empty() {
+        p.target_distance
+    } else {
+        worst
+    };
+    let rem = if dis < p.penalty_below {
+        worst * p.penalty_factor
+    } else {
+        worst
+    };
+    Objectives {
+        dis,
+        rem,
+        direction: d,
+        target: o,
+        failures: outcomes,
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const P: ObjectiveParams = ObjectiveParams { target_distance: 1.0, penalty_below: 0.2, penalty_factor: 1.5 };
+    const P: ObjectiveParams = ObjectiveParams {
+        target_distance: 1.0,
+        penalty_below: 0.2,
+        penalty_factor: 1.5,
+    };
 
     #[test]
     fn known_displacement_gives_eq_1_to_3() {
         // Intact: from (1, 2) by (0.3, 0.4) → dis 0.5, d = (0.6, 0.8), o = (1.6, 2.8).
-        let o = objectives([1.0, 2.0], [1.3, 2.4], &[[1.0, 2.0], [1.3, 2.4], [0.7, 1.6]], &P);
+        let o = objectives(
+            [1.0, 2.0],
+            [1.3, 2.4],
+            &[[1.0, 2.0], [1.3, 2.4], [0.7, 1.6]],
+            &P,
+        );
         assert!((o.dis - 0.5).abs() < 1e-15);
         assert!((o.target[0] - 1.6).abs() < 1e-15 && (o.target[1] - 2.8).abs() < 1e-15);
         // Failure 0 stays put: rem 1; failure 1 = intact: rem 0.5; failure 2 goes back 0.5: rem 1.5.
@@ -94,7 +141,10 @@ mod tests {
         for (got, want) in prog.iter().zip([0.0, 0.5, -0.5]) {
             assert!((got - want).abs() < 1e-12, "{prog:?}");
         }
-        assert!((o.rem - 1.5).abs() < 1e-12, "worst failure, no penalty at 0.5 m");
+        assert!(
+            (o.rem - 1.5).abs() < 1e-12,
+            "worst failure, no penalty at 0.5 m"
+        );
     }
 
     #[test]

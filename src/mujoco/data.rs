@@ -174,6 +174,20 @@ impl Data {
         self.copy_from(&snap.0);
     }
 
+    /// Solves M·x = y with the mass matrix factorised in the last step or forward pass
+    /// (`mj_solveM`); `x` and `y` have length nv.
+    pub fn solve_mass(&mut self, x: &mut [f64], y: &[f64]) {
+        let nv = self.model.nv();
+        assert!(
+            x.len() == nv && y.len() == nv,
+            "solve_mass needs vectors of length nv"
+        );
+        let (m, d) = (self.model.as_ptr(), self.ptr.as_ptr());
+        // SAFETY: model and data belong together; x and y are distinct buffers of nv values
+        // (x is &mut, y is &); n = 1 right-hand side.
+        unsafe { ffi::mj_solveM(m, d, x.as_mut_ptr(), y.as_ptr(), 1) }
+    }
+
     /// Simulation time (s).
     pub fn time(&self) -> f64 {
         self.raw().time

@@ -40,6 +40,9 @@ pub trait World: Send + Sized {
     fn read_sensors(&self, out: &mut [ModuleReading]);
     /// Current speed of every joint (rad/s), for the speed–torque curve.
     fn joint_speeds(&self, out: &mut [f64]);
+    /// Effective inverse inertia of every joint, (M⁻¹)_jj (1/(kg·m²)): how fast the joint
+    /// alone accelerates under a unit torque, the whole robot's coupling included.
+    fn joint_inverse_inertias(&mut self, out: &mut [f64]);
     /// Motor torques for the next step, one per joint (N·m, already limited).
     fn set_torques(&mut self, torques: &[f64]);
     fn step(&mut self) -> Result<(), SimError>;
@@ -68,7 +71,11 @@ pub fn gravity_in_frame(q: [f64; 4]) -> [f64; 3] {
     let n = (w * w + x * x + y * y + z * z).sqrt().max(1e-12);
     let (w, x, y, z) = (w / n, x / n, y / n, z / n);
     // Third row of R (world z in body coordinates), negated.
-    [-(2.0 * (x * z - w * y)), -(2.0 * (y * z + w * x)), -(1.0 - 2.0 * (x * x + y * y))]
+    [
+        -(2.0 * (x * z - w * y)),
+        -(2.0 * (y * z + w * x)),
+        -(1.0 - 2.0 * (x * x + y * y)),
+    ]
 }
 
 #[cfg(test)]
@@ -78,7 +85,10 @@ mod tests {
     #[test]
     fn gravity_direction_in_rotated_frames() {
         let close = |a: [f64; 3], b: [f64; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
-        assert!(close(gravity_in_frame([1.0, 0.0, 0.0, 0.0]), [0.0, 0.0, -1.0]));
+        assert!(close(
+            gravity_in_frame([1.0, 0.0, 0.0, 0.0]),
+            [0.0, 0.0, -1.0]
+        ));
         // Rolled +90° about x: body y points up, so gravity is −y in the body frame.
         let h = std::f64::consts::FRAC_1_SQRT_2;
         assert!(close(gravity_in_frame([h, h, 0.0, 0.0]), [0.0, -1.0, 0.0]));

@@ -33,6 +33,9 @@ pub struct MujocoSnapshot {
 /// One robot in MuJoCo.
 pub struct MujocoWorld {
     data: Data,
+    /// Scratch vectors of length nv for `joint_inverse_inertias`.
+    unit: Vec<f64>,
+    column: Vec<f64>,
     sensors: Arc<Vec<ModuleSensors>>,
     /// qvel address of every joint (joint j ↔ hinge of module j + 1).
     dofs: Arc<Vec<usize>>,
@@ -65,9 +68,16 @@ impl MujocoWorld {
                 touch: sensor(format!("m{m}_touch"))?,
             });
         }
+        let nv = model.nv();
         let mut data = Data::new(model)?;
         data.forward()?;
-        Ok(MujocoWorld { data, sensors: Arc::new(sensors), dofs: Arc::new(dofs) })
+        Ok(MujocoWorld {
+            data,
+            unit: vec![0.0; nv],
+            column: vec![0.0; nv],
+            sensors: Arc::new(sensors),
+            dofs: Arc::new(dofs),
+        })
     }
 
     /// The underlying MuJoCo data (for tests and tools).
@@ -120,7 +130,14 @@ impl World for MujocoWorld {
     fn fork(s: &MujocoSnapshot) -> Result<Self, SimError> {
         let mut data = Data::new(s.snap.model_arc().clone())?;
         data.restore(&s.snap);
-        Ok(MujocoWorld { data, sensors: s.sensors.clone(), dofs: s.dofs.clone() })
+        let nv = data.model().nv();
+        Ok(MujocoWorld {
+            data,
+            unit: vec![0.0; nv],
+            column: vec![0.0; nv],
+            sensors: s.sensors.clone(),
+            dofs: s.dofs.clone(),
+        })
     }
     fn restore(&mut self, s: &MujocoSnapshot) {
         self.data.restore(&s.snap);
@@ -135,7 +152,8 @@ impl World for MujocoWorld {
                 r.joint_speed = s[v];
                 r.joint_torque = s[t];
             }
-            r.gravity = gravity_in_frame([s[ms.quat], s[ms.quat + 1], s[ms.quat + 2], s[ms.quat + 3]]);
+            r.gravity =
+                gravity_in_frame([s[ms.quat], s[ms.quat + 1], s[ms.quat + 2], s[ms.quat + 3]]);
             r.linvel = v3(ms.vel);
             r.angvel = v3(ms.gyro);
             r.touch = s[ms.touch];
@@ -146,6 +164,15 @@ impl World for MujocoWorld {
         let qvel = self.data.qvel();
         for (o, &d) in out.iter_mut().zip(self.dofs.iter()) {
             *o = qvel[d];
+        }
+    }
+
+    fn joint_inverse_inertias(&mut self, out: &mut [f64]) {
+        for (o, &d) in out.iter_mut().zip(self.dofs.iter()) {
+            self.unit[d] = 1.0;
+            self.data.solve_mass(&mut self.column, &self.unit);
+            self.unit[d] = 0.0;
+            *o = self.column[d].max(0.0);
         }
     }
 
@@ -165,7 +192,6 @@ impl World for MujocoWorld {
 
     fn unstable(&self) -> bool {
         let c = self.com();
-        self.data.instability().any()
-            || !c.iter().all(|x| x.is_finite() && x.abs() < SANE_EXTENT)
+        self.data.instability().any() || !c.iter().all(|x| x.is_finite() && x.abs() < SANE_EXTENT)
     }
 }

@@ -1,7 +1,9 @@
 //! Hand-built robots shared by the integration tests.
 #![allow(dead_code)]
 
-use modevo::genome::{Face, Genome, JointAxis, JointGene, Mlp, Node, SensorChannel, GENOME_FORMAT_VERSION};
+use modevo::genome::{
+    Face, Genome, JointAxis, JointGene, Mlp, Node, SensorChannel, GENOME_FORMAT_VERSION,
+};
 use modevo::phenotype::{Joint, Module, Phenotype};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -16,7 +18,14 @@ pub fn constant_mlp(biases: [f64; 3]) -> Mlp {
 /// Module i is an instance of node i; node i's controller outputs amplitude `amp` and phase
 /// `phases[i]` (before tanh). The global controller outputs gain `gain` and frequency `freq`
 /// (pre-tanh biases).
-pub fn snake(n: usize, axis: Vector3<f64>, amp: f64, phases: &[f64], gain: f64, freq: f64) -> (Genome, Phenotype) {
+pub fn snake(
+    n: usize,
+    axis: Vector3<f64>,
+    amp: f64,
+    phases: &[f64],
+    gain: f64,
+    freq: f64,
+) -> (Genome, Phenotype) {
     let h = 0.04;
     let mut modules = Vec::new();
     let mut joints = Vec::new();
@@ -47,7 +56,10 @@ pub fn snake(n: usize, axis: Vector3<f64>, amp: f64, phases: &[f64], gain: f64, 
         .map(|i| Node {
             size: [2.0 * h; 3],
             recursion_limit: 1,
-            joint: JointGene { axis: JointAxis::TangentU, range: std::f64::consts::FRAC_PI_2 },
+            joint: JointGene {
+                axis: JointAxis::TangentU,
+                range: std::f64::consts::FRAC_PI_2,
+            },
             sensors: [SensorChannel::None; 7],
             controller: constant_mlp([0.0, amp, phases.get(i).copied().unwrap_or(0.0)]),
         })
@@ -71,7 +83,12 @@ pub fn snake(n: usize, axis: Vector3<f64>, amp: f64, phases: &[f64], gain: f64, 
         global: constant_mlp([0.0, gain, freq]),
         freq_range: [0.25, 2.0],
     };
-    let body = Phenotype { modules, joints, pruned_overlap: 0, pruned_max_modules: 0 };
+    let body = Phenotype {
+        modules,
+        joints,
+        pruned_overlap: 0,
+        pruned_max_modules: 0,
+    };
     (genome, body)
 }
 

@@ -7,8 +7,11 @@
 #![deny(unsafe_code)]
 
 pub mod cli;
+pub mod config;
 pub mod control;
 pub mod eval;
+pub mod experiment;
+pub mod export;
 pub mod genome;
 pub mod mjcf;
 pub mod moo;

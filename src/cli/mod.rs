@@ -4,6 +4,8 @@
 //! 2 the command ran but found a problem it reports (e.g. `sim` saw an instability).
 
 mod bench;
+mod robot;
+mod run;
 mod sim;
 
 use clap::{Parser, Subcommand};
@@ -26,6 +28,16 @@ enum Command {
     Sim(sim::SimArgs),
     /// Measure modevo's stepping loop against mujoco-testspeed on the same model.
     Bench(bench::BenchArgs),
+    /// Write random genomes (JSON) and their robots (MJCF).
+    Random(robot::RandomArgs),
+    /// Export a genome as robot.xml (MJCF) + controller.json for other tools.
+    Export(robot::ExportArgs),
+    /// Evaluate one genome: intact run and every single-joint failure.
+    Eval(robot::EvalArgs),
+    /// Run an experiment (one or many evolutionary runs).
+    Run(run::RunArgs),
+    /// Continue interrupted runs from their last checkpoint.
+    Resume(run::ResumeArgs),
 }
 
 /// Outcome of a subcommand that ran to the end.
@@ -52,6 +64,11 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Sim(a) => sim::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Random(a) => robot::random(a),
+        Command::Export(a) => robot::export(a),
+        Command::Eval(a) => robot::eval(a),
+        Command::Run(a) => run::run(a),
+        Command::Resume(a) => run::resume(a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

@@ -357,9 +357,16 @@ pub fn evaluate_with<B: Backend>(
             let note = runs.iter().find_map(|r| r.note.clone());
             let wall = runs.iter().map(|r| r.seconds).sum();
             let trajectories = runs.into_iter().filter_map(|r| r.trajectory).collect();
+            if !stable {
+                // Positions after a blow-up mean nothing (and may be NaN): worst values only.
+                let mut e = worst(note.unwrap_or_default());
+                e.start = i;
+                e.wall_time_s = wall;
+                return (e, trajectories);
+            }
             let e = Evaluation {
-                dis: if stable { o.dis } else { 0.0 },
-                rem: if stable { o.rem } else { UNSTABLE_REM },
+                dis: o.dis,
+                rem: o.rem,
                 start: i,
                 intact_final: f,
                 direction: o.direction,

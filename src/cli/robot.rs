@@ -1,0 +1,188 @@
+//! Robot-level commands: `random`, `export`, `eval`.
+
+use super::Outcome;
+use crate::config::Config;
+use crate::eval::{evaluate_with, Robot};
+use crate::export::export_robot;
+use crate::genome::Genome;
+use crate::mjcf;
+use crate::phenotype::develop;
+use crate::sim::mujoco::MujocoBackend;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use rand::SeedableRng;
+use serde_json::json;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub(crate) struct ConfigArg {
+    /// Config file for physics, controller and evaluation settings (default: the paper's).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+impl ConfigArg {
+    fn load(&self) -> Result<Config> {
+        Ok(match &self.config {
+            Some(p) => Config::load(p)?,
+            None => Config::default(),
+        })
+    }
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct RandomArgs {
+    /// Seed of the random genomes.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output folder: genome_NNN.json and robot_NNN.xml.
+    #[arg(long)]
+    out: PathBuf,
+    /// Number of genomes.
+    #[arg(long, default_value_t = 1)]
+    count: usize,
+    #[command(flatten)]
+    config: ConfigArg,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct ExportArgs {
+    /// Genome file (JSON).
+    genome: PathBuf,
+    /// Output folder for robot.xml, controller.json and genome.json.
+    #[arg(long)]
+    out: PathBuf,
+    #[command(flatten)]
+    config: ConfigArg,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct EvalArgs {
+    /// Genome file (JSON).
+    genome: PathBuf,
+    #[command(flatten)]
+    config: ConfigArg,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Also write the centre-of-mass path of every run (CSV: run, joint, t, x, y, z).
+    #[arg(long)]
+    trajectory: Option<PathBuf>,
+    /// Worker threads (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+}
+
+pub(crate) fn load_genome(path: &Path) -> Result<Genome> {
+    Ok(Genome::load(path)?)
+}
+
+pub(crate) fn random(a: RandomArgs) -> Result<Outcome> {
+    let config = a.config.load()?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
+    let dev = config.develop();
+    let mut out = std::io::stdout().lock();
+    for k in 0..a.count {
+        let g = Genome::random(&mut rng, &config.genome);
+        let body = develop(&g, &dev);
+        let gp = a.out.join(format!("genome_{k:03}.json"));
+        g.save(&gp)?;
+        let xml = mjcf::to_mjcf(&body, &config.physics, &format!("random_{}_{k:03}", a.seed))?;
+        let xp = a.out.join(format!("robot_{k:03}.xml"));
+        std::fs::write(&xp, xml).with_context(|| format!("cannot write {}", xp.display()))?;
+        writeln!(
+            out,
+            "{}: {} modules, {} joints, {} pruned (overlap), {} pruned (max modules)",
+            gp.display(),
+            body.modules.len(),
+            body.joints.len(),
+            body.pruned_overlap,
+            body.pruned_max_modules
+        )?;
+    }
+    Ok(Outcome::Ok)
+}
+
+pub(crate) fn export(a: ExportArgs) -> Result<Outcome> {
+    let config = a.config.load()?;
+    let g = load_genome(&a.genome)?;
+    let name = a.genome.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "robot".into());
+    let body = export_robot(&g, &config.develop(), &config.physics, &config.control, &a.out, &name)
+        .with_context(|| format!("cannot write into {}", a.out.display()))?;
+    println!(
+        "wrote {}/robot.xml, controller.json, genome.json ({} modules, {} joints)",
+        a.out.display(),
+        body.modules.len(),
+        body.joints.len()
+    );
+    Ok(Outcome::Ok)
+}
+
+pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
+    let config = a.config.load()?;
+    let genome = load_genome(&a.genome)?;
+    let body = develop(&genome, &config.develop());
+    let robot = Robot { genome, body };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads).build().context("cannot start worker threads")?;
+    let t = Instant::now();
+    let (e, trajectories) = pool
+        .install(|| evaluate_with(&MujocoBackend, std::slice::from_ref(&robot), &config.protocol(), a.trajectory.is_some()))
+        .into_iter()
+        .next()
+        .expect("one robot in, one result out");
+    let wall = t.elapsed().as_secs_f64();
+    if let Some(path) = &a.trajectory {
+        let mut csv = String::from("run,joint,t,x,y,z\n");
+        for (k, traj) in trajectories.iter().enumerate() {
+            let (run, joint) = if k == 0 { ("intact", String::new()) } else { ("failed", (k - 1).to_string()) };
+            for s in traj {
+                csv.push_str(&format!("{run},{joint},{},{},{},{}\n", s[0], s[1], s[2], s[3]));
+            }
+        }
+        std::fs::write(path, csv).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let mut out = std::io::stdout().lock();
+    if a.json {
+        let v = json!({
+            "dis": e.dis,
+            "rem": e.rem,
+            "stable": e.stable,
+            "note": e.note,
+            "start": e.start,
+            "intact_final": e.intact_final,
+            "direction": e.direction,
+            "target": e.target,
+            "modules": robot.body.modules.len(),
+            "joints": robot.body.joints.len(),
+            "failures": e.failures.iter().map(|f| json!({
+                "joint": f.joint, "final": f.final_xy, "rem": f.rem, "progress": f.progress,
+            })).collect::<Vec<_>>(),
+            "wall_time_s": wall,
+        });
+        writeln!(out, "{v}")?;
+    } else {
+        writeln!(out, "robot: {} modules, {} joints", robot.body.modules.len(), robot.body.joints.len())?;
+        if !e.stable {
+            writeln!(out, "UNSTABLE: {}", e.note.as_deref().unwrap_or("simulation blew up"))?;
+        }
+        writeln!(out, "dis = {:.4} m (intact, from ({:.4}, {:.4}) to ({:.4}, {:.4}))", e.dis, e.start[0], e.start[1], e.intact_final[0], e.intact_final[1])?;
+        writeln!(out, "rem = {:.4} m (worst failure{})", e.rem, if e.dis < config.evaluation.penalty_below { ", ×1.5 penalty: dis < 0.20 m" } else { "" })?;
+        if !e.failures.is_empty() {
+            writeln!(out, "joint  final x    final y    rem       progress")?;
+            for f in &e.failures {
+                writeln!(out, "{:>5}  {:>9.4}  {:>9.4}  {:>8.4}  {:>8.4}", f.joint, f.final_xy[0], f.final_xy[1], f.rem, f.progress)?;
+            }
+        }
+        writeln!(out, "wall time: {wall:.2} s")?;
+    }
+    if !e.stable {
+        return Ok(Outcome::Problem);
+    }
+    if e.dis.is_nan() {
+        bail!("evaluation produced NaN");
+    }
+    Ok(Outcome::Ok)
+}

@@ -1,0 +1,241 @@
+//! Experiment configuration: one TOML file with one section per stage. Every key has the
+//! paper's value as default (docs/config.md lists them all); unknown keys and out-of-range
+//! values are errors naming the file, the key and the reason.
+
+use crate::control::ControlConfig;
+use crate::eval::{EvalConfig, Protocol};
+use crate::genome::GenomeParams;
+use crate::phenotype::DevelopConfig;
+use crate::physics::PhysicsConfig;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A configuration problem: which file, which key, why.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config file {path}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: `{field}` {reason}")]
+    BadValue { path: String, field: String, reason: String },
+}
+
+/// The `[experiment]` section: the evolutionary run itself (paper §3.3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExperimentConfig {
+    /// Name used for run folders.
+    pub name: String,
+    /// Master seed; run k uses a seed derived from it and k.
+    pub seed: u64,
+    /// Independent runs (25 in the paper).
+    pub runs: usize,
+    /// Population size μ = offspring per generation λ (80).
+    pub population: usize,
+    /// Offspring generations after the random initial one (400).
+    pub generations: usize,
+    /// Probability that a pair of selected parents is crossed (0.35).
+    pub crossover_rate: f64,
+    /// Probability that an offspring is mutated (0.75).
+    pub mutation_rate: f64,
+    /// Of the crossed pairs, the fraction recombined by grafting instead of Sims crossover.
+    pub graft_fraction: f64,
+    /// Worker threads (0 = one per core).
+    pub threads: usize,
+    /// Run the runs side by side on the thread pool instead of one after another.
+    pub parallel_runs: bool,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        ExperimentConfig {
+            name: "paper".into(),
+            seed: 1,
+            runs: 25,
+            population: 80,
+            generations: 400,
+            crossover_rate: 0.35,
+            mutation_rate: 0.75,
+            graft_fraction: 0.5,
+            threads: 0,
+            parallel_runs: false,
+        }
+    }
+}
+
+/// The `[development]` section (DESIGN §3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DevelopmentSection {
+    /// At most this many modules per robot.
+    pub max_modules: usize,
+    /// Gap between parent and child faces; the hinge sits in its middle (m).
+    pub joint_gap: f64,
+}
+
+impl Default for DevelopmentSection {
+    fn default() -> Self {
+        let d = DevelopConfig::default();
+        DevelopmentSection { max_modules: d.max_modules, joint_gap: d.joint_gap }
+    }
+}
+
+/// A whole configuration file.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub experiment: ExperimentConfig,
+    pub physics: PhysicsConfig,
+    pub control: ControlConfig,
+    pub evaluation: EvalConfig,
+    pub development: DevelopmentSection,
+    pub genome: GenomeParams,
+}
+
+impl Config {
+    /// Reads and validates a config file.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Read { path: path.to_owned(), source })?;
+        Config::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates TOML text; `label` names it in errors.
+    pub fn from_toml(text: &str, label: &str) -> Result<Config, ConfigError> {
+        let c: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: label.to_owned(),
+            message: e.to_string().trim().to_owned(),
+        })?;
+        c.validate(label)?;
+        Ok(c)
+    }
+
+    /// The resolved configuration as TOML (every key, defaults included).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a Config always serialises")
+    }
+
+    pub fn protocol(&self) -> Protocol {
+        Protocol {
+            physics: self.physics.clone(),
+            control: self.control.clone(),
+            eval: self.evaluation.clone(),
+        }
+    }
+
+    pub fn develop(&self) -> DevelopConfig {
+        DevelopConfig {
+            max_modules: self.development.max_modules,
+            joint_gap: self.development.joint_gap,
+            density: self.physics.density,
+        }
+    }
+
+    /// Checks every range; the error names the key as `section.key`.
+    pub fn validate(&self, label: &str) -> Result<(), ConfigError> {
+        let bad = |field: &str, reason: String| ConfigError::BadValue {
+            path: label.to_owned(),
+            field: field.to_owned(),
+            reason,
+        };
+        let e = &self.experiment;
+        if e.population < 2 {
+            return Err(bad("experiment.population", format!("must be at least 2, got {}", e.population)));
+        }
+        if e.runs == 0 {
+            return Err(bad("experiment.runs", "must be at least 1".into()));
+        }
+        for (k, v) in [
+            ("experiment.crossover_rate", e.crossover_rate),
+            ("experiment.mutation_rate", e.mutation_rate),
+            ("experiment.graft_fraction", e.graft_fraction),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(bad(k, format!("must be a probability in [0, 1], got {v}")));
+            }
+        }
+        self.physics.validate().map_err(|(f, r)| bad(&f, r))?;
+        let c = &self.control;
+        for (k, v) in [
+            ("control.rate", c.rate),
+            ("control.linvel_scale", c.linvel_scale),
+            ("control.angvel_scale", c.angvel_scale),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(k, format!("must be a positive number, got {v}")));
+            }
+        }
+        if c.rate * self.physics.timestep > 1.0 {
+            return Err(bad(
+                "control.rate",
+                format!("{} Hz is faster than the physics step ({} s)", c.rate, self.physics.timestep),
+            ));
+        }
+        let v = &self.evaluation;
+        for (k, x) in [
+            ("evaluation.settle_time", v.settle_time),
+            ("evaluation.penalty_below", v.penalty_below),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(bad(k, format!("must be a number ≥ 0, got {x}")));
+            }
+        }
+        for (k, x) in [
+            ("evaluation.duration", v.duration),
+            ("evaluation.target_distance", v.target_distance),
+            ("evaluation.penalty_factor", v.penalty_factor),
+        ] {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(bad(k, format!("must be a positive number, got {x}")));
+            }
+        }
+        let d = &self.development;
+        if d.max_modules == 0 {
+            return Err(bad("development.max_modules", "must be at least 1".into()));
+        }
+        if !(d.joint_gap.is_finite() && d.joint_gap > 0.0 && d.joint_gap <= 0.05) {
+            return Err(bad("development.joint_gap", format!("must be in (0, 0.05] m, got {}", d.joint_gap)));
+        }
+        self.genome.validate().map_err(|(f, r)| bad(&format!("genome.{f}"), r))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let c = Config::default();
+        assert_eq!((c.experiment.population, c.experiment.generations, c.experiment.runs), (80, 400, 25));
+        assert_eq!((c.experiment.crossover_rate, c.experiment.mutation_rate), (0.35, 0.75));
+        assert_eq!(c.physics.torque_limit, 1.75);
+        assert_eq!(c.evaluation.duration, 10.0);
+        c.validate("default").unwrap();
+    }
+
+    #[test]
+    fn resolved_toml_round_trips() {
+        let c = Config::default();
+        let back = Config::from_toml(&c.to_toml(), "resolved").unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let e = Config::from_toml("[experiment]\npopulaton = 8\n", "x.toml").unwrap_err().to_string();
+        assert!(e.contains("x.toml") && e.contains("populaton"), "{e}");
+        let e = Config::from_toml("[experiment]\ncrossover_rate = 1.5\n", "x.toml").unwrap_err().to_string();
+        assert!(e.contains("experiment.crossover_rate") && e.contains("1.5"), "{e}");
+        let e = Config::from_toml("[experiment]\npopulation = -4\n", "x.toml").unwrap_err().to_string();
+        assert!(e.contains("population"), "{e}");
+        let e = Config::from_toml("[physics]\ntimestep = 0\n", "x.toml").unwrap_err().to_string();
+        assert!(e.contains("physics.timestep"), "{e}");
+    }
+}

@@ -1,0 +1,491 @@
+//! The experiment runner (paper §3.3, DESIGN §6): a run is a seed and a config; each
+//! generation selects, crosses, mutates, evaluates and keeps the best μ of parents and
+//! offspring (NSGA-II), and leaves its results and a checkpoint in the run folder.
+//!
+//! Run folder (docs/runs.md):
+//! `config.toml` (resolved), `run.json`, `generations.csv`, `fronts.jsonl`,
+//! `checkpoint.json` (+ `checkpoint.prev.json`), and at the end `final_population.json`,
+//! `final_front.json` and `robots/front_NN/{robot.xml,controller.json,genome.json}`.
+
+pub mod files;
+mod variation;
+
+pub use variation::RobotVariation;
+
+use crate::config::{Config, ConfigError};
+use crate::eval::{evaluate, Evaluation, Robot};
+use crate::export::export_robot;
+use crate::genome::Genome;
+use crate::moo::{hypervolume_2d, make_offspring, survive, RankCrowding, Sense};
+use crate::phenotype::develop;
+use crate::sim::mujoco::MujocoBackend;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Objectives as NSGA-II sees them: maximise dis, minimise rem.
+pub const SENSES: [Sense; 2] = [Sense::Maximize, Sense::Minimize];
+/// Hypervolume reference point (dis = 0, rem = 1.5).
+pub const HV_REFERENCE: [f64; 2] = [0.0, 1.5];
+/// Format version of `checkpoint.json`.
+pub const CHECKPOINT_VERSION: u32 = 1;
+
+/// Errors of the runner: bad input or I/O, each naming the file.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: {reason}")]
+    BadRunFolder { path: PathBuf, reason: String },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io { path: path.to_owned(), source }
+}
+
+/// One member of a population.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Individual {
+    pub genome: Genome,
+    pub evaluation: Evaluation,
+}
+
+impl Individual {
+    fn objectives(&self) -> [f64; 2] {
+        [self.evaluation.dis, self.evaluation.rem]
+    }
+
+    /// Worst forward progress over the failures (the intact distance if there are none).
+    pub fn worst_progress(&self) -> f64 {
+        let e = &self.evaluation;
+        e.failures.iter().map(|f| f.progress).fold(f64::INFINITY, f64::min).min(e.dis)
+    }
+}
+
+/// Everything needed to continue a run exactly.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub format_version: u32,
+    /// Last completed generation (0 = the random initial population).
+    pub generation: usize,
+    /// Robots simulated so far.
+    pub evaluations: u64,
+    pub rng: ChaCha8Rng,
+    pub population: Vec<Individual>,
+}
+
+/// `run.json`: where a run folder came from.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunInfo {
+    pub experiment: String,
+    pub run_index: usize,
+    pub seed: u64,
+    pub modevo_version: String,
+    pub mujoco_version: String,
+    pub started: String,
+}
+
+/// One row of `generations.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GenerationSummary {
+    pub generation: usize,
+    pub evaluations: u64,
+    pub hypervolume: f64,
+    pub front_size: usize,
+    pub best_dis: f64,
+    pub best_dis_worst_progress: f64,
+    pub best_dis_rem: f64,
+    pub best_rem: f64,
+    pub best_rem_dis: f64,
+    pub best_rem_worst_progress: f64,
+    pub median_dis: f64,
+    pub median_rem: f64,
+    pub wall_time_s: f64,
+}
+
+/// Header of `generations.csv`; `wall_time_s` is the only column that varies between
+/// identical runs.
+pub const CSV_HEADER: &str = "generation,evaluations,hypervolume,front_size,best_dis,best_dis_worst_progress,best_dis_rem,best_rem,best_rem_dis,best_rem_worst_progress,median_dis,median_rem,wall_time_s";
+
+impl GenerationSummary {
+    fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            self.generation,
+            self.evaluations,
+            self.hypervolume,
+            self.front_size,
+            self.best_dis,
+            self.best_dis_worst_progress,
+            self.best_dis_rem,
+            self.best_rem,
+            self.best_rem_dis,
+            self.best_rem_worst_progress,
+            self.median_dis,
+            self.median_rem,
+            self.wall_time_s
+        )
+    }
+}
+
+/// Seed of run `index` of an experiment with master seed `seed` (SplitMix64 of both), so
+/// runs are independent and any run can be started alone (cluster array tasks).
+pub fn derive_seed(seed: u64, index: usize) -> u64 {
+    let mut z = seed ^ (index as u64).wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Folder name of run `index`.
+pub fn run_folder_name(index: usize) -> String {
+    format!("run_{index:03}")
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Indices of the first front, ascending.
+fn first_front(pop: &[Individual]) -> Vec<usize> {
+    let pts: Vec<[f64; 2]> = pop.iter().map(Individual::objectives).collect();
+    crate::moo::fast_non_dominated_sort(&pts, &SENSES).into_iter().next().unwrap_or_default()
+}
+
+fn summarise(generation: usize, evaluations: u64, pop: &[Individual], wall: f64) -> GenerationSummary {
+    let front = first_front(pop);
+    let pts: Vec<[f64; 2]> = front.iter().map(|&i| pop[i].objectives()).collect();
+    let hv = hypervolume_2d(&pts, &SENSES, HV_REFERENCE);
+    // First index wins ties, so the choice is deterministic.
+    let best_dis = (0..pop.len()).fold(0, |b, i| if pop[i].evaluation.dis > pop[b].evaluation.dis { i } else { b });
+    let best_rem = (0..pop.len()).fold(0, |b, i| if pop[i].evaluation.rem < pop[b].evaluation.rem { i } else { b });
+    let (d, r) = (&pop[best_dis], &pop[best_rem]);
+    GenerationSummary {
+        generation,
+        evaluations,
+        hypervolume: hv,
+        front_size: front.len(),
+        best_dis: d.evaluation.dis,
+        best_dis_worst_progress: d.worst_progress(),
+        best_dis_rem: d.evaluation.rem,
+        best_rem: r.evaluation.rem,
+        best_rem_dis: r.evaluation.dis,
+        best_rem_worst_progress: r.worst_progress(),
+        median_dis: median(pop.iter().map(|i| i.evaluation.dis).collect()),
+        median_rem: median(pop.iter().map(|i| i.evaluation.rem).collect()),
+        wall_time_s: wall,
+    }
+}
+
+#[derive(Serialize)]
+struct FrontLine<'a> {
+    generation: usize,
+    index: usize,
+    dis: f64,
+    rem: f64,
+    worst_progress: f64,
+    stable: bool,
+    failures: &'a [crate::eval::FailureOutcome],
+    genome: &'a Genome,
+}
+
+/// How a call to [`Run::advance`] ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunStatus {
+    Finished,
+    /// Stopped on request after checkpointing this generation.
+    Interrupted(usize),
+}
+
+/// A run in progress, bound to its folder.
+pub struct Run {
+    pub dir: PathBuf,
+    pub config: Config,
+    pub info: RunInfo,
+    pub checkpoint: Checkpoint,
+}
+
+const CHECKPOINT: &str = "checkpoint.json";
+const CHECKPOINT_PREV: &str = "checkpoint.prev.json";
+
+impl Run {
+    /// Creates run `index` of `config` in `dir` (which must not hold a run yet), and
+    /// evaluates the random initial population (generation 0).
+    pub fn create(config: &Config, index: usize, dir: &Path) -> Result<Run, RunError> {
+        if dir.join(CHECKPOINT).exists() || dir.join("run.json").exists() {
+            return Err(RunError::BadRunFolder {
+                path: dir.to_owned(),
+                reason: "already holds a run: continue it with `modevo resume`, or choose another --out".into(),
+            });
+        }
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let seed = derive_seed(config.experiment.seed, index);
+        let info = RunInfo {
+            experiment: config.experiment.name.clone(),
+            run_index: index,
+            seed,
+            modevo_version: env!("CARGO_PKG_VERSION").into(),
+            mujoco_version: crate::mujoco::version_string(),
+            started: files::utc_now(),
+        };
+        let p = dir.join("config.toml");
+        files::write_atomic(&p, config.to_toml().as_bytes()).map_err(io_err(&p))?;
+        let p = dir.join("run.json");
+        let json = serde_json::to_string_pretty(&info).expect("run info serialises");
+        files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))?;
+        for (name, header) in [("generations.csv", Some(CSV_HEADER)), ("fronts.jsonl", None)] {
+            let p = dir.join(name);
+            let text = header.map(|h| format!("{h}\n")).unwrap_or_default();
+            files::write_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
+        }
+        let t = Instant::now();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let genomes: Vec<Genome> = (0..config.experiment.population)
+            .map(|_| Genome::random(&mut rng, &config.genome))
+            .collect();
+        let (population, _) = evaluate_genomes(config, genomes, &[]);
+        let mut run = Run {
+            dir: dir.to_owned(),
+            config: config.clone(),
+            info,
+            checkpoint: Checkpoint {
+                format_version: CHECKPOINT_VERSION,
+                generation: 0,
+                evaluations: population.len() as u64,
+                rng,
+                population,
+            },
+        };
+        run.record_generation(t.elapsed().as_secs_f64())?;
+        Ok(run)
+    }
+
+    /// Opens a run folder to continue it from its last good checkpoint. Rows written after
+    /// that checkpoint (a kill between the two writes) are dropped, to be recomputed
+    /// identically.
+    pub fn open(dir: &Path) -> Result<(Run, Option<String>), RunError> {
+        let bad = |reason: String| RunError::BadRunFolder { path: dir.to_owned(), reason };
+        if !dir.is_dir() {
+            return Err(bad("is not a folder".into()));
+        }
+        if !dir.join("run.json").exists() {
+            return Err(bad("is not a modevo run folder (no run.json)".into()));
+        }
+        let config = Config::load(&dir.join("config.toml"))?;
+        let p = dir.join("run.json");
+        let text = std::fs::read_to_string(&p).map_err(io_err(&p))?;
+        let info: RunInfo = serde_json::from_str(&text)
+            .map_err(|e| RunError::BadRunFolder { path: p.clone(), reason: format!("not a valid run.json: {e}") })?;
+        let (checkpoint, warning) = match load_checkpoint(&dir.join(CHECKPOINT), &config) {
+            Ok(c) => (c, None),
+            Err(first) => match load_checkpoint(&dir.join(CHECKPOINT_PREV), &config) {
+                Ok(c) => {
+                    let w = format!(
+                        "{first}; continuing from {} (generation {})",
+                        dir.join(CHECKPOINT_PREV).display(),
+                        c.generation
+                    );
+                    (c, Some(w))
+                }
+                Err(_) => return Err(bad(format!("no usable checkpoint: {first}"))),
+            },
+        };
+        let g = checkpoint.generation;
+        let keep = |l: &str| l.split(',').next().and_then(|x| x.parse::<usize>().ok()).is_some_and(|x| x <= g);
+        let p = dir.join("generations.csv");
+        files::filter_lines(&p, 1, keep).map_err(io_err(&p))?;
+        let p = dir.join("fronts.jsonl");
+        let keep_json = |l: &str| {
+            l.strip_prefix("{\"generation\":")
+                .and_then(|r| r.split(',').next())
+                .and_then(|x| x.parse::<usize>().ok())
+                .is_some_and(|x| x <= g)
+        };
+        files::filter_lines(&p, 0, keep_json).map_err(io_err(&p))?;
+        Ok((Run { dir: dir.to_owned(), config, info, checkpoint }, warning))
+    }
+
+    /// True once every generation is done.
+    pub fn is_finished(&self) -> bool {
+        self.checkpoint.generation >= self.config.experiment.generations
+    }
+
+    /// Runs generations until the end or until `stop` is set (checked after each
+    /// checkpoint); `on_generation` sees every new row. Writes the final files at the end.
+    pub fn advance(
+        &mut self,
+        stop: &AtomicBool,
+        mut on_generation: impl FnMut(&GenerationSummary),
+    ) -> Result<RunStatus, RunError> {
+        while !self.is_finished() {
+            let t = Instant::now();
+            self.step_generation();
+            let summary = self.record_generation(t.elapsed().as_secs_f64())?;
+            on_generation(&summary);
+            if stop.load(Ordering::SeqCst) && !self.is_finished() {
+                return Ok(RunStatus::Interrupted(self.checkpoint.generation));
+            }
+        }
+        self.write_final()?;
+        Ok(RunStatus::Finished)
+    }
+
+    /// One NSGA-II generation: offspring by crowded tournament, crossover and mutation,
+    /// evaluation, (μ+λ) survival.
+    fn step_generation(&mut self) {
+        let cfg = &self.config;
+        let e = &cfg.experiment;
+        let ck = &mut self.checkpoint;
+        let pts: Vec<[f64; 2]> = ck.population.iter().map(Individual::objectives).collect();
+        let rc = RankCrowding::new(&pts, &SENSES);
+        let parents: Vec<Genome> = ck.population.iter().map(|i| i.genome.clone()).collect();
+        let variation = RobotVariation { params: &cfg.genome, graft_fraction: e.graft_fraction };
+        let kids = make_offspring(
+            &variation,
+            &parents,
+            &rc,
+            e.population,
+            e.crossover_rate,
+            e.mutation_rate,
+            &mut ck.rng,
+        );
+        let (offspring, simulated) = evaluate_genomes(cfg, kids, &ck.population);
+        ck.evaluations += simulated as u64;
+        let mut merged = std::mem::take(&mut ck.population);
+        merged.extend(offspring);
+        let pts: Vec<[f64; 2]> = merged.iter().map(Individual::objectives).collect();
+        let keep = survive(&pts, &SENSES, e.population);
+        let mut slots: Vec<Option<Individual>> = merged.into_iter().map(Some).collect();
+        ck.population = keep.into_iter().map(|i| slots[i].take().expect("survivors are distinct")).collect();
+        ck.generation += 1;
+    }
+
+    /// Appends the generation's CSV row and front, then checkpoints (in that order, so a
+    /// kill in between only leaves rows that resume drops and recomputes).
+    fn record_generation(&mut self, wall: f64) -> Result<GenerationSummary, RunError> {
+        let ck = &self.checkpoint;
+        let s = summarise(ck.generation, ck.evaluations, &ck.population, wall);
+        let p = self.dir.join("generations.csv");
+        files::append(&p, &s.csv_row()).map_err(io_err(&p))?;
+        let mut lines = String::new();
+        for (k, &i) in first_front(&ck.population).iter().enumerate() {
+            let ind = &ck.population[i];
+            let line = FrontLine {
+                generation: ck.generation,
+                index: k,
+                dis: ind.evaluation.dis,
+                rem: ind.evaluation.rem,
+                worst_progress: ind.worst_progress(),
+                stable: ind.evaluation.stable,
+                failures: &ind.evaluation.failures,
+                genome: &ind.genome,
+            };
+            lines.push_str(&serde_json::to_string(&line).expect("front line serialises"));
+            lines.push('\n');
+        }
+        let p = self.dir.join("fronts.jsonl");
+        files::append(&p, &lines).map_err(io_err(&p))?;
+        self.save_checkpoint()?;
+        Ok(s)
+    }
+
+    fn save_checkpoint(&self) -> Result<(), RunError> {
+        let p = self.dir.join(CHECKPOINT);
+        let json = serde_json::to_vec(&self.checkpoint).expect("checkpoint serialises");
+        if p.exists() {
+            let prev = self.dir.join(CHECKPOINT_PREV);
+            std::fs::rename(&p, &prev).map_err(io_err(&prev))?;
+        }
+        files::write_atomic(&p, &json).map_err(io_err(&p))
+    }
+
+    /// Final population and front (JSON) and the front's robots exported for other tools.
+    fn write_final(&self) -> Result<(), RunError> {
+        let pop = &self.checkpoint.population;
+        let p = self.dir.join("final_population.json");
+        let json = serde_json::to_string_pretty(pop).expect("population serialises");
+        files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))?;
+        let front: Vec<&Individual> = first_front(pop).into_iter().map(|i| &pop[i]).collect();
+        let p = self.dir.join("final_front.json");
+        let json = serde_json::to_string_pretty(&front).expect("front serialises");
+        files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))?;
+        let robots = self.dir.join("robots");
+        let c = &self.config;
+        for (k, ind) in front.iter().enumerate() {
+            let d = robots.join(format!("front_{k:02}"));
+            export_robot(&ind.genome, &c.develop(), &c.physics, &c.control, &d, &format!("front_{k:02}"))
+                .map_err(io_err(&d))?;
+        }
+        Ok(())
+    }
+}
+
+fn load_checkpoint(path: &Path, config: &Config) -> Result<Checkpoint, String> {
+    let text = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let c: Checkpoint = serde_json::from_slice(&text)
+        .map_err(|e| format!("{} is corrupt ({e})", path.display()))?;
+    if c.format_version != CHECKPOINT_VERSION {
+        return Err(format!("{}: checkpoint format {} is not {CHECKPOINT_VERSION}", path.display(), c.format_version));
+    }
+    if c.population.len() != config.experiment.population {
+        return Err(format!(
+            "{}: holds {} individuals, the config says {}",
+            path.display(),
+            c.population.len(),
+            config.experiment.population
+        ));
+    }
+    for (k, ind) in c.population.iter().enumerate() {
+        ind.genome.validate().map_err(|e| format!("{}: population[{k}].genome: {e}", path.display()))?;
+    }
+    Ok(c)
+}
+
+/// Evaluates genomes in MuJoCo, reusing the evaluation of any identical genome in `known`
+/// (evaluation is deterministic, so the result would be the same). Returns the individuals
+/// and how many robots were simulated. Stored evaluations carry no wall time, so run
+/// folders are identical whatever the machine's speed.
+fn evaluate_genomes(config: &Config, genomes: Vec<Genome>, known: &[Individual]) -> (Vec<Individual>, usize) {
+    let dev = config.develop();
+    let protocol = config.protocol();
+    let reused: Vec<Option<Evaluation>> = genomes
+        .iter()
+        .map(|g| known.iter().find(|i| &i.genome == g).map(|i| i.evaluation.clone()))
+        .collect();
+    let robots: Vec<Robot> = genomes
+        .iter()
+        .zip(&reused)
+        .filter(|(_, r)| r.is_none())
+        .map(|(g, _)| Robot { genome: g.clone(), body: develop(g, &dev) })
+        .collect();
+    let simulated = robots.len();
+    let mut results = evaluate(&MujocoBackend, &robots, &protocol).into_iter();
+    let individuals = genomes
+        .into_iter()
+        .zip(reused)
+        .map(|(genome, r)| {
+            let mut evaluation = r.unwrap_or_else(|| results.next().expect("one result per robot"));
+            evaluation.wall_time_s = 0.0;
+            Individual { genome, evaluation }
+        })
+        .collect();
+    (individuals, simulated)
+}

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 /// One fully connected layer: `outputs × inputs` weights (row-major) and `outputs` biases.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Layer {
     pub inputs: usize,
     pub outputs: usize,
@@ -16,6 +17,7 @@ pub struct Layer {
 /// A tanh MLP. Every layer, the output layer included, applies tanh, so outputs lie in
 /// (-1, 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Mlp {
     pub layers: Vec<Layer>,
 }
@@ -23,14 +25,24 @@ pub struct Mlp {
 impl Layer {
     /// A layer of zeros.
     pub fn zeros(inputs: usize, outputs: usize) -> Self {
-        Layer { inputs, outputs, weights: vec![0.0; inputs * outputs], biases: vec![0.0; outputs] }
+        Layer {
+            inputs,
+            outputs,
+            weights: vec![0.0; inputs * outputs],
+            biases: vec![0.0; outputs],
+        }
     }
 }
 
 impl Mlp {
     /// An MLP of zero weights with the given layer widths (`widths[0]` inputs, last = outputs).
     pub fn zeros(widths: &[usize]) -> Self {
-        Mlp { layers: widths.windows(2).map(|w| Layer::zeros(w[0], w[1])).collect() }
+        Mlp {
+            layers: widths
+                .windows(2)
+                .map(|w| Layer::zeros(w[0], w[1]))
+                .collect(),
+        }
     }
 
     pub fn inputs(&self) -> usize {
@@ -43,7 +55,11 @@ impl Mlp {
 
     /// Width of the widest layer: the scratch size `forward` needs per buffer.
     pub fn max_width(&self) -> usize {
-        self.layers.iter().map(|l| l.inputs.max(l.outputs)).max().unwrap_or(0)
+        self.layers
+            .iter()
+            .map(|l| l.inputs.max(l.outputs))
+            .max()
+            .unwrap_or(0)
     }
 
     /// Forward pass without allocation. `scratch` holds two buffers of at least
@@ -55,18 +71,37 @@ impl Mlp {
         a[..n_in].copy_from_slice(&input[..n_in]);
         let (mut cur, mut next) = (a, &mut b[..w]);
         for layer in &self.layers {
-            for o in 0..layer.outputs {
-                let row = &layer.weights[o * layer.inputs..(o + 1) * layer.inputs];
-                let mut s = layer.biases[o];
-                for (wi, xi) in row.iter().zip(cur[..layer.inputs].iter()) {
-                    s += wi * xi;
-                }
-                next[o] = s.tanh();
+            let x = &cur[..layer.inputs];
+            let rows = layer.weights.chunks_exact(layer.inputs.max(1));
+            for ((n, row), b) in next[..layer.outputs]
+                .iter_mut()
+                .zip(rows)
+                .zip(&layer.biases)
+            {
+                let s: f64 = row.iter().zip(x).fold(*b, |acc, (wi, xi)| acc + wi * xi);
+                *n = s.tanh();
             }
             std::mem::swap(&mut cur, &mut next);
         }
         let n_out = self.outputs();
         out[..n_out].copy_from_slice(&cur[..n_out]);
+    }
+}
+
+/// Shape queries used by validation and variation.
+impl Mlp {
+    /// Widths of the hidden layers (the outputs of every layer but the last).
+    pub fn hidden_widths(&self) -> Vec<usize> {
+        let n = self.layers.len().saturating_sub(1);
+        self.layers[..n].iter().map(|l| l.outputs).collect()
+    }
+
+    /// Number of weights and biases.
+    pub fn num_params(&self) -> usize {
+        self.layers
+            .iter()
+            .map(|l| l.weights.len() + l.biases.len())
+            .sum()
     }
 }
 

@@ -5,9 +5,21 @@
 //! `from`". Cycles and self-loops give repetition, bounded by recursion limits. The genome
 //! also holds the global controller (run in the root) and the oscillation frequency range.
 
+pub mod crossover;
+pub mod examples;
+mod gc;
+mod io;
 pub mod mlp;
+pub mod mutate;
+mod params;
+mod random;
+mod validate;
 
+pub use crossover::{crossover, graft};
 pub use mlp::{Layer, Mlp};
+pub use mutate::mutate;
+pub use params::{GenomeParams, MutationParams};
+pub use validate::GenomeError;
 
 use serde::{Deserialize, Serialize};
 
@@ -78,6 +90,7 @@ pub enum SensorChannel {
 
 /// The joint gene of a node: how an instance of this node hinges on its parent.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct JointGene {
     pub axis: JointAxis,
     /// Symmetric range ±`range` radians, in (0, π/2].
@@ -86,6 +99,7 @@ pub struct JointGene {
 
 /// A module type.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Node {
     /// Full edge lengths (x, y, z) in metres, each in [0.05, 0.10].
     pub size: [f64; 3],
@@ -100,6 +114,7 @@ pub struct Node {
 
 /// A connection: grow an instance of node `to` on face `face` of an instance of node `from`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Edge {
     pub from: usize,
     pub to: usize,
@@ -118,6 +133,7 @@ pub struct Edge {
 
 /// The whole genome. Node 0 is the root.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Genome {
     pub format_version: u32,
     pub nodes: Vec<Node>,
@@ -127,4 +143,142 @@ pub struct Genome {
     pub global: Mlp,
     /// Oscillation frequency range in Hz (default 0.25–2).
     pub freq_range: [f64; 2],
+}
+
+impl Face {
+    /// All six faces, in declaration order.
+    pub const ALL: [Face; 6] = [
+        Face::PosX,
+        Face::NegX,
+        Face::PosY,
+        Face::NegY,
+        Face::PosZ,
+        Face::NegZ,
+    ];
+
+    /// Index of the axis the face's outward normal lies on (x = 0, y = 1, z = 2).
+    pub fn axis(self) -> usize {
+        match self {
+            Face::PosX | Face::NegX => 0,
+            Face::PosY | Face::NegY => 1,
+            Face::PosZ | Face::NegZ => 2,
+        }
+    }
+
+    /// Sign of the outward normal along [`Face::axis`]: +1 or -1.
+    pub fn sign(self) -> f64 {
+        match self {
+            Face::PosX | Face::PosY | Face::PosZ => 1.0,
+            Face::NegX | Face::NegY | Face::NegZ => -1.0,
+        }
+    }
+
+    /// The face on the other side of the module (where a `reflect` edge grows the mirror).
+    pub fn opposite(self) -> Face {
+        match self {
+            Face::PosX => Face::NegX,
+            Face::NegX => Face::PosX,
+            Face::PosY => Face::NegY,
+            Face::NegY => Face::PosY,
+            Face::PosZ => Face::NegZ,
+            Face::NegZ => Face::PosZ,
+        }
+    }
+
+    /// Right-handed face frame `(u, v, n)` in the module frame, with `u × v = n`, `n` the
+    /// outward normal: for the face with normal `s·e_k`, `u = e_(k+1)`, `v = s·e_(k+2)`
+    /// (indices mod 3). So +x: (y, z, x); -x: (y, -z, -x); +y: (z, x, y); -y: (z, -x, -y);
+    /// +z: (x, y, z); -z: (x, -y, -z). Edge genes `u`, `v` and [`JointAxis`] refer to it.
+    pub fn frame(self) -> [[f64; 3]; 3] {
+        let k = self.axis();
+        let s = self.sign();
+        let mut u = [0.0; 3];
+        let mut v = [0.0; 3];
+        let mut n = [0.0; 3];
+        u[(k + 1) % 3] = 1.0;
+        v[(k + 2) % 3] = s;
+        n[k] = s;
+        [u, v, n]
+    }
+}
+
+impl JointAxis {
+    pub const ALL: [JointAxis; 3] = [JointAxis::TangentU, JointAxis::TangentV, JointAxis::Normal];
+}
+
+impl SensorChannel {
+    /// All channels, `None` first.
+    pub const ALL: [SensorChannel; 14] = [
+        SensorChannel::None,
+        SensorChannel::JointAngle,
+        SensorChannel::JointSpeed,
+        SensorChannel::JointTorque,
+        SensorChannel::GravityX,
+        SensorChannel::GravityY,
+        SensorChannel::GravityZ,
+        SensorChannel::LinVelX,
+        SensorChannel::LinVelY,
+        SensorChannel::LinVelZ,
+        SensorChannel::AngVelX,
+        SensorChannel::AngVelY,
+        SensorChannel::AngVelZ,
+        SensorChannel::Touch,
+    ];
+}
+
+impl Node {
+    /// A node with all-zero local controller (10 → 3, no hidden layer), no sensors and a
+    /// ±π/4 joint: a starting point for hand-made genomes.
+    pub fn simple(size: [f64; 3], recursion_limit: u8, axis: JointAxis) -> Node {
+        Node {
+            size,
+            recursion_limit,
+            joint: JointGene {
+                axis,
+                range: std::f64::consts::FRAC_PI_4,
+            },
+            sensors: [SensorChannel::None; SENSOR_SLOTS],
+            controller: Mlp::zeros(&[MLP_INPUTS, MLP_OUTPUTS]),
+        }
+    }
+}
+
+impl Edge {
+    /// An edge at the face centre, no rotation, no reflection, not terminal-only.
+    pub fn new(from: usize, to: usize, face: Face) -> Edge {
+        Edge {
+            from,
+            to,
+            face,
+            u: 0.0,
+            v: 0.0,
+            rotation: 0,
+            reflect: false,
+            terminal_only: false,
+        }
+    }
+}
+
+impl Genome {
+    /// A genome from nodes and edges with an all-zero global controller and the default
+    /// frequency range (0.25–2 Hz). Not validated.
+    pub fn from_parts(nodes: Vec<Node>, edges: Vec<Edge>) -> Genome {
+        Genome {
+            format_version: GENOME_FORMAT_VERSION,
+            nodes,
+            edges,
+            global: Mlp::zeros(&[MLP_INPUTS, MLP_OUTPUTS]),
+            freq_range: [0.25, 2.0],
+        }
+    }
+
+    /// Indices into `edges` of the out-edges of `node`, in genome order (the order
+    /// development follows them).
+    pub fn out_edges(&self, node: usize) -> impl Iterator<Item = usize> + '_ {
+        self.edges
+            .iter()
+            .enumerate()
+            .filter(move |(_, e)| e.from == node)
+            .map(|(i, _)| i)
+    }
 }

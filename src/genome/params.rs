@@ -1,0 +1,98 @@
+//! Bounds and rates of the variation operators (config `[genome]`, `[genome.mutation]`).
+
+use serde::{Deserialize, Serialize};
+
+/// Bounds of random genomes and caps that keep variation from bloating them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GenomeParams {
+    /// Number of nodes of a random genome, inclusive range (default 1–5).
+    pub nodes: [usize; 2],
+    /// Extra out-edges per node of a random genome beyond the spanning tree that connects
+    /// every node to the root, inclusive range (default 0–2). Their targets are uniform over
+    /// all nodes, so self-loops and cycles appear.
+    pub extra_edges_per_node: [usize; 2],
+    /// Mutation and grafting never make a genome with more nodes than this (default 10).
+    pub max_nodes: usize,
+    /// Mutation never gives a node more out-edges than this (default 4).
+    pub max_edges_per_node: usize,
+    /// Recursion limits of random nodes, inclusive, within 1..=4 (default 1–4).
+    pub recursion_limit: [u8; 2],
+    /// Joint half-ranges of random nodes and the clamp for mutations (rad; default
+    /// 0.1–π/2).
+    pub joint_range: [f64; 2],
+    /// Probability that a random edge has `reflect` set (default 0.25).
+    pub reflect_prob: f64,
+    /// Probability that a random edge is `terminal_only` (default 0.2).
+    pub terminal_only_prob: f64,
+    /// Oscillation frequency range written into every new genome (Hz; default 0.25–2).
+    pub freq_range: [f64; 2],
+    /// Hidden layers of random MLPs, inclusive, within 0..=3 (default 0–3).
+    pub hidden_layers: [usize; 2],
+    /// Neurons per hidden layer of random MLPs, inclusive, within 3..=10 (default 3–10).
+    pub hidden_neurons: [usize; 2],
+    /// Standard deviation of random MLP weights and biases (default 1).
+    pub mlp_init_sigma: f64,
+    pub mutation: MutationParams,
+}
+
+impl Default for GenomeParams {
+    fn default() -> Self {
+        GenomeParams {
+            nodes: [1, 5],
+            extra_edges_per_node: [0, 2],
+            max_nodes: 10,
+            max_edges_per_node: 4,
+            recursion_limit: [1, 4],
+            joint_range: [0.1, std::f64::consts::FRAC_PI_2],
+            reflect_prob: 0.25,
+            terminal_only_prob: 0.2,
+            freq_range: [0.25, 2.0],
+            hidden_layers: [0, 3],
+            hidden_neurons: [3, 10],
+            mlp_init_sigma: 1.0,
+            mutation: MutationParams::default(),
+        }
+    }
+}
+
+/// Rates of Sims-style mutation (Sims 1994 §6; DESIGN §3). See docs/genome.md.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MutationParams {
+    /// Expected number of node/edge parameter changes per mutation: each of the genome's
+    /// P parameters (14 per node, 7 per edge, 1 for the global MLP) mutates with
+    /// probability min(1, this / P) (default 1.5).
+    pub expected_changes: f64,
+    /// Gaussian step of a scalar gene as a fraction of its range (default 0.1).
+    pub scalar_sigma: f64,
+    /// Probability of adding a random node, attached by a new edge (default 0.1).
+    pub add_node_prob: f64,
+    /// Probability of adding a random edge (default 0.1).
+    pub add_edge_prob: f64,
+    /// Probability of removing a random edge (default 0.1).
+    pub remove_edge_prob: f64,
+    /// When an MLP mutates: probability that its structure changes (add/remove a neuron or
+    /// a hidden layer) rather than its weights (default 0.2).
+    pub mlp_structure_prob: f64,
+    /// When MLP weights mutate: probability of each weight or bias being perturbed; at
+    /// least one always is (default 0.1).
+    pub weight_prob: f64,
+    /// Standard deviation of a weight perturbation (default 0.2, a fifth of the init σ).
+    pub weight_sigma: f64,
+}
+
+impl Default for MutationParams {
+    fn default() -> Self {
+        MutationParams {
+            expected_changes: 1.5,
+            scalar_sigma: 0.1,
+            add_node_prob: 0.1,
+            add_edge_prob: 0.1,
+            remove_edge_prob: 0.1,
+            mlp_structure_prob: 0.2,
+            weight_prob: 0.1,
+            weight_sigma: 0.2,
+        }
+    }
+}

@@ -5,6 +5,12 @@
 //! them, and one controller instance per module. MuJoCo and Rapier backends and the MJCF
 //! writer all build from this one description.
 
+mod develop;
+mod overlap;
+
+pub use develop::develop;
+pub use overlap::{boxes_overlap, modules_overlap, Obb, OVERLAP_TOLERANCE};
+
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -22,11 +28,16 @@ pub struct DevelopConfig {
 
 impl Default for DevelopConfig {
     fn default() -> Self {
-        DevelopConfig { max_modules: 20, joint_gap: 0.01, density: 1000.0 }
+        DevelopConfig {
+            max_modules: 20,
+            joint_gap: 0.01,
+            density: 1000.0,
+        }
     }
 }
 
-/// One cuboid module.
+/// One cuboid module. Module `m > 0` is moved by joint `m - 1` (modules and joints are
+/// created together, in breadth-first order); the root has no joint.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Module {
     /// Genome node this module is an instance of (its sensors and local MLP).
@@ -43,22 +54,28 @@ pub struct Module {
     pub half_size: Vector3<f64>,
     /// Mass (kg) = density × volume.
     pub mass: f64,
-    /// Index into `Phenotype::joints` of the joint to the parent; `None` for the root.
+    /// Index into `Phenotype::joints` of the joint to the parent: `Some(m - 1)` for module
+    /// `m > 0`, `None` for the root.
     pub joint: Option<usize>,
     /// Depth in the tree (root 0).
     pub depth: usize,
-    /// True if this module is the mirror image produced by a `reflect` edge.
+    /// True if this module is a mirror image produced by a `reflect` edge: the mirrored
+    /// child itself and its whole subtree. Precisely, an odd number of mirrorings lie on its
+    /// path from the root (the mirror of a mirror is not reflected), so a module and its
+    /// mirror image always differ in this flag.
     pub reflected: bool,
 }
 
-/// One hinge joint between a parent and a child module.
+/// One hinge joint between a parent and a child module. Joint `j` moves module `j + 1`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
     pub parent: usize,
     pub child: usize,
     /// Hinge anchor (world frame, design posture).
     pub anchor: Vector3<f64>,
-    /// Unit hinge axis (world frame, design posture).
+    /// Unit hinge axis (world frame, design posture): the parent face's `u` or `v` tangent
+    /// or its normal (`JointAxis`); for a mirrored module the mirror of the original's
+    /// axis as an axial vector, so equal joint angles give mirror-image poses.
     pub axis: Vector3<f64>,
     /// Symmetric range ±`range` radians.
     pub range: f64,

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 /// One fully connected layer: `outputs × inputs` weights (row-major) and `outputs` biases.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Layer {
     pub inputs: usize,
     pub outputs: usize,
@@ -16,6 +17,7 @@ pub struct Layer {
 /// A tanh MLP. Every layer, the output layer included, applies tanh, so outputs lie in
 /// (-1, 1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Mlp {
     pub layers: Vec<Layer>,
 }
@@ -83,6 +85,23 @@ impl Mlp {
         }
         let n_out = self.outputs();
         out[..n_out].copy_from_slice(&cur[..n_out]);
+    }
+}
+
+/// Shape queries used by validation and variation.
+impl Mlp {
+    /// Widths of the hidden layers (the outputs of every layer but the last).
+    pub fn hidden_widths(&self) -> Vec<usize> {
+        let n = self.layers.len().saturating_sub(1);
+        self.layers[..n].iter().map(|l| l.outputs).collect()
+    }
+
+    /// Number of weights and biases.
+    pub fn num_params(&self) -> usize {
+        self.layers
+            .iter()
+            .map(|l| l.weights.len() + l.biases.len())
+            .sum()
     }
 }
 

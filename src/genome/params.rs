@@ -2,6 +2,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::{
+    MAX_HIDDEN_LAYERS, MAX_HIDDEN_NEURONS, MAX_JOINT_RANGE, MAX_RECURSION, MIN_HIDDEN_NEURONS,
+    MIN_RECURSION,
+};
+
 /// Bounds of random genomes and caps that keep variation from bloating them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -94,5 +99,127 @@ impl Default for MutationParams {
             weight_prob: 0.1,
             weight_sigma: 0.2,
         }
+    }
+}
+
+impl GenomeParams {
+    /// Checks the bounds; on error returns the key (relative to `[genome]`, e.g.
+    /// `mutation.add_node_prob`) and the reason.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let bad = |k: &str, r: String| Err((k.to_owned(), r));
+        let range = |k: &str, r: [usize; 2], lo: usize, hi: usize| {
+            if r[0] < lo || r[0] > r[1] || r[1] > hi {
+                bad(
+                    k,
+                    format!("is {r:?}, must be [lo, hi] with {lo} <= lo <= hi <= {hi}"),
+                )
+            } else {
+                Ok(())
+            }
+        };
+        if self.max_nodes == 0 {
+            return bad("max_nodes", "must be at least 1".into());
+        }
+        range("nodes", self.nodes, 1, self.max_nodes)?;
+        range(
+            "extra_edges_per_node",
+            self.extra_edges_per_node,
+            0,
+            usize::MAX,
+        )?;
+        if self.max_edges_per_node == 0 {
+            return bad("max_edges_per_node", "must be at least 1".into());
+        }
+        let rl = self.recursion_limit.map(usize::from);
+        range(
+            "recursion_limit",
+            rl,
+            MIN_RECURSION.into(),
+            MAX_RECURSION.into(),
+        )?;
+        range("hidden_layers", self.hidden_layers, 0, MAX_HIDDEN_LAYERS)?;
+        range(
+            "hidden_neurons",
+            self.hidden_neurons,
+            MIN_HIDDEN_NEURONS,
+            MAX_HIDDEN_NEURONS,
+        )?;
+        let [jlo, jhi] = self.joint_range;
+        if !(jlo.is_finite()
+            && jhi.is_finite()
+            && jlo > 0.0
+            && jlo <= jhi
+            && jhi <= MAX_JOINT_RANGE)
+        {
+            return bad(
+                "joint_range",
+                format!("is [{jlo}, {jhi}], must satisfy 0 < lo <= hi <= π/2"),
+            );
+        }
+        let [flo, fhi] = self.freq_range;
+        if !(flo.is_finite() && fhi.is_finite() && flo > 0.0 && flo <= fhi) {
+            return bad(
+                "freq_range",
+                format!("is [{flo}, {fhi}], must satisfy 0 < lo <= hi"),
+            );
+        }
+        let m = &self.mutation;
+        let probs = [
+            ("reflect_prob", self.reflect_prob),
+            ("terminal_only_prob", self.terminal_only_prob),
+            ("mutation.add_node_prob", m.add_node_prob),
+            ("mutation.add_edge_prob", m.add_edge_prob),
+            ("mutation.remove_edge_prob", m.remove_edge_prob),
+            ("mutation.mlp_structure_prob", m.mlp_structure_prob),
+            ("mutation.weight_prob", m.weight_prob),
+        ];
+        for (k, p) in probs {
+            if !(0.0..=1.0).contains(&p) {
+                return bad(k, format!("is {p}, must be a probability in [0, 1]"));
+            }
+        }
+        let nonneg = [
+            ("mlp_init_sigma", self.mlp_init_sigma),
+            ("mutation.scalar_sigma", m.scalar_sigma),
+            ("mutation.weight_sigma", m.weight_sigma),
+        ];
+        for (k, x) in nonneg {
+            if !(x.is_finite() && x >= 0.0) {
+                return bad(k, format!("is {x}, must be a number >= 0"));
+            }
+        }
+        if !(m.expected_changes.is_finite() && m.expected_changes > 0.0) {
+            return bad(
+                "mutation.expected_changes",
+                format!("is {}, must be a positive number", m.expected_changes),
+            );
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_named() {
+        assert_eq!(GenomeParams::default().validate(), Ok(()));
+        let p = GenomeParams {
+            nodes: [0, 3],
+            ..Default::default()
+        };
+        assert_eq!(p.validate().unwrap_err().0, "nodes");
+        let p = GenomeParams {
+            recursion_limit: [1, 5],
+            ..Default::default()
+        };
+        assert_eq!(p.validate().unwrap_err().0, "recursion_limit");
+        let mut p = GenomeParams::default();
+        p.mutation.add_edge_prob = 1.5;
+        assert_eq!(p.validate().unwrap_err().0, "mutation.add_edge_prob");
+        let toml_like: GenomeParams = serde_json::from_str(r#"{"nodes": [2, 4]}"#).unwrap();
+        assert_eq!(toml_like.nodes, [2, 4]);
+        assert!(serde_json::from_str::<GenomeParams>(r#"{"node": [2, 4]}"#).is_err());
     }
 }

@@ -10,7 +10,7 @@
 use rand::Rng;
 
 use super::params::MutationParams;
-use super::random::{gaussian, joint_range_bounds, random_edge, random_node};
+use super::random::{gaussian, joint_range_bounds, prob, random_edge, random_node};
 use super::{
     Face, Genome, GenomeParams, JointAxis, Layer, Mlp, SensorChannel, MAX_HIDDEN_LAYERS,
     MAX_HIDDEN_NEURONS, MAX_RECURSION, MAX_SIZE, MIN_HIDDEN_NEURONS, MIN_RECURSION, MIN_SIZE,
@@ -27,7 +27,7 @@ pub const EDGE_PARAMS: usize = 7;
 pub fn mutate(genome: &mut Genome, rng: &mut impl Rng, params: &GenomeParams) {
     let mp = &params.mutation;
     let total = NODE_PARAMS * genome.nodes.len() + EDGE_PARAMS * genome.edges.len() + 1;
-    let p = (mp.expected_changes / total as f64).clamp(0.0, 1.0);
+    let p = prob(mp.expected_changes / total as f64);
 
     // 1. Node parameters.
     let (jlo, jhi) = joint_range_bounds(params);
@@ -59,7 +59,7 @@ pub fn mutate(genome: &mut Genome, rng: &mut impl Rng, params: &GenomeParams) {
     }
 
     // 2. A new random node, attached by a new edge from a random node with room for it.
-    if genome.nodes.len() < params.max_nodes && rng.random_bool(mp.add_node_prob.clamp(0.0, 1.0)) {
+    if genome.nodes.len() < params.max_nodes && rng.random_bool(prob(mp.add_node_prob)) {
         if let Some(from) = node_with_room(genome, rng, params) {
             let to = genome.nodes.len();
             genome.nodes.push(random_node(rng, params));
@@ -95,13 +95,13 @@ pub fn mutate(genome: &mut Genome, rng: &mut impl Rng, params: &GenomeParams) {
     }
 
     // 4. New and removed edges.
-    if rng.random_bool(mp.add_edge_prob.clamp(0.0, 1.0)) {
+    if rng.random_bool(prob(mp.add_edge_prob)) {
         if let Some(from) = node_with_room(genome, rng, params) {
             let to = rng.random_range(0..genome.nodes.len());
             genome.edges.push(random_edge(rng, params, from, to));
         }
     }
-    if !genome.edges.is_empty() && rng.random_bool(mp.remove_edge_prob.clamp(0.0, 1.0)) {
+    if !genome.edges.is_empty() && rng.random_bool(prob(mp.remove_edge_prob)) {
         let i = rng.random_range(0..genome.edges.len());
         genome.edges.remove(i);
     }
@@ -187,7 +187,7 @@ enum MlpChange {
 /// possible), else weight perturbation.
 pub fn mutate_mlp(mlp: &mut Mlp, rng: &mut impl Rng, params: &GenomeParams) {
     let mp = &params.mutation;
-    if rng.random_bool(mp.mlp_structure_prob.clamp(0.0, 1.0)) {
+    if rng.random_bool(prob(mp.mlp_structure_prob)) {
         let hidden = mlp.hidden_widths();
         let mut options = Vec::new();
         for (h, &w) in hidden.iter().enumerate() {
@@ -216,11 +216,11 @@ fn perturb_weights(mlp: &mut Mlp, rng: &mut impl Rng, mp: &MutationParams) {
     if total == 0 {
         return;
     }
-    let prob = mp.weight_prob.clamp(0.0, 1.0);
+    let p = prob(mp.weight_prob);
     let mut changed = false;
     for layer in &mut mlp.layers {
         for w in layer.weights.iter_mut().chain(layer.biases.iter_mut()) {
-            if rng.random_bool(prob) {
+            if rng.random_bool(p) {
                 *w += gaussian(rng, mp.weight_sigma);
                 changed = true;
             }

@@ -18,6 +18,15 @@ pub(crate) fn uniform_usize(rng: &mut impl Rng, r: [usize; 2]) -> usize {
     }
 }
 
+/// A probability for `random_bool`: clamped to [0, 1], NaN read as 0 (never panics).
+pub(crate) fn prob(p: f64) -> f64 {
+    if p.is_nan() {
+        0.0
+    } else {
+        p.clamp(0.0, 1.0)
+    }
+}
+
 pub(crate) fn gaussian(rng: &mut impl Rng, sigma: f64) -> f64 {
     let z: f64 = StandardNormal.sample(rng);
     sigma * z
@@ -102,8 +111,8 @@ pub(crate) fn random_edge(
         u: rng.random_range(-1.0..=1.0),
         v: rng.random_range(-1.0..=1.0),
         rotation: rng.random_range(0..4),
-        reflect: rng.random_bool(params.reflect_prob.clamp(0.0, 1.0)),
-        terminal_only: rng.random_bool(params.terminal_only_prob.clamp(0.0, 1.0)),
+        reflect: rng.random_bool(prob(params.reflect_prob)),
+        terminal_only: rng.random_bool(prob(params.terminal_only_prob)),
     }
 }
 

@@ -22,7 +22,11 @@ pub enum ConfigError {
     #[error("{path}: {message}")]
     Parse { path: String, message: String },
     #[error("{path}: `{field}` {reason}")]
-    BadValue { path: String, field: String, reason: String },
+    BadValue {
+        path: String,
+        field: String,
+        reason: String,
+    },
 }
 
 /// The `[experiment]` section: the evolutionary run itself (paper §3.3).
@@ -81,7 +85,10 @@ pub struct DevelopmentSection {
 impl Default for DevelopmentSection {
     fn default() -> Self {
         let d = DevelopConfig::default();
-        DevelopmentSection { max_modules: d.max_modules, joint_gap: d.joint_gap }
+        DevelopmentSection {
+            max_modules: d.max_modules,
+            joint_gap: d.joint_gap,
+        }
     }
 }
 
@@ -100,8 +107,10 @@ pub struct Config {
 impl Config {
     /// Reads and validates a config file.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ConfigError::Read { path: path.to_owned(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
         Config::from_toml(&text, &path.display().to_string())
     }
 
@@ -145,7 +154,10 @@ impl Config {
         };
         let e = &self.experiment;
         if e.population < 2 {
-            return Err(bad("experiment.population", format!("must be at least 2, got {}", e.population)));
+            return Err(bad(
+                "experiment.population",
+                format!("must be at least 2, got {}", e.population),
+            ));
         }
         if e.runs == 0 {
             return Err(bad("experiment.runs", "must be at least 1".into()));
@@ -173,7 +185,10 @@ impl Config {
         if c.rate * self.physics.timestep > 1.0 {
             return Err(bad(
                 "control.rate",
-                format!("{} Hz is faster than the physics step ({} s)", c.rate, self.physics.timestep),
+                format!(
+                    "{} Hz is faster than the physics step ({} s)",
+                    c.rate, self.physics.timestep
+                ),
             ));
         }
         let v = &self.evaluation;
@@ -199,9 +214,14 @@ impl Config {
             return Err(bad("development.max_modules", "must be at least 1".into()));
         }
         if !(d.joint_gap.is_finite() && d.joint_gap > 0.0 && d.joint_gap <= 0.05) {
-            return Err(bad("development.joint_gap", format!("must be in (0, 0.05] m, got {}", d.joint_gap)));
+            return Err(bad(
+                "development.joint_gap",
+                format!("must be in (0, 0.05] m, got {}", d.joint_gap),
+            ));
         }
-        self.genome.validate().map_err(|(f, r)| bad(&format!("genome.{f}"), r))?;
+        self.genome
+            .validate()
+            .map_err(|(f, r)| bad(&format!("genome.{f}"), r))?;
         Ok(())
     }
 }
@@ -213,8 +233,18 @@ mod tests {
     #[test]
     fn defaults_are_the_papers() {
         let c = Config::default();
-        assert_eq!((c.experiment.population, c.experiment.generations, c.experiment.runs), (80, 400, 25));
-        assert_eq!((c.experiment.crossover_rate, c.experiment.mutation_rate), (0.35, 0.75));
+        assert_eq!(
+            (
+                c.experiment.population,
+                c.experiment.generations,
+                c.experiment.runs
+            ),
+            (80, 400, 25)
+        );
+        assert_eq!(
+            (c.experiment.crossover_rate, c.experiment.mutation_rate),
+            (0.35, 0.75)
+        );
         assert_eq!(c.physics.torque_limit, 1.75);
         assert_eq!(c.evaluation.duration, 10.0);
         c.validate("default").unwrap();
@@ -229,13 +259,24 @@ mod tests {
 
     #[test]
     fn errors_name_the_key() {
-        let e = Config::from_toml("[experiment]\npopulaton = 8\n", "x.toml").unwrap_err().to_string();
+        let e = Config::from_toml("[experiment]\npopulaton = 8\n", "x.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("x.toml") && e.contains("populaton"), "{e}");
-        let e = Config::from_toml("[experiment]\ncrossover_rate = 1.5\n", "x.toml").unwrap_err().to_string();
-        assert!(e.contains("experiment.crossover_rate") && e.contains("1.5"), "{e}");
-        let e = Config::from_toml("[experiment]\npopulation = -4\n", "x.toml").unwrap_err().to_string();
+        let e = Config::from_toml("[experiment]\ncrossover_rate = 1.5\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("experiment.crossover_rate") && e.contains("1.5"),
+            "{e}"
+        );
+        let e = Config::from_toml("[experiment]\npopulation = -4\n", "x.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("population"), "{e}");
-        let e = Config::from_toml("[physics]\ntimestep = 0\n", "x.toml").unwrap_err().to_string();
+        let e = Config::from_toml("[physics]\ntimestep = 0\n", "x.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("physics.timestep"), "{e}");
     }
 }

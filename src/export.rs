@@ -65,7 +65,12 @@ fn sensor_for(module: usize, c: SensorChannel) -> Option<String> {
 }
 
 /// The `controller.json` text of a developed robot.
-pub fn controller_json(genome: &Genome, body: &Phenotype, physics: &PhysicsConfig, control: &ControlConfig) -> String {
+pub fn controller_json(
+    genome: &Genome,
+    body: &Phenotype,
+    physics: &PhysicsConfig,
+    control: &ControlConfig,
+) -> String {
     let modules = body
         .modules
         .iter()
@@ -83,7 +88,10 @@ pub fn controller_json(genome: &Genome, body: &Phenotype, physics: &PhysicsConfi
                 sensor_slots: node
                     .sensors
                     .iter()
-                    .map(|&c| SensorSlot { channel: c, sensor: sensor_for(i, c) })
+                    .map(|&c| SensorSlot {
+                        channel: c,
+                        sensor: sensor_for(i, c),
+                    })
                     .collect(),
                 mlp: &node.controller,
             }
@@ -120,7 +128,10 @@ pub fn export_robot(
     let body = develop(genome, develop_cfg);
     let xml = mjcf::to_mjcf(&body, physics, name).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("robot.xml"), xml)?;
-    std::fs::write(dir.join("controller.json"), controller_json(genome, &body, physics, control))?;
+    std::fs::write(
+        dir.join("controller.json"),
+        controller_json(genome, &body, physics, control),
+    )?;
     std::fs::write(dir.join("genome.json"), genome.to_json_pretty())?;
     Ok(body)
 }

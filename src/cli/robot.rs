@@ -81,7 +81,8 @@ pub(crate) fn load_genome(path: &Path) -> Result<Genome> {
 
 pub(crate) fn random(a: RandomArgs) -> Result<Outcome> {
     let config = a.config.load()?;
-    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
     let dev = config.develop();
     let mut out = std::io::stdout().lock();
@@ -109,9 +110,20 @@ pub(crate) fn random(a: RandomArgs) -> Result<Outcome> {
 pub(crate) fn export(a: ExportArgs) -> Result<Outcome> {
     let config = a.config.load()?;
     let g = load_genome(&a.genome)?;
-    let name = a.genome.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "robot".into());
-    let body = export_robot(&g, &config.develop(), &config.physics, &config.control, &a.out, &name)
-        .with_context(|| format!("cannot write into {}", a.out.display()))?;
+    let name = a
+        .genome
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "robot".into());
+    let body = export_robot(
+        &g,
+        &config.develop(),
+        &config.physics,
+        &config.control,
+        &a.out,
+        &name,
+    )
+    .with_context(|| format!("cannot write into {}", a.out.display()))?;
     println!(
         "wrote {}/robot.xml, controller.json, genome.json ({} modules, {} joints)",
         a.out.display(),
@@ -126,10 +138,20 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     let genome = load_genome(&a.genome)?;
     let body = develop(&genome, &config.develop());
     let robot = Robot { genome, body };
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads).build().context("cannot start worker threads")?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .context("cannot start worker threads")?;
     let t = Instant::now();
     let (e, trajectories) = pool
-        .install(|| evaluate_with(&MujocoBackend, std::slice::from_ref(&robot), &config.protocol(), a.trajectory.is_some()))
+        .install(|| {
+            evaluate_with(
+                &MujocoBackend,
+                std::slice::from_ref(&robot),
+                &config.protocol(),
+                a.trajectory.is_some(),
+            )
+        })
         .into_iter()
         .next()
         .expect("one robot in, one result out");
@@ -137,9 +159,16 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     if let Some(path) = &a.trajectory {
         let mut csv = String::from("run,joint,t,x,y,z\n");
         for (k, traj) in trajectories.iter().enumerate() {
-            let (run, joint) = if k == 0 { ("intact", String::new()) } else { ("failed", (k - 1).to_string()) };
+            let (run, joint) = if k == 0 {
+                ("intact", String::new())
+            } else {
+                ("failed", (k - 1).to_string())
+            };
             for s in traj {
-                csv.push_str(&format!("{run},{joint},{},{},{},{}\n", s[0], s[1], s[2], s[3]));
+                csv.push_str(&format!(
+                    "{run},{joint},{},{},{},{}\n",
+                    s[0], s[1], s[2], s[3]
+                ));
             }
         }
         std::fs::write(path, csv).with_context(|| format!("cannot write {}", path.display()))?;
@@ -164,16 +193,42 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         });
         writeln!(out, "{v}")?;
     } else {
-        writeln!(out, "robot: {} modules, {} joints", robot.body.modules.len(), robot.body.joints.len())?;
+        writeln!(
+            out,
+            "robot: {} modules, {} joints",
+            robot.body.modules.len(),
+            robot.body.joints.len()
+        )?;
         if !e.stable {
-            writeln!(out, "UNSTABLE: {}", e.note.as_deref().unwrap_or("simulation blew up"))?;
+            writeln!(
+                out,
+                "UNSTABLE: {}",
+                e.note.as_deref().unwrap_or("simulation blew up")
+            )?;
         }
-        writeln!(out, "dis = {:.4} m (intact, from ({:.4}, {:.4}) to ({:.4}, {:.4}))", e.dis, e.start[0], e.start[1], e.intact_final[0], e.intact_final[1])?;
-        writeln!(out, "rem = {:.4} m (worst failure{})", e.rem, if e.dis < config.evaluation.penalty_below { ", ×1.5 penalty: dis < 0.20 m" } else { "" })?;
+        writeln!(
+            out,
+            "dis = {:.4} m (intact, from ({:.4}, {:.4}) to ({:.4}, {:.4}))",
+            e.dis, e.start[0], e.start[1], e.intact_final[0], e.intact_final[1]
+        )?;
+        writeln!(
+            out,
+            "rem = {:.4} m (worst failure{})",
+            e.rem,
+            if e.dis < config.evaluation.penalty_below {
+                ", ×1.5 penalty: dis < 0.20 m"
+            } else {
+                ""
+            }
+        )?;
         if !e.failures.is_empty() {
             writeln!(out, "joint  final x    final y    rem       progress")?;
             for f in &e.failures {
-                writeln!(out, "{:>5}  {:>9.4}  {:>9.4}  {:>8.4}  {:>8.4}", f.joint, f.final_xy[0], f.final_xy[1], f.rem, f.progress)?;
+                writeln!(
+                    out,
+                    "{:>5}  {:>9.4}  {:>9.4}  {:>8.4}  {:>8.4}",
+                    f.joint, f.final_xy[0], f.final_xy[1], f.rem, f.progress
+                )?;
             }
         }
         writeln!(out, "wall time: {wall:.2} s")?;

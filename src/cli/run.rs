@@ -88,7 +88,10 @@ impl Progress {
     fn new(quiet: bool, label: &str, total_generations: u64, done: u64) -> Progress {
         let terminal = std::io::stderr().is_terminal();
         let bar = (!quiet && terminal).then(|| {
-            let b = ProgressBar::with_draw_target(Some(total_generations), ProgressDrawTarget::stderr());
+            let b = ProgressBar::with_draw_target(
+                Some(total_generations),
+                ProgressDrawTarget::stderr(),
+            );
             b.set_style(
                 ProgressStyle::with_template("{prefix} [{bar:30}] gen {pos}/{len} {msg} ETA {eta}")
                     .expect("valid template")
@@ -98,7 +101,12 @@ impl Progress {
             b.set_position(done);
             b
         });
-        Progress { bar, plain: !quiet && !terminal, start: Instant::now(), total: total_generations }
+        Progress {
+            bar,
+            plain: !quiet && !terminal,
+            start: Instant::now(),
+            total: total_generations,
+        }
     }
 
     fn update(&self, label: &str, s: &GenerationSummary, evaluated_since_start: u64) {
@@ -133,7 +141,12 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
 fn drive_run(mut run: Run, quiet: bool, stop: &AtomicBool, log: &Mutex<()>) -> Result<RunStatus> {
     let label = run.dir.display().to_string();
     let start_evals = run.checkpoint.evaluations;
-    let progress = Progress::new(quiet, &label, run.config.experiment.generations as u64, run.checkpoint.generation as u64);
+    let progress = Progress::new(
+        quiet,
+        &label,
+        run.config.experiment.generations as u64,
+        run.checkpoint.generation as u64,
+    );
     let status = run.advance(stop, |s| {
         let _guard = log.lock();
         progress.update(&label, s, s.evaluations - start_evals);
@@ -187,18 +200,29 @@ pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
     let index = match a.run_index {
         Some(i) => Some(i),
         None => match std::env::var("SLURM_ARRAY_TASK_ID") {
-            Ok(v) => Some(v.trim().parse::<usize>().with_context(|| format!("SLURM_ARRAY_TASK_ID={v:?} is not a run index"))?),
+            Ok(v) => Some(
+                v.trim()
+                    .parse::<usize>()
+                    .with_context(|| format!("SLURM_ARRAY_TASK_ID={v:?} is not a run index"))?,
+            ),
             Err(_) => None,
         },
     };
     let runs: Vec<usize> = match index {
         Some(i) if i >= config.experiment.runs => {
-            bail!("run index {i} is out of range: the experiment has {} runs (0..{})", config.experiment.runs, config.experiment.runs)
+            bail!(
+                "run index {i} is out of range: the experiment has {} runs (0..{})",
+                config.experiment.runs,
+                config.experiment.runs
+            )
         }
         Some(i) => vec![i],
         None => (0..config.experiment.runs).collect(),
     };
-    let out = a.out.clone().unwrap_or_else(|| Path::new("runs").join(&config.experiment.name));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("runs").join(&config.experiment.name));
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let stop = stop_flag();
     let log = Mutex::new(());
@@ -213,7 +237,11 @@ pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
                 eprintln!("warning: {w}");
             }
             if !quiet {
-                eprintln!("{}: continuing from generation {}", dir.display(), run.checkpoint.generation);
+                eprintln!(
+                    "{}: continuing from generation {}",
+                    dir.display(),
+                    run.checkpoint.generation
+                );
             }
             run
         } else {
@@ -250,7 +278,10 @@ pub(crate) fn run_folders(dir: &Path) -> Result<Vec<PathBuf>> {
         .collect();
     v.sort();
     if v.is_empty() {
-        bail!("{} is not a modevo run folder (no run.json) and holds none", dir.display());
+        bail!(
+            "{} is not a modevo run folder (no run.json) and holds none",
+            dir.display()
+        );
     }
     Ok(v)
 }
@@ -270,7 +301,11 @@ pub(crate) fn resume(a: ResumeArgs) -> Result<Outcome> {
         }
         let pool = pool(run.config.experiment.threads)?;
         if !a.output.quiet {
-            eprintln!("{}: continuing from generation {}", dir.display(), run.checkpoint.generation);
+            eprintln!(
+                "{}: continuing from generation {}",
+                dir.display(),
+                run.checkpoint.generation
+            );
         }
         let status = pool.install(|| drive_run(run, a.output.quiet, &stop, &log))?;
         statuses.push((dir, status));

@@ -7,8 +7,14 @@ use std::path::Path;
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename,
 /// fsync of the folder. A crash leaves either the old file or the new one, never a mix.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp"));
     {
         let mut f = File::create(&tmp)?;
@@ -33,7 +39,11 @@ pub fn append(path: &Path, text: &str) -> io::Result<()> {
 
 /// Keeps the header line(s) and the lines for which `keep` is true; used on resume to drop
 /// rows written after the last checkpoint.
-pub fn filter_lines(path: &Path, header_lines: usize, keep: impl Fn(&str) -> bool) -> io::Result<()> {
+pub fn filter_lines(
+    path: &Path,
+    header_lines: usize,
+    keep: impl Fn(&str) -> bool,
+) -> io::Result<()> {
     let text = match fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
@@ -66,7 +76,12 @@ pub fn utc_now() -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem / 60 % 60, rem % 60)
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
 }
 
 #[cfg(test)]
@@ -78,7 +93,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("a.csv");
         write_atomic(&p, b"h\n1,x\n2,y\n3,z\n").unwrap();
-        filter_lines(&p, 1, |l| l.split(',').next().unwrap().parse::<u32>().unwrap() <= 2).unwrap();
+        filter_lines(&p, 1, |l| {
+            l.split(',').next().unwrap().parse::<u32>().unwrap() <= 2
+        })
+        .unwrap();
         assert_eq!(fs::read_to_string(&p).unwrap(), "h\n1,x\n2,y\n");
         assert!(!dir.path().join(".a.csv.tmp").exists());
     }

@@ -49,7 +49,10 @@ pub enum RunError {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |source| RunError::Io { path: path.to_owned(), source }
+    move |source| RunError::Io {
+        path: path.to_owned(),
+        source,
+    }
 }
 
 /// One member of a population.
@@ -67,7 +70,11 @@ impl Individual {
     /// Worst forward progress over the failures (the intact distance if there are none).
     pub fn worst_progress(&self) -> f64 {
         let e = &self.evaluation;
-        e.failures.iter().map(|f| f.progress).fold(f64::INFINITY, f64::min).min(e.dis)
+        e.failures
+            .iter()
+            .map(|f| f.progress)
+            .fold(f64::INFINITY, f64::min)
+            .min(e.dis)
     }
 }
 
@@ -140,7 +147,10 @@ impl GenerationSummary {
 /// Seed of run `index` of an experiment with master seed `seed` (SplitMix64 of both), so
 /// runs are independent and any run can be started alone (cluster array tasks).
 pub fn derive_seed(seed: u64, index: usize) -> u64 {
-    let mut z = seed ^ (index as u64).wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let mut z = seed
+        ^ (index as u64)
+            .wrapping_add(1)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
@@ -167,16 +177,36 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Indices of the first front, ascending.
 fn first_front(pop: &[Individual]) -> Vec<usize> {
     let pts: Vec<[f64; 2]> = pop.iter().map(Individual::objectives).collect();
-    crate::moo::fast_non_dominated_sort(&pts, &SENSES).into_iter().next().unwrap_or_default()
+    crate::moo::fast_non_dominated_sort(&pts, &SENSES)
+        .into_iter()
+        .next()
+        .unwrap_or_default()
 }
 
-fn summarise(generation: usize, evaluations: u64, pop: &[Individual], wall: f64) -> GenerationSummary {
+fn summarise(
+    generation: usize,
+    evaluations: u64,
+    pop: &[Individual],
+    wall: f64,
+) -> GenerationSummary {
     let front = first_front(pop);
     let pts: Vec<[f64; 2]> = front.iter().map(|&i| pop[i].objectives()).collect();
     let hv = hypervolume_2d(&pts, &SENSES, HV_REFERENCE);
     // First index wins ties, so the choice is deterministic.
-    let best_dis = (0..pop.len()).fold(0, |b, i| if pop[i].evaluation.dis > pop[b].evaluation.dis { i } else { b });
-    let best_rem = (0..pop.len()).fold(0, |b, i| if pop[i].evaluation.rem < pop[b].evaluation.rem { i } else { b });
+    let best_dis = (0..pop.len()).fold(0, |b, i| {
+        if pop[i].evaluation.dis > pop[b].evaluation.dis {
+            i
+        } else {
+            b
+        }
+    });
+    let best_rem = (0..pop.len()).fold(0, |b, i| {
+        if pop[i].evaluation.rem < pop[b].evaluation.rem {
+            i
+        } else {
+            b
+        }
+    });
     let (d, r) = (&pop[best_dis], &pop[best_rem]);
     GenerationSummary {
         generation,
@@ -233,7 +263,9 @@ impl Run {
         if dir.join(CHECKPOINT).exists() || dir.join("run.json").exists() {
             return Err(RunError::BadRunFolder {
                 path: dir.to_owned(),
-                reason: "already holds a run: continue it with `modevo resume`, or choose another --out".into(),
+                reason:
+                    "already holds a run: continue it with `modevo resume`, or choose another --out"
+                        .into(),
             });
         }
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
@@ -251,7 +283,10 @@ impl Run {
         let p = dir.join("run.json");
         let json = serde_json::to_string_pretty(&info).expect("run info serialises");
         files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))?;
-        for (name, header) in [("generations.csv", Some(CSV_HEADER)), ("fronts.jsonl", None)] {
+        for (name, header) in [
+            ("generations.csv", Some(CSV_HEADER)),
+            ("fronts.jsonl", None),
+        ] {
             let p = dir.join(name);
             let text = header.map(|h| format!("{h}\n")).unwrap_or_default();
             files::write_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
@@ -282,7 +317,10 @@ impl Run {
     /// that checkpoint (a kill between the two writes) are dropped, to be recomputed
     /// identically.
     pub fn open(dir: &Path) -> Result<(Run, Option<String>), RunError> {
-        let bad = |reason: String| RunError::BadRunFolder { path: dir.to_owned(), reason };
+        let bad = |reason: String| RunError::BadRunFolder {
+            path: dir.to_owned(),
+            reason,
+        };
         if !dir.is_dir() {
             return Err(bad("is not a folder".into()));
         }
@@ -292,8 +330,10 @@ impl Run {
         let config = Config::load(&dir.join("config.toml"))?;
         let p = dir.join("run.json");
         let text = std::fs::read_to_string(&p).map_err(io_err(&p))?;
-        let info: RunInfo = serde_json::from_str(&text)
-            .map_err(|e| RunError::BadRunFolder { path: p.clone(), reason: format!("not a valid run.json: {e}") })?;
+        let info: RunInfo = serde_json::from_str(&text).map_err(|e| RunError::BadRunFolder {
+            path: p.clone(),
+            reason: format!("not a valid run.json: {e}"),
+        })?;
         let (checkpoint, warning) = match load_checkpoint(&dir.join(CHECKPOINT), &config) {
             Ok(c) => (c, None),
             Err(first) => match load_checkpoint(&dir.join(CHECKPOINT_PREV), &config) {
@@ -309,7 +349,12 @@ impl Run {
             },
         };
         let g = checkpoint.generation;
-        let keep = |l: &str| l.split(',').next().and_then(|x| x.parse::<usize>().ok()).is_some_and(|x| x <= g);
+        let keep = |l: &str| {
+            l.split(',')
+                .next()
+                .and_then(|x| x.parse::<usize>().ok())
+                .is_some_and(|x| x <= g)
+        };
         let p = dir.join("generations.csv");
         files::filter_lines(&p, 1, keep).map_err(io_err(&p))?;
         let p = dir.join("fronts.jsonl");
@@ -320,7 +365,15 @@ impl Run {
                 .is_some_and(|x| x <= g)
         };
         files::filter_lines(&p, 0, keep_json).map_err(io_err(&p))?;
-        Ok((Run { dir: dir.to_owned(), config, info, checkpoint }, warning))
+        Ok((
+            Run {
+                dir: dir.to_owned(),
+                config,
+                info,
+                checkpoint,
+            },
+            warning,
+        ))
     }
 
     /// True once every generation is done.
@@ -357,7 +410,10 @@ impl Run {
         let pts: Vec<[f64; 2]> = ck.population.iter().map(Individual::objectives).collect();
         let rc = RankCrowding::new(&pts, &SENSES);
         let parents: Vec<Genome> = ck.population.iter().map(|i| i.genome.clone()).collect();
-        let variation = RobotVariation { params: &cfg.genome, graft_fraction: e.graft_fraction };
+        let variation = RobotVariation {
+            params: &cfg.genome,
+            graft_fraction: e.graft_fraction,
+        };
         let kids = make_offspring(
             &variation,
             &parents,
@@ -374,7 +430,10 @@ impl Run {
         let pts: Vec<[f64; 2]> = merged.iter().map(Individual::objectives).collect();
         let keep = survive(&pts, &SENSES, e.population);
         let mut slots: Vec<Option<Individual>> = merged.into_iter().map(Some).collect();
-        ck.population = keep.into_iter().map(|i| slots[i].take().expect("survivors are distinct")).collect();
+        ck.population = keep
+            .into_iter()
+            .map(|i| slots[i].take().expect("survivors are distinct"))
+            .collect();
         ck.generation += 1;
     }
 
@@ -431,8 +490,15 @@ impl Run {
         let c = &self.config;
         for (k, ind) in front.iter().enumerate() {
             let d = robots.join(format!("front_{k:02}"));
-            export_robot(&ind.genome, &c.develop(), &c.physics, &c.control, &d, &format!("front_{k:02}"))
-                .map_err(io_err(&d))?;
+            export_robot(
+                &ind.genome,
+                &c.develop(),
+                &c.physics,
+                &c.control,
+                &d,
+                &format!("front_{k:02}"),
+            )
+            .map_err(io_err(&d))?;
         }
         Ok(())
     }
@@ -443,7 +509,11 @@ fn load_checkpoint(path: &Path, config: &Config) -> Result<Checkpoint, String> {
     let c: Checkpoint = serde_json::from_slice(&text)
         .map_err(|e| format!("{} is corrupt ({e})", path.display()))?;
     if c.format_version != CHECKPOINT_VERSION {
-        return Err(format!("{}: checkpoint format {} is not {CHECKPOINT_VERSION}", path.display(), c.format_version));
+        return Err(format!(
+            "{}: checkpoint format {} is not {CHECKPOINT_VERSION}",
+            path.display(),
+            c.format_version
+        ));
     }
     if c.population.len() != config.experiment.population {
         return Err(format!(
@@ -454,7 +524,9 @@ fn load_checkpoint(path: &Path, config: &Config) -> Result<Checkpoint, String> {
         ));
     }
     for (k, ind) in c.population.iter().enumerate() {
-        ind.genome.validate().map_err(|e| format!("{}: population[{k}].genome: {e}", path.display()))?;
+        ind.genome
+            .validate()
+            .map_err(|e| format!("{}: population[{k}].genome: {e}", path.display()))?;
     }
     Ok(c)
 }
@@ -463,18 +535,30 @@ fn load_checkpoint(path: &Path, config: &Config) -> Result<Checkpoint, String> {
 /// (evaluation is deterministic, so the result would be the same). Returns the individuals
 /// and how many robots were simulated. Stored evaluations carry no wall time, so run
 /// folders are identical whatever the machine's speed.
-fn evaluate_genomes(config: &Config, genomes: Vec<Genome>, known: &[Individual]) -> (Vec<Individual>, usize) {
+fn evaluate_genomes(
+    config: &Config,
+    genomes: Vec<Genome>,
+    known: &[Individual],
+) -> (Vec<Individual>, usize) {
     let dev = config.develop();
     let protocol = config.protocol();
     let reused: Vec<Option<Evaluation>> = genomes
         .iter()
-        .map(|g| known.iter().find(|i| &i.genome == g).map(|i| i.evaluation.clone()))
+        .map(|g| {
+            known
+                .iter()
+                .find(|i| &i.genome == g)
+                .map(|i| i.evaluation.clone())
+        })
         .collect();
     let robots: Vec<Robot> = genomes
         .iter()
         .zip(&reused)
         .filter(|(_, r)| r.is_none())
-        .map(|(g, _)| Robot { genome: g.clone(), body: develop(g, &dev) })
+        .map(|(g, _)| Robot {
+            genome: g.clone(),
+            body: develop(g, &dev),
+        })
         .collect();
     let simulated = robots.len();
     let mut results = evaluate(&MujocoBackend, &robots, &protocol).into_iter();

@@ -1,0 +1,231 @@
+//! The experiment runner: run folders, determinism, checkpoints and resume.
+
+use modevo::config::Config;
+use modevo::experiment::{Run, RunStatus};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+/// A run small enough for the test suite: 4 robots of ≤ 4 modules, 1 s evaluations.
+fn tiny() -> Config {
+    Config::from_toml(
+        r#"
+[experiment]
+name = "tiny"
+seed = 7
+runs = 1
+population = 4
+generations = 3
+[evaluation]
+settle_time = 0.5
+duration = 1.0
+[development]
+max_modules = 4
+"#,
+        "tiny",
+    )
+    .unwrap()
+}
+
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+fn full_run(config: &Config, dir: &Path) {
+    let mut run = Run::create(config, 0, dir).unwrap();
+    assert_eq!(
+        run.advance(&AtomicBool::new(false), |_| {}).unwrap(),
+        RunStatus::Finished
+    );
+}
+
+/// The run folder's results, minus what legitimately differs (wall times, start time).
+fn results(dir: &Path) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let csv = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
+    let no_wall: Vec<String> = csv
+        .lines()
+        .map(|l| l.rsplit_once(',').map(|(a, _)| a.to_owned()).unwrap())
+        .collect();
+    out.push(("generations.csv".into(), no_wall.join("\n")));
+    for f in [
+        "fronts.jsonl",
+        "final_population.json",
+        "final_front.json",
+        "config.toml",
+        "checkpoint.json",
+    ] {
+        out.push((f.into(), std::fs::read_to_string(dir.join(f)).unwrap()));
+    }
+    let robots = dir.join("robots");
+    let mut names: Vec<_> = std::fs::read_dir(&robots)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    names.sort();
+    for n in names {
+        for f in ["robot.xml", "controller.json", "genome.json"] {
+            let p = robots.join(&n).join(f);
+            out.push((
+                p.display()
+                    .to_string()
+                    .replace(&dir.display().to_string(), ""),
+                std::fs::read_to_string(p).unwrap(),
+            ));
+        }
+    }
+    out
+}
+
+#[test]
+fn a_tiny_run_writes_every_file() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("run_000");
+    full_run(&tiny(), &dir);
+    for f in [
+        "config.toml",
+        "run.json",
+        "generations.csv",
+        "fronts.jsonl",
+        "checkpoint.json",
+        "final_population.json",
+        "final_front.json",
+    ] {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    let csv = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count(),
+        1 + 4,
+        "header + generations 0..=3:\n{csv}"
+    );
+    let front: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("final_front.json")).unwrap())
+            .unwrap();
+    assert!(!front.is_empty());
+    for k in 0..front.len() {
+        let d = dir.join("robots").join(format!("front_{k:02}"));
+        let xml = d.join("robot.xml");
+        modevo::mujoco::Model::from_xml_file(&xml).expect("exported robot loads in MuJoCo");
+        assert!(d.join("controller.json").is_file() && d.join("genome.json").is_file());
+        modevo::Genome::load(d.join("genome.json")).expect("exported genome is valid");
+    }
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+    assert_eq!(info["mujoco_version"], "2.2.2");
+    // The resolved config reloads to the same config.
+    assert_eq!(Config::load(&dir.join("config.toml")).unwrap(), tiny());
+    // Every fronts.jsonl line is one JSON object with its generation.
+    for line in std::fs::read_to_string(dir.join("fronts.jsonl"))
+        .unwrap()
+        .lines()
+    {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert!(v["generation"].as_u64().unwrap() <= 3);
+    }
+}
+
+#[test]
+fn same_seed_same_files_whatever_the_thread_count() {
+    let t = tempfile::tempdir().unwrap();
+    let (a, b, c) = (t.path().join("a"), t.path().join("b"), t.path().join("c"));
+    in_pool(1, || full_run(&tiny(), &a));
+    in_pool(1, || full_run(&tiny(), &b));
+    in_pool(2, || full_run(&tiny(), &c));
+    assert_eq!(results(&a), results(&b));
+    assert_eq!(results(&a), results(&c));
+    let mut other = tiny();
+    other.experiment.seed = 8;
+    let d = t.path().join("d");
+    full_run(&other, &d);
+    assert_ne!(results(&a), results(&d), "another seed gives another run");
+}
+
+#[test]
+fn interrupted_run_resumes_to_the_same_result() {
+    let t = tempfile::tempdir().unwrap();
+    let reference = t.path().join("reference");
+    full_run(&tiny(), &reference);
+
+    let dir = t.path().join("interrupted");
+    let mut run = Run::create(&tiny(), 0, &dir).unwrap();
+    let stop = AtomicBool::new(true); // as if Ctrl-C came during generation 1
+    assert_eq!(
+        run.advance(&stop, |_| {}).unwrap(),
+        RunStatus::Interrupted(1)
+    );
+    drop(run);
+    // A kill after the CSV row of generation 2 but before its checkpoint: a stray row.
+    let csv = dir.join("generations.csv");
+    let mut text = std::fs::read_to_string(&csv).unwrap();
+    text.push_str("2,999,0,0,0,0,0,0,0,0,0,0,0\n");
+    std::fs::write(&csv, text).unwrap();
+    let (mut run, warning) = Run::open(&dir).unwrap();
+    assert!(warning.is_none());
+    assert_eq!(run.checkpoint.generation, 1);
+    assert_eq!(
+        run.advance(&AtomicBool::new(false), |_| {}).unwrap(),
+        RunStatus::Finished
+    );
+    assert_eq!(results(&reference), results(&dir));
+}
+
+#[test]
+fn truncated_checkpoint_falls_back_to_the_previous_one() {
+    let t = tempfile::tempdir().unwrap();
+    let reference = t.path().join("reference");
+    full_run(&tiny(), &reference);
+
+    let dir = t.path().join("broken");
+    let mut run = Run::create(&tiny(), 0, &dir).unwrap();
+    let stop = AtomicBool::new(true);
+    run.advance(&stop, |_| {}).unwrap(); // generation 1 done
+    run.advance(&stop, |_| {}).unwrap(); // generation 2 done
+    drop(run);
+    let ck = dir.join("checkpoint.json");
+    let bytes = std::fs::read(&ck).unwrap();
+    std::fs::write(&ck, &bytes[..bytes.len() / 2]).unwrap(); // killed mid-write, say
+    let (mut run, warning) = Run::open(&dir).unwrap();
+    let w = warning.expect("a warning about the corrupt checkpoint");
+    assert!(
+        w.contains("checkpoint.json") && w.contains("corrupt"),
+        "{w}"
+    );
+    assert_eq!(
+        run.checkpoint.generation, 1,
+        "continues from checkpoint.prev.json"
+    );
+    run.advance(&AtomicBool::new(false), |_| {}).unwrap();
+    assert_eq!(results(&reference), results(&dir));
+}
+
+#[test]
+fn both_checkpoints_corrupt_is_refused_clearly() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("run");
+    let mut run = Run::create(&tiny(), 0, &dir).unwrap();
+    run.advance(&AtomicBool::new(true), |_| {}).unwrap();
+    drop(run);
+    std::fs::write(dir.join("checkpoint.json"), "{\"format_version\": 1, \"gen").unwrap();
+    std::fs::write(dir.join("checkpoint.prev.json"), "").unwrap();
+    let err = Run::open(&dir).err().expect("refused").to_string();
+    assert!(
+        err.contains("no usable checkpoint") && err.contains("checkpoint.json"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_folder_that_is_not_a_run_is_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let err = Run::open(t.path()).err().unwrap().to_string();
+    assert!(err.contains("not a modevo run folder"), "{err}");
+    let dir = t.path().join("r");
+    full_run(&tiny(), &dir);
+    let err = Run::create(&tiny(), 0, &dir).err().unwrap().to_string();
+    assert!(err.contains("already holds a run"), "{err}");
+}

@@ -15,9 +15,11 @@ deps:
 build: deps
 	$(CARGO) build --release
 
-# Today: the smoke scene (the benchmark snake, 10 s) until the experiment runner lands.
+# The quick experiment end to end (configs/quick.toml, ~2 min on 2 cores) into a new
+# time-stamped folder under runs/.
+RUN_DIR ?= runs/quick-$(shell date +%Y%m%d-%H%M%S)
 run: build
-	$(MODEVO) sim benches/models/snake5.xml --seconds 10
+	$(MODEVO) run --config configs/quick.toml --out $(RUN_DIR)
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -24,21 +24,30 @@ for p in "${PACKAGES[@]}"; do
   fi
 done
 
+SUDO=""
+if [ "$(id -u)" -ne 0 ] && command -v sudo >/dev/null 2>&1; then
+  SUDO="sudo"
+fi
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all Debian packages present."
 else
-  SUDO=""
-  if [ "$(id -u)" -ne 0 ]; then
-    if command -v sudo >/dev/null 2>&1; then
-      SUDO="sudo"
-    else
-      echo "install-deps: need root to install: ${missing[*]} (and sudo is not available)." >&2
-      exit 1
-    fi
+  if [ "$(id -u)" -ne 0 ] && [ -z "$SUDO" ]; then
+    echo "install-deps: need root to install: ${missing[*]} (and sudo is not available)." >&2
+    exit 1
   fi
   echo "install-deps: installing ${missing[*]}"
   $SUDO env DEBIAN_FRONTEND=noninteractive apt-get update -qq
   $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# Current MuJoCo (PyPI `mujoco`) for the test that exported MJCF loads outside MuJoCo 2.2.
+if ! python3 -c "import mujoco" >/dev/null 2>&1; then
+  echo "install-deps: installing the Python package mujoco (current MuJoCo, for the export test)"
+  if ! python3 -m pip --version >/dev/null 2>&1; then
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends python3-pip
+  fi
+  python3 -m pip install --quiet mujoco 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages mujoco
 fi
 
 if ! command -v cargo >/dev/null 2>&1; then

@@ -87,3 +87,209 @@ fn unknown_subcommand_exits_nonzero() {
     let o = modevo(&["fly"]);
     assert_ne!(o.status.code(), Some(0));
 }
+
+const TINY: &str = r#"
+[experiment]
+name = "tiny"
+seed = 3
+runs = 2
+population = 4
+generations = 1
+[evaluation]
+settle_time = 0.5
+duration = 1.0
+[development]
+max_modules = 4
+"#;
+
+#[test]
+fn run_then_resume_from_the_command_line() {
+    let t = tempfile::tempdir().unwrap();
+    let cfg = t.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY).unwrap();
+    let out = t.path().join("exp");
+    let o = modevo(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let (so, se) = text(&o);
+    assert!(o.status.success(), "{so}{se}");
+    for r in ["run_000", "run_001"] {
+        assert!(
+            out.join(r).join("final_front.json").is_file(),
+            "{r} incomplete"
+        );
+    }
+    // Two runs of one experiment get different seeds.
+    let seed = |r: &str| {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(r).join("run.json")).unwrap())
+                .unwrap();
+        v["seed"].as_u64().unwrap()
+    };
+    assert_ne!(seed("run_000"), seed("run_001"));
+    // Resuming a finished run is a no-op that succeeds.
+    let o = modevo(&["resume", out.join("run_000").to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    // --run-index runs exactly one run; out of range is an error.
+    let one = t.path().join("one");
+    let o = modevo(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        one.to_str().unwrap(),
+        "--run-index",
+        "1",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    assert!(one.join("run_001").is_dir() && !one.join("run_000").exists());
+    assert_eq!(seed("run_001"), {
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(one.join("run_001").join("run.json")).unwrap(),
+        )
+        .unwrap();
+        v["seed"].as_u64().unwrap()
+    });
+    assert_clean_failure(
+        &modevo(&[
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            one.to_str().unwrap(),
+            "--run-index",
+            "5",
+        ]),
+        "out of range",
+    );
+}
+
+#[test]
+fn bad_configs_name_the_file_and_key() {
+    let t = tempfile::tempdir().unwrap();
+    let cases = [
+        ("[experiment]\npopulaton = 8\n", "populaton"),
+        ("[experiment]\npopulation = -3\n", "population"),
+        (
+            "[experiment]\ncrossover_rate = 1.5\n",
+            "experiment.crossover_rate",
+        ),
+        ("[physics]\ntorque_limit = 0\n", "physics.torque_limit"),
+        ("[experiment\n", "tiny.toml"),
+    ];
+    for (body, needle) in cases {
+        let cfg = t.path().join("tiny.toml");
+        std::fs::write(&cfg, body).unwrap();
+        let o = modevo(&[
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            t.path().join("x").to_str().unwrap(),
+        ]);
+        assert_clean_failure(&o, needle);
+        assert_clean_failure(&o, "tiny.toml");
+    }
+    assert_clean_failure(
+        &modevo(&["run", "--config", "/no/such.toml"]),
+        "/no/such.toml",
+    );
+    assert_clean_failure(
+        &modevo(&["resume", t.path().to_str().unwrap()]),
+        "not a modevo run folder",
+    );
+}
+
+#[test]
+fn random_export_and_eval() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("r");
+    let o = modevo(&[
+        "random",
+        "--seed",
+        "4",
+        "--count",
+        "3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    for k in 0..3 {
+        assert!(dir.join(format!("genome_{k:03}.json")).is_file());
+        let xml = dir.join(format!("robot_{k:03}.xml"));
+        let o = modevo(&["sim", xml.to_str().unwrap(), "--seconds", "1"]);
+        assert!(o.status.success(), "{:?}", text(&o));
+    }
+    let g = t.path().join("snake.json");
+    modevo::genome::examples::snake_genome().save(&g).unwrap();
+    let ex = t.path().join("export");
+    let o = modevo(&["export", g.to_str().unwrap(), "--out", ex.to_str().unwrap()]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ex.join("controller.json")).unwrap())
+            .unwrap();
+    assert_eq!(c["modules"].as_array().unwrap().len(), 5);
+    assert_eq!(c["modules"][1]["motor"], "m1_motor");
+    modevo::mujoco::Model::from_xml_file(&ex.join("robot.xml")).unwrap();
+
+    let cfg = t.path().join("short.toml");
+    std::fs::write(&cfg, "[evaluation]\nsettle_time = 0.5\nduration = 1.0\n").unwrap();
+    let traj = t.path().join("traj.csv");
+    let o = modevo(&[
+        "eval",
+        g.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--json",
+        "--trajectory",
+        traj.to_str().unwrap(),
+    ]);
+    let (so, se) = text(&o);
+    assert!(o.status.success(), "{so}{se}");
+    let v: serde_json::Value = serde_json::from_str(so.trim()).unwrap();
+    assert_eq!(v["failures"].as_array().unwrap().len(), 4);
+    for k in ["dis", "rem", "stable", "failures"] {
+        assert!(!v[k].is_null(), "missing {k}");
+    }
+    assert!(v["failures"][0]["progress"].is_number() && v["failures"][0]["rem"].is_number());
+    let csv = std::fs::read_to_string(&traj).unwrap();
+    assert!(csv.starts_with("run,joint,t,x,y,z\n"));
+    assert_eq!(
+        csv.lines().filter(|l| l.starts_with("intact,")).count(),
+        101,
+        "t = 0 and 100 ticks"
+    );
+    assert_eq!(
+        csv.lines().filter(|l| l.starts_with("failed,3,")).count(),
+        101
+    );
+}
+
+#[test]
+fn corrupt_genome_files_are_refused_clearly() {
+    let t = tempfile::tempdir().unwrap();
+    let g = t.path().join("bad.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&modevo::genome::examples::snake_genome().to_json_pretty()).unwrap();
+    v["nodes"][1]["size"][0] = serde_json::json!(0.5);
+    std::fs::write(&g, v.to_string()).unwrap();
+    let o = modevo(&["eval", g.to_str().unwrap()]);
+    assert_clean_failure(&o, "bad.json");
+    assert_clean_failure(&o, "nodes[1].size[0]");
+    std::fs::write(&g, "{ not json").unwrap();
+    assert_clean_failure(
+        &modevo(&[
+            "export",
+            g.to_str().unwrap(),
+            "--out",
+            t.path().to_str().unwrap(),
+        ]),
+        "bad.json",
+    );
+}

@@ -23,8 +23,14 @@ fn golden(name: &str, xml: &str) {
     if std::env::var_os("MODEVO_BLESS").is_some() {
         std::fs::write(&path, xml).unwrap();
     }
-    let want = std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("missing {}", path.display()));
-    assert_eq!(xml, want, "{name}: MJCF differs from {} (MODEVO_BLESS=1 to accept)", path.display());
+    let want =
+        std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("missing {}", path.display()));
+    assert_eq!(
+        xml,
+        want,
+        "{name}: MJCF differs from {} (MODEVO_BLESS=1 to accept)",
+        path.display()
+    );
 }
 
 fn check_loads(body: &Phenotype, xml: &str) {
@@ -34,9 +40,16 @@ fn check_loads(body: &Phenotype, xml: &str) {
     assert_eq!(m.njnt(), n, "free root + one hinge per non-root module");
     assert_eq!(m.nu(), n - 1, "one motor per hinge");
     assert_eq!(m.nsensor(), 4 * n + 3 * (n - 1));
-    let volume: f64 = body.modules.iter().map(|m| 8.0 * m.half_size.product()).sum();
+    let volume: f64 = body
+        .modules
+        .iter()
+        .map(|m| 8.0 * m.half_size.product())
+        .sum();
     let mass = m.total_mass();
-    assert!((mass - 1000.0 * volume).abs() <= 1e-6 * mass, "mass {mass} vs 1000 × {volume}");
+    assert!(
+        (mass - 1000.0 * volume).abs() <= 1e-6 * mass,
+        "mass {mass} vs 1000 × {volume}"
+    );
     assert!((mass - body.total_mass()).abs() <= 1e-6 * mass);
 }
 
@@ -83,7 +96,10 @@ fn loads_in_current_mujoco() {
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     for k in 0..10 {
-        let (_, xml) = emit(&Genome::random(&mut rng, &GenomeParams::default()), "random");
+        let (_, xml) = emit(
+            &Genome::random(&mut rng, &GenomeParams::default()),
+            "random",
+        );
         std::fs::write(dir.path().join(format!("random_{k}.xml")), xml).unwrap();
     }
     let out = std::process::Command::new("python3")
@@ -91,7 +107,14 @@ fn loads_in_current_mujoco() {
         .arg(dir.path())
         .output()
         .expect("python3 runs");
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "current MuJoCo rejected an exported robot:\n{text}");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.status.success(),
+        "current MuJoCo rejected an exported robot:\n{text}"
+    );
     assert!(text.contains("12 models loaded"), "{text}");
 }

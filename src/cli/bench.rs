@@ -35,6 +35,13 @@ pub(crate) struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
+    /// Skip the evaluation benchmarks (overhead ratio, parallel speed-up).
+    #[arg(long)]
+    stepping_only: bool,
+    /// Also time one generation of the paper's config (80 robots, every failure run) and
+    /// project a 400-generation run (takes minutes).
+    #[arg(long)]
+    run: bool,
 }
 
 #[derive(Serialize)]
@@ -44,6 +51,10 @@ struct Report {
     modevo_steps_per_s: f64,
     testspeed_steps_per_s: f64,
     ratio: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    eval: Option<super::bench_eval::EvalBench>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    paper_generation: Option<super::bench_eval::GenerationBench>,
 }
 
 /// Steps `data` `steps` times with the pre-drawn control sequence `ctrl` (nu per step) and
@@ -107,6 +118,16 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
         modevo_steps_per_s: best_m.round(),
         testspeed_steps_per_s: best_t.round(),
         ratio: best_t / best_m,
+        eval: if a.stepping_only {
+            None
+        } else {
+            Some(super::bench_eval::eval_bench(a.repeats)?)
+        },
+        paper_generation: if a.run {
+            Some(super::bench_eval::generation_bench()?)
+        } else {
+            None
+        },
     };
     if a.json {
         println!("{}", serde_json::to_string(&r)?);
@@ -121,6 +142,22 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
             r.testspeed_steps_per_s
         );
         println!("ratio (modevo time per step / testspeed's): {:.3}", r.ratio);
+        if let Some(e) = &r.eval {
+            println!(
+                "evaluation of a {}-module robot ({} runs): {:.3} s; bare mj_step replay {:.3} s; eval_overhead_ratio {:.3}",
+                e.modules, e.runs, e.eval_s, e.replay_s, e.eval_overhead_ratio
+            );
+            println!(
+                "{} robots: {:.2} s on 1 thread, {:.2} s on 2 threads: parallel_speedup {:.2}",
+                e.robots, e.one_thread_s, e.two_threads_s, e.parallel_speedup
+            );
+        }
+        if let Some(g) = &r.paper_generation {
+            println!(
+                "paper generation (80 robots, {} simulated, {} threads): {:.1} s; 400 generations ≈ {:.1} h per run",
+                g.robots, g.threads, g.generation_s, g.projected_run_h
+            );
+        }
     }
     Ok(Outcome::Ok)
 }

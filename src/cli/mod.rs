@@ -4,6 +4,7 @@
 //! 2 the command ran but found a problem it reports (e.g. `sim` saw an instability).
 
 mod bench;
+mod bench_eval;
 mod robot;
 mod run;
 mod sim;

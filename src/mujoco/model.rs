@@ -10,6 +10,11 @@ const ERROR_BUF: usize = 1000;
 /// Name the MJCF text gets inside the in-memory VFS.
 const VFS_NAME: &str = "model.xml";
 
+thread_local! {
+    /// One reusable VFS per thread for `Model::from_xml_str`.
+    static VFS: std::cell::RefCell<Option<Box<ffi::mjVFS>>> = const { std::cell::RefCell::new(None) };
+}
+
 /// Kinds of named objects looked up with [`Model::id`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ObjectKind {
@@ -106,36 +111,48 @@ impl Model {
             model: label.to_owned(),
             message: "MJCF text larger than 2 GiB".into(),
         })?;
-        // mjVFS is ~2 MB: allocate it zeroed on the heap, never on the stack.
-        let mut vfs: Box<ffi::mjVFS> = zeroed_box();
         let name = CString::new(VFS_NAME).expect("no NUL in constant");
         let mut err = vec![0 as c_char; ERROR_BUF];
-        let result = handlers::guard(|| {
-            // SAFETY: vfs is a valid, exclusively owned mjVFS; mj_makeEmptyFileVFS allocates
-            // `size` bytes for slot 0, which we fill with exactly `size` bytes; mj_loadXML
-            // reads the VFS and writes at most ERROR_BUF-1 bytes into `err`; the VFS is
-            // deleted before the box is dropped.
-            unsafe {
-                ffi::mj_defaultVFS(vfs.as_mut());
-                if ffi::mj_makeEmptyFileVFS(vfs.as_mut(), name.as_ptr(), size) != 0 {
-                    ffi::mj_deleteVFS(vfs.as_mut());
-                    return std::ptr::null_mut();
+        let result = VFS.with(|cell| {
+            let mut slot = cell.borrow_mut();
+            // mjVFS is ~2 MB: allocate it zeroed on the heap, never on the stack, once per
+            // thread (allocating and clearing it costs more than compiling a small model).
+            let vfs = slot.get_or_insert_with(|| {
+                let mut v: Box<ffi::mjVFS> = zeroed_box();
+                // SAFETY: v is a valid, exclusively owned mjVFS.
+                unsafe { ffi::mj_defaultVFS(v.as_mut()) };
+                v
+            });
+            handlers::guard(|| {
+                // SAFETY: vfs is a valid mjVFS owned by this thread and holds no file (every
+                // use below removes the one it adds); mj_makeEmptyFileVFS allocates `size`
+                // bytes for the new slot, which we fill with exactly `size` bytes; mj_loadXML
+                // reads the VFS and writes at most ERROR_BUF-1 bytes into `err`.
+                unsafe {
+                    if ffi::mj_makeEmptyFileVFS(vfs.as_mut(), name.as_ptr(), size) != 0 {
+                        return std::ptr::null_mut();
+                    }
+                    let slot = (vfs.nfile - 1) as usize;
+                    std::ptr::copy_nonoverlapping(
+                        bytes.as_ptr(),
+                        vfs.filedata[slot] as *mut u8,
+                        bytes.len(),
+                    );
+                    let m = ffi::mj_loadXML(
+                        name.as_ptr(),
+                        vfs.as_ref(),
+                        err.as_mut_ptr(),
+                        (ERROR_BUF - 1) as i32,
+                    );
+                    ffi::mj_deleteFileVFS(vfs.as_mut(), name.as_ptr());
+                    m
                 }
-                let slot = (vfs.nfile - 1) as usize;
-                std::ptr::copy_nonoverlapping(
-                    bytes.as_ptr(),
-                    vfs.filedata[slot] as *mut u8,
-                    bytes.len(),
-                );
-                let m = ffi::mj_loadXML(
-                    name.as_ptr(),
-                    vfs.as_ref(),
-                    err.as_mut_ptr(),
-                    (ERROR_BUF - 1) as i32,
-                );
-                ffi::mj_deleteVFS(vfs.as_mut());
-                m
-            }
+            })
+            .inspect_err(|_| {
+                // An error unwound out of mj_loadXML: start from a fresh VFS next time.
+                // SAFETY: vfs is valid; mj_deleteVFS frees whatever files it holds.
+                unsafe { ffi::mj_deleteVFS(vfs.as_mut()) };
+            })
         });
         Self::finish(result, &err, label)
     }

@@ -1,0 +1,162 @@
+//! Evaluation benchmarks of `modevo bench`: the protocol's overhead over bare physics, the
+//! thread speed-up, and the cost of a paper-config generation.
+
+use crate::config::Config;
+use crate::control::Controller;
+use crate::eval::{drive, evaluate, Protocol, Robot};
+use crate::genome::{Genome, GenomeParams};
+use crate::mujoco::Data;
+use crate::phenotype::{develop, DevelopConfig};
+use crate::sim::mujoco::{MujocoBackend, MujocoWorld};
+use crate::sim::{Backend, World};
+use anyhow::{Context, Result};
+use rand::SeedableRng;
+use serde::Serialize;
+use std::time::Instant;
+
+#[derive(Serialize)]
+pub(crate) struct EvalBench {
+    pub modules: usize,
+    pub runs: usize,
+    pub eval_s: f64,
+    pub replay_s: f64,
+    /// Wall time of evaluating the robot ÷ wall time of replaying the same controls
+    /// through mj_step alone (1 thread both).
+    pub eval_overhead_ratio: f64,
+    pub robots: usize,
+    pub one_thread_s: f64,
+    pub two_threads_s: f64,
+    pub parallel_speedup: f64,
+}
+
+#[derive(Serialize)]
+pub(crate) struct GenerationBench {
+    pub robots: usize,
+    pub threads: usize,
+    pub generation_s: f64,
+    pub projected_run_h: f64,
+}
+
+/// Deterministic random robots of the default genome space with at least one joint.
+fn robots(count: usize, modules: Option<usize>) -> Vec<Robot> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024);
+    let params = GenomeParams::default();
+    let dev = DevelopConfig::default();
+    let mut out = Vec::new();
+    while out.len() < count {
+        let genome = Genome::random(&mut rng, &params);
+        let body = develop(&genome, &dev);
+        let n = body.modules.len();
+        if n >= 2 && modules.is_none_or(|m| n == m) {
+            out.push(Robot { genome, body });
+        }
+    }
+    out
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start worker threads")
+}
+
+/// Wall time of `f`, best of `repeats`.
+fn best_of(repeats: u32, mut f: impl FnMut() -> Result<()>) -> Result<f64> {
+    let mut best = f64::INFINITY;
+    for _ in 0..repeats.max(1) {
+        let t = Instant::now();
+        f()?;
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    Ok(best)
+}
+
+pub(crate) fn eval_bench(repeats: u32) -> Result<EvalBench> {
+    let p = Protocol::default();
+    let robot = robots(1, Some(10)).remove(0);
+    let one = pool(1)?;
+    let eval_s = best_of(repeats, || {
+        one.install(|| evaluate(&MujocoBackend, std::slice::from_ref(&robot), &p));
+        Ok(())
+    })?;
+    // Record what the evaluation does: the settle, then each run's torques per step.
+    let mut world: MujocoWorld = MujocoBackend.build(&robot.body, &p.physics)?;
+    world.reset();
+    let settle_steps = (p.eval.settle_time / world.timestep()).round() as usize;
+    for _ in 0..settle_steps {
+        world.step()?;
+    }
+    let snap = world.snapshot()?;
+    let mut recorded: Vec<Vec<f64>> = Vec::new();
+    for run in 0..=world.joints() {
+        let mut w = MujocoWorld::fork(&snap)?;
+        let mut ctrl = Controller::new(&robot.genome, &robot.body, p.limits(), &p.control);
+        let mut seq = Vec::new();
+        let failed = run.checked_sub(1);
+        drive(
+            &mut w,
+            &mut ctrl,
+            failed,
+            p.eval.duration,
+            p.control.rate,
+            |_, t| seq.extend_from_slice(t),
+        )?;
+        recorded.push(seq);
+    }
+    let runs = recorded.len();
+    let model = world.data().model_arc().clone();
+    let nu = model.nu();
+    let replay_s = best_of(repeats, || {
+        let mut d = Data::new(model.clone())?;
+        for _ in 0..settle_steps {
+            d.step()?;
+        }
+        let s = d.snapshot()?;
+        for seq in &recorded {
+            let mut r = Data::new(model.clone())?;
+            r.restore(&s);
+            for c in seq.chunks_exact(nu) {
+                r.ctrl_mut().copy_from_slice(c);
+                r.step()?;
+            }
+        }
+        Ok(())
+    })?;
+    let batch = robots(16, None);
+    let one_thread_s = best_of(repeats, || {
+        one.install(|| evaluate(&MujocoBackend, &batch, &p));
+        Ok(())
+    })?;
+    let two = pool(2)?;
+    let two_threads_s = best_of(repeats, || {
+        two.install(|| evaluate(&MujocoBackend, &batch, &p));
+        Ok(())
+    })?;
+    Ok(EvalBench {
+        modules: robot.body.modules.len(),
+        runs,
+        eval_s,
+        replay_s,
+        eval_overhead_ratio: eval_s / replay_s,
+        robots: batch.len(),
+        one_thread_s,
+        two_threads_s,
+        parallel_speedup: one_thread_s / two_threads_s,
+    })
+}
+
+pub(crate) fn generation_bench() -> Result<GenerationBench> {
+    let c = Config::default();
+    let batch = robots(c.experiment.population, None);
+    let threads = rayon::current_num_threads();
+    let t = Instant::now();
+    evaluate(&MujocoBackend, &batch, &c.protocol());
+    let generation_s = t.elapsed().as_secs_f64();
+    Ok(GenerationBench {
+        robots: batch.len(),
+        threads,
+        generation_s,
+        projected_run_h: generation_s * (c.experiment.generations + 1) as f64 / 3600.0,
+    })
+}

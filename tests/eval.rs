@@ -3,7 +3,7 @@
 mod common;
 
 use modevo::control::Controller;
-use modevo::eval::{drive, evaluate, Protocol, Robot, UNSTABLE_REM};
+use modevo::eval::{drive, evaluate, Damage, Protocol, Robot, UNSTABLE_REM};
 use modevo::sim::mujoco::MujocoBackend;
 use modevo::sim::{Backend, World};
 use nalgebra::Vector3;
@@ -53,10 +53,11 @@ fn failed_joint_gets_zero_torque_and_only_it() {
         world.reset();
         let mut ctrl = Controller::new(&genome, &body, p.limits(), &p.control);
         let mut nonzero = vec![0usize; world.joints()];
+        let damage = Damage::passive(world.joints(), failed);
         drive(
             &mut world,
             &mut ctrl,
-            Some(failed),
+            &damage,
             2.0,
             p.control.rate,
             |w, torques| {
@@ -97,7 +98,7 @@ fn torque_stays_within_the_limit_and_the_motor_stops_at_5_rad_s() {
     let mut ctrl = Controller::new(&genome, &body, p.limits(), &p.control);
     let (mut max_torque, mut max_speed) = (0.0f64, 0.0f64);
     let mut speeds = [0.0];
-    drive(&mut world, &mut ctrl, None, 0.25, p.control.rate, |w, t| {
+    drive(&mut world, &mut ctrl, &Damage::none(1), 0.25, p.control.rate, |w, t| {
         max_torque = max_torque.max(t[0].abs());
         w.joint_speeds(&mut speeds);
         max_speed = max_speed.max(speeds[0].abs());
@@ -122,7 +123,7 @@ fn torque_never_exceeds_the_limit_on_a_walking_snake() {
     world.reset();
     let mut ctrl = Controller::new(&genome, &body, p.limits(), &p.control);
     let mut max_torque = 0.0f64;
-    drive(&mut world, &mut ctrl, None, 3.0, p.control.rate, |w, _| {
+    drive(&mut world, &mut ctrl, &Damage::none(4), 3.0, p.control.rate, |w, _| {
         for a in w.data().actuator_force() {
             max_torque = max_torque.max(a.abs());
         }

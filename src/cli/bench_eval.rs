@@ -93,11 +93,14 @@ pub(crate) fn eval_bench(repeats: u32) -> Result<EvalBench> {
         let mut w = MujocoWorld::fork(&snap)?;
         let mut ctrl = Controller::new(&robot.genome, &robot.body, p.limits(), &p.control);
         let mut seq = Vec::new();
-        let failed = run.checked_sub(1);
+        let damage = match run.checked_sub(1) {
+            Some(j) => crate::eval::Damage::passive(robot.body.joints.len(), j),
+            None => crate::eval::Damage::none(robot.body.joints.len()),
+        };
         drive(
             &mut w,
             &mut ctrl,
-            failed,
+            &damage,
             p.eval.duration,
             p.control.rate,
             |_, t| seq.extend_from_slice(t),

@@ -4,7 +4,10 @@
 //! Every (robot, run) pair is an independent task scheduled on the current rayon pool;
 //! results are gathered in a fixed order, so they do not depend on the thread count.
 
+pub mod damage;
 pub mod objectives;
+
+pub use damage::{Damage, Failure, FailureMode, FailureSet};
 
 pub use objectives::{objectives, FailureOutcome, ObjectiveParams, Objectives};
 
@@ -20,15 +23,6 @@ use std::time::Instant;
 /// rem given to a robot whose simulation blew up (worse than any stable robot's).
 pub const UNSTABLE_REM: f64 = 1e9;
 
-/// What a failed joint does (config `evaluation.failure_mode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum FailureMode {
-    /// The paper's: the motor gives zero torque; the joint keeps its damping and friction.
-    #[default]
-    Passive,
-}
-
 /// The `[evaluation]` config section.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -43,7 +37,19 @@ pub struct EvalConfig {
     pub penalty_below: f64,
     /// Penalty multiplier on rem.
     pub penalty_factor: f64,
-    pub failure_mode: FailureMode,
+    /// Damage applied to every joint in turn; rem is the worst over all of them (the
+    /// paper: `["passive"]`).
+    pub failure_modes: Vec<FailureMode>,
+    /// Torque factor of a `weak` motor.
+    pub weak_factor: f64,
+    /// Also fail every pair of joints together (per mode).
+    pub pairs: bool,
+    /// Robots with more joints than this get a sample of pairs instead of all of them.
+    pub pairs_max_joints: usize,
+    /// Size of that sample.
+    pub pairs_sample: usize,
+    /// Seed of that sample (mixed with the joint count).
+    pub pairs_seed: u64,
 }
 
 impl Default for EvalConfig {
@@ -54,12 +60,27 @@ impl Default for EvalConfig {
             target_distance: 1.0,
             penalty_below: 0.20,
             penalty_factor: 1.5,
-            failure_mode: FailureMode::Passive,
+            failure_modes: vec![FailureMode::Passive],
+            weak_factor: 0.5,
+            pairs: false,
+            pairs_max_joints: 8,
+            pairs_sample: 28,
+            pairs_seed: 0,
         }
     }
 }
 
 impl EvalConfig {
+    pub fn failure_set(&self) -> FailureSet {
+        FailureSet {
+            modes: self.failure_modes.clone(),
+            pairs: self.pairs,
+            pairs_max_joints: self.pairs_max_joints,
+            pairs_sample: self.pairs_sample,
+            pairs_seed: self.pairs_seed,
+        }
+    }
+
     pub fn objective_params(&self) -> ObjectiveParams {
         ObjectiveParams {
             target_distance: self.target_distance,
@@ -117,11 +138,11 @@ pub struct Evaluation {
 /// Centre-of-mass samples (t, x, y, z) of one run.
 pub type Trajectory = Vec<[f64; 4]>;
 
-/// Which run of a robot: the intact one or one with joint `j` failed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which run of a robot: the intact one or a damaged one.
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub enum RunKind {
     Intact,
-    Failed(usize),
+    Damaged(Failure),
 }
 
 struct RunOutcome {
@@ -132,14 +153,14 @@ struct RunOutcome {
     trajectory: Option<Trajectory>,
 }
 
-/// Steps a world for `duration` seconds under the controller, joint `failed` (if any)
-/// getting zero motor torque. `on_step(world, torques)` is called after every physics step
-/// with the torques that step applied. Returns false if the world became unstable.
-/// Buffers are allocated once per run, never per step.
+/// Steps a world for `duration` seconds under the controller, with the controller-side
+/// `damage` (torque factors, blind modules). `on_step(world, torques)` is called after
+/// every physics step with the torques that step applied. Returns false if the world
+/// became unstable. Buffers are allocated once per run, never per step.
 pub fn drive<W: World>(
     world: &mut W,
     ctrl: &mut Controller,
-    failed: Option<usize>,
+    damage: &Damage,
     duration: f64,
     control_rate: f64,
     mut on_step: impl FnMut(&W, &[f64]),
@@ -154,15 +175,19 @@ pub fn drive<W: World>(
     for s in 0..steps {
         if s % every == 0 {
             world.read_sensors(&mut readings);
+            for &m in &damage.blind {
+                readings[m] = ModuleReading::default();
+            }
             world.joint_inverse_inertias(&mut inv_inertia);
             ctrl.tick(&readings);
         }
         world.joint_speeds(&mut speeds);
         for (j, t) in torques.iter_mut().enumerate() {
-            *t = if failed == Some(j) {
-                0.0
+            let scale = damage.torque_scale[j];
+            *t = if scale == 0.0 {
+                0.0 // exactly zero (never −0.0): the paper's stopped motor
             } else {
-                ctrl.torque(j + 1, speeds[j], inv_inertia[j], dt)
+                scale * ctrl.torque(j + 1, speeds[j], inv_inertia[j], dt)
             };
         }
         world.set_torques(&torques);
@@ -192,17 +217,21 @@ fn recorder<W: World>(t0: f64, every: usize, out: &mut Trajectory) -> impl FnMut
 struct Settled<W: World> {
     snapshot: W::Snapshot,
     start: [f64; 3],
-    runs: usize,
+    joints: usize,
 }
 
-fn settle<B: Backend>(
-    backend: &B,
-    robot: &Robot,
-    p: &Protocol,
-) -> Result<Settled<B::World>, String> {
-    let mut world = backend
-        .build(&robot.body, &p.physics)
-        .map_err(|e| e.to_string())?;
+/// Drop and passive settle of `body` (DESIGN §5.1–2).
+fn settle<B: Backend>(backend: &B, body: &Phenotype, p: &Protocol) -> Result<Settled<B::World>, String> {
+    let mut world = backend.build(body, &p.physics).map_err(|e| e.to_string())?;
+    settle_world(&mut world, p)?;
+    Ok(Settled {
+        snapshot: world.snapshot().map_err(|e| e.to_string())?,
+        start: world.com(),
+        joints: world.joints(),
+    })
+}
+
+fn settle_world<W: World>(world: &mut W, p: &Protocol) -> Result<(), String> {
     world.reset();
     let zeros = vec![0.0; world.joints()];
     world.set_torques(&zeros);
@@ -213,47 +242,89 @@ fn settle<B: Backend>(
             return Err("unstable while settling".into());
         }
     }
-    Ok(Settled {
-        snapshot: world.snapshot().map_err(|e| e.to_string())?,
-        start: world.com(),
-        runs: 1 + world.joints(),
-    })
+    Ok(())
 }
 
-fn run_task<W: World>(
-    snap: &W::Snapshot,
+/// Runs `world` under the controller and returns (final centre of mass, stable, path).
+fn run_world<W: World>(
+    world: &mut W,
+    genome: &Genome,
+    body: &Phenotype,
+    damage: &Damage,
+    p: &Protocol,
+    record: bool,
+) -> Result<([f64; 3], bool, Option<Trajectory>), SimError> {
+    let mut ctrl = Controller::new(genome, body, p.limits(), &p.control);
+    let (d, rate) = (p.eval.duration, p.control.rate);
+    if record {
+        let every = ((1.0 / (rate * world.timestep())).round() as usize).max(1);
+        let c = world.com();
+        let mut traj = vec![[0.0, c[0], c[1], c[2]]];
+        let t0 = world.time();
+        let stable = drive(world, &mut ctrl, damage, d, rate, recorder(t0, every, &mut traj))?;
+        Ok((world.com(), stable, Some(traj)))
+    } else {
+        let stable = drive(world, &mut ctrl, damage, d, rate, |_, _| {})?;
+        Ok((world.com(), stable, None))
+    }
+}
+
+/// One run of a settled robot. Damage of the controller (passive, weak, sensor_loss)
+/// forks the snapshot; `locked` forks it into a model with the joints welded at their
+/// snapshot angles; `limb_loss` builds and settles the reduced body, and its displacement
+/// is measured from its own settled start (reported relative to the intact start).
+fn run_task<B: Backend>(
+    backend: &B,
+    settled: &Settled<B::World>,
     robot: &Robot,
     p: &Protocol,
-    kind: RunKind,
+    kind: &RunKind,
     record: bool,
 ) -> RunOutcome {
     let t = Instant::now();
-    let result = W::fork(snap).and_then(|mut world| {
-        let mut ctrl = Controller::new(&robot.genome, &robot.body, p.limits(), &p.control);
-        let failed = match kind {
-            RunKind::Intact => None,
-            RunKind::Failed(j) => Some(j),
-        };
-        let (d, rate) = (p.eval.duration, p.control.rate);
-        if record {
-            let every = ((1.0 / (rate * world.timestep())).round() as usize).max(1);
-            let c = world.com();
-            let mut traj = vec![[0.0, c[0], c[1], c[2]]];
-            let t0 = world.time();
-            let stable = drive(
-                &mut world,
-                &mut ctrl,
-                failed,
-                d,
-                rate,
-                recorder(t0, every, &mut traj),
-            )?;
-            Ok((world.com(), stable, Some(traj)))
-        } else {
-            let stable = drive(&mut world, &mut ctrl, failed, d, rate, |_, _| {})?;
-            Ok((world.com(), stable, None))
+    let n = settled.joints;
+    let result = (|| -> Result<([f64; 3], bool, Option<Trajectory>), String> {
+        let err = |e: SimError| e.to_string();
+        match kind {
+            RunKind::Intact => {
+                let mut w = B::World::fork(&settled.snapshot).map_err(err)?;
+                run_world(&mut w, &robot.genome, &robot.body, &Damage::none(n), p, record).map_err(err)
+            }
+            RunKind::Damaged(f) => match f.mode {
+                FailureMode::Passive | FailureMode::Weak | FailureMode::SensorLoss => {
+                    let mut w = B::World::fork(&settled.snapshot).map_err(err)?;
+                    let damage = Damage::of(f, n, p.eval.weak_factor);
+                    run_world(&mut w, &robot.genome, &robot.body, &damage, p, record).map_err(err)
+                }
+                FailureMode::Locked => {
+                    let probe = B::World::fork(&settled.snapshot).map_err(err)?;
+                    let mut readings = vec![ModuleReading::default(); probe.modules()];
+                    probe.read_sensors(&mut readings);
+                    let locks: Vec<(usize, f64)> = f.joints.iter().map(|&j| (j, readings[j + 1].joint_angle)).collect();
+                    let mut w = backend.build_locked(&robot.body, &p.physics, &locks).map_err(err)?;
+                    w.transfer_from(&settled.snapshot).map_err(err)?;
+                    run_world(&mut w, &robot.genome, &robot.body, &Damage::none(n), p, record).map_err(err)
+                }
+                FailureMode::LimbLoss => {
+                    let roots: Vec<usize> = f.joints.iter().map(|&j| robot.body.joints[j].child).collect();
+                    let body = robot.body.without_subtrees(&roots);
+                    let mut w = backend.build(&body, &p.physics).map_err(err)?;
+                    settle_world(&mut w, p)?;
+                    let own_start = w.com();
+                    let (end, stable, traj) =
+                        run_world(&mut w, &robot.genome, &body, &Damage::none(body.joints.len()), p, record).map_err(err)?;
+                    let shift = |c: [f64; 3]| [0, 1, 2].map(|k| settled.start[k] + c[k] - own_start[k]);
+                    let traj = traj.map(|t| {
+                        t.into_iter().map(|s| {
+                            let c = shift([s[1], s[2], s[3]]);
+                            [s[0], c[0], c[1], c[2]]
+                        }).collect()
+                    });
+                    Ok((shift(end), stable, traj))
+                }
+            },
         }
-    });
+    })();
     let seconds = t.elapsed().as_secs_f64();
     match result {
         Ok((final_com, stable, trajectory)) => RunOutcome {
@@ -298,29 +369,30 @@ pub fn evaluate_with<B: Backend>(
 ) -> Vec<(Evaluation, Vec<Trajectory>)> {
     // Phase 1: drop and settle every robot.
     let settled: Vec<Result<Settled<B::World>, String>> =
-        robots.par_iter().map(|r| settle(backend, r, p)).collect();
+        robots.par_iter().map(|r| settle(backend, &r.body, p)).collect();
     // Phase 2: every (robot, run) pair. Jointless robots need no run (DESIGN §5.6).
+    let set = p.eval.failure_set();
     let tasks: Vec<(usize, RunKind)> = settled
         .iter()
         .enumerate()
-        .filter_map(|(i, s)| s.as_ref().ok().map(|s| (i, s.runs)))
-        .filter(|&(_, runs)| runs > 1)
-        .flat_map(|(i, runs)| {
+        .filter_map(|(i, s)| s.as_ref().ok().map(|s| (i, s.joints)))
+        .filter(|&(_, joints)| joints > 0)
+        .flat_map(|(i, joints)| {
             std::iter::once((i, RunKind::Intact))
-                .chain((0..runs - 1).map(move |j| (i, RunKind::Failed(j))))
+                .chain(set.failures(joints).into_iter().map(move |f| (i, RunKind::Damaged(f))))
         })
         .collect();
     let outcomes: Vec<RunOutcome> = tasks
         .par_iter()
-        .map(|&(i, kind)| {
-            let s = settled[i].as_ref().expect("tasks only for settled robots");
-            run_task::<B::World>(&s.snapshot, &robots[i], p, kind, record)
+        .map(|(i, kind)| {
+            let s = settled[*i].as_ref().expect("tasks only for settled robots");
+            run_task(backend, s, &robots[*i], p, kind, record)
         })
         .collect();
     // Gather in task order.
-    let mut per_robot: Vec<Vec<RunOutcome>> = robots.iter().map(|_| Vec::new()).collect();
-    for ((i, _), o) in tasks.iter().zip(outcomes) {
-        per_robot[*i].push(o);
+    let mut per_robot: Vec<Vec<(RunKind, RunOutcome)>> = robots.iter().map(|_| Vec::new()).collect();
+    for ((i, kind), o) in tasks.into_iter().zip(outcomes) {
+        per_robot[i].push((kind, o));
     }
     let params = p.eval.objective_params();
     settled
@@ -350,13 +422,20 @@ pub fn evaluate_with<B: Backend>(
                 return (e, vec![]);
             }
             let xy = |r: &RunOutcome| [r.final_com[0], r.final_com[1]];
-            let f = xy(&runs[0]);
-            let ends: Vec<[f64; 2]> = runs[1..].iter().map(xy).collect();
-            let o = objectives(i, f, &ends, &params);
-            let stable = runs.iter().all(|r| r.stable);
-            let note = runs.iter().find_map(|r| r.note.clone());
-            let wall = runs.iter().map(|r| r.seconds).sum();
-            let trajectories = runs.into_iter().filter_map(|r| r.trajectory).collect();
+            let f = xy(&runs[0].1);
+            let ends: Vec<[f64; 2]> = runs[1..].iter().map(|(_, r)| xy(r)).collect();
+            let mut o = objectives(i, f, &ends, &params);
+            for (fo, (kind, _)) in o.failures.iter_mut().zip(&runs[1..]) {
+                if let RunKind::Damaged(failure) = kind {
+                    fo.joint = failure.joints[0];
+                    fo.mode = failure.mode;
+                    fo.joints = failure.joints.clone();
+                }
+            }
+            let stable = runs.iter().all(|(_, r)| r.stable);
+            let note = runs.iter().find_map(|(_, r)| r.note.clone());
+            let wall = runs.iter().map(|(_, r)| r.seconds).sum();
+            let trajectories = runs.into_iter().filter_map(|(_, r)| r.trajectory).collect();
             if !stable {
                 // Positions after a blow-up mean nothing (and may be NaN): worst values only.
                 let mut e = worst(note.unwrap_or_default());

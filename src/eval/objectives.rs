@@ -26,8 +26,14 @@ impl Default for ObjectiveParams {
 /// The outcome of one failure run, seen from the intact run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FailureOutcome {
-    /// Index of the failed joint.
+    /// Index of the failed joint (the first one, for a pair).
     pub joint: usize,
+    /// The kind of damage.
+    #[serde(default)]
+    pub mode: super::FailureMode,
+    /// Every damaged joint (one, or two for a pair).
+    #[serde(default)]
+    pub joints: Vec<usize>,
     /// Final centre of mass (x, y) of the damaged robot.
     pub final_xy: [f64; 2],
     /// |o − f^j| (m), before any penalty.
@@ -82,6 +88,8 @@ pub fn objectives(
             let progress = (fj[0] - i[0]) * d[0] + (fj[1] - i[1]) * d[1];
             FailureOutcome {
                 joint: j,
+                mode: super::FailureMode::Passive,
+                joints: vec![j],
                 final_xy: *fj,
                 rem,
                 progress,

@@ -286,6 +286,28 @@ pub fn to_mjcf(
     to_mjcf_with_template(p, physics, model_name, SCENE_TEMPLATE)
 }
 
+/// As [`to_mjcf`], with joint `j` of every `(j, angle)` welded at `angle` by a joint
+/// equality constraint `m<j+1>_lock` (the `locked` damage mode).
+pub fn to_mjcf_locked(
+    p: &Phenotype,
+    physics: &PhysicsConfig,
+    model_name: &str,
+    locks: &[(usize, f64)],
+) -> Result<String, MjcfError> {
+    let xml = to_mjcf(p, physics, model_name)?;
+    let mut eq = String::from("  <equality>\n");
+    for &(j, angle) in locks {
+        let m = j + 1;
+        let _ = writeln!(
+            eq,
+            "    <joint name=\"m{m}_lock\" joint1=\"m{m}_hinge\" polycoef=\"{} 0 0 0 0\"/>",
+            num(angle)
+        );
+    }
+    eq.push_str("  </equality>\n</mujoco>");
+    Ok(xml.replacen("</mujoco>", &eq, 1))
+}
+
 /// As [`to_mjcf`], with another scene template.
 pub fn to_mjcf_with_template(
     p: &Phenotype,

@@ -174,6 +174,27 @@ impl Data {
         self.copy_from(&snap.0);
     }
 
+    /// Takes over the integration state (time, qpos, qvel, act, warm start) of a snapshot
+    /// of another model with the same degrees of freedom (e.g. the same robot with
+    /// equality constraints added), then recomputes everything else (`mj_forward`).
+    pub fn transfer_state(&mut self, snap: &Snapshot) -> Result<(), MujocoError> {
+        let src = &snap.0;
+        let (a, b) = (self.model.raw(), src.model.raw());
+        if (a.nq, a.nv, a.na) != (b.nq, b.nv, b.na) {
+            return Err(MujocoError::Runtime(format!(
+                "state transfer between models of different sizes (nq {} vs {}, nv {} vs {})",
+                a.nq, b.nq, a.nv, b.nv
+            )));
+        }
+        self.reset();
+        self.raw_mut().time = src.time();
+        self.qpos_mut().copy_from_slice(src.qpos());
+        self.qvel_mut().copy_from_slice(src.qvel());
+        self.act_mut().copy_from_slice(src.act());
+        self.qacc_warmstart_mut().copy_from_slice(src.qacc_warmstart());
+        self.forward()
+    }
+
     /// Solves M·x = y with the mass matrix factorised in the last step or forward pass
     /// (`mj_solveM`); `x` and `y` have length nv.
     pub fn solve_mass(&mut self, x: &mut [f64], y: &[f64]) {

@@ -98,4 +98,46 @@ impl Phenotype {
     pub fn total_mass(&self) -> f64 {
         self.modules.iter().map(|m| m.mass).sum()
     }
+
+    /// Indices of module `m` and all its descendants.
+    pub fn subtree(&self, m: usize) -> Vec<usize> {
+        let mut out = vec![m];
+        let mut k = 0;
+        while k < out.len() {
+            out.extend(self.modules[out[k]].children.iter().copied());
+            k += 1;
+        }
+        out
+    }
+
+    /// The body without the subtrees rooted at `roots` (the `limb_loss` damage). Modules
+    /// keep their breadth-first order and are renumbered, so module m > 0 still has joint
+    /// m − 1. The root cannot be removed.
+    pub fn without_subtrees(&self, roots: &[usize]) -> Phenotype {
+        let mut gone = vec![false; self.modules.len()];
+        for &r in roots.iter().filter(|&&r| r != 0) {
+            for m in self.subtree(r) {
+                gone[m] = true;
+            }
+        }
+        let mut index = vec![usize::MAX; self.modules.len()];
+        let mut modules = Vec::new();
+        for (i, m) in self.modules.iter().enumerate().filter(|(i, _)| !gone[*i]) {
+            index[i] = modules.len();
+            modules.push(m.clone());
+        }
+        let mut joints = Vec::new();
+        for (new, m) in modules.iter_mut().enumerate() {
+            m.parent = m.parent.map(|p| index[p]);
+            m.children = m.children.iter().filter(|&&c| !gone[c]).map(|&c| index[c]).collect();
+            if let Some(j) = m.joint {
+                let mut joint = self.joints[j].clone();
+                joint.parent = m.parent.expect("a module with a joint has a parent");
+                joint.child = new;
+                m.joint = Some(joints.len());
+                joints.push(joint);
+            }
+        }
+        Phenotype { modules, joints, pruned_overlap: self.pruned_overlap, pruned_max_modules: self.pruned_max_modules }
+    }
 }

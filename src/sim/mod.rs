@@ -15,6 +15,8 @@ pub enum SimError {
     Mujoco(#[from] crate::mujoco::MujocoError),
     #[error("MJCF emission failed: {0}")]
     Mjcf(#[from] crate::mjcf::MjcfError),
+    #[error("the {engine} backend does not support {what}")]
+    Unsupported { engine: &'static str, what: &'static str },
 }
 
 /// A simulated robot on the floor. Joint `j` is `Phenotype::joints[j]` (it moves module
@@ -50,6 +52,11 @@ pub trait World: Send + Sized {
     fn com(&self) -> [f64; 3];
     /// True once the simulation has blown up (engine warnings, NaN, escaped bodies).
     fn unstable(&self) -> bool;
+    /// Takes over the state of `snap`, a snapshot of the same robot in a world with the
+    /// same degrees of freedom (e.g. one with some joints locked).
+    fn transfer_from(&mut self, _snap: &Self::Snapshot) -> Result<(), SimError> {
+        Err(SimError::Unsupported { engine: "this", what: "state transfer (locked joints)" })
+    }
 }
 
 /// Builds worlds of one engine from phenotypes.
@@ -58,6 +65,15 @@ pub trait Backend: Sync {
     /// Engine name for reports ("mujoco", "rapier").
     fn name(&self) -> &'static str;
     fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<Self::World, SimError>;
+    /// As `build`, with joint `j` of each `(j, angle)` welded at `angle` (rad).
+    fn build_locked(
+        &self,
+        _body: &Phenotype,
+        _physics: &PhysicsConfig,
+        _locks: &[(usize, f64)],
+    ) -> Result<Self::World, SimError> {
+        Err(SimError::Unsupported { engine: self.name(), what: "locked joints" })
+    }
 }
 
 /// A world whose centre of mass leaves this box (m) is unstable.

@@ -97,6 +97,16 @@ impl Backend for MujocoBackend {
         let xml = mjcf::to_mjcf(body, physics, "robot")?;
         MujocoWorld::from_mjcf(&xml, "robot", body.modules.len())
     }
+
+    fn build_locked(
+        &self,
+        body: &Phenotype,
+        physics: &PhysicsConfig,
+        locks: &[(usize, f64)],
+    ) -> Result<MujocoWorld, SimError> {
+        let xml = mjcf::to_mjcf_locked(body, physics, "robot", locks)?;
+        MujocoWorld::from_mjcf(&xml, "robot (locked joints)", body.modules.len())
+    }
 }
 
 impl World for MujocoWorld {
@@ -188,6 +198,10 @@ impl World for MujocoWorld {
 
     fn com(&self) -> [f64; 3] {
         self.data.subtree_com(0)
+    }
+
+    fn transfer_from(&mut self, snap: &MujocoSnapshot) -> Result<(), SimError> {
+        Ok(self.data.transfer_state(&snap.snap)?)
     }
 
     fn unstable(&self) -> bool {

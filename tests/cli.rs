@@ -293,3 +293,31 @@ fn corrupt_genome_files_are_refused_clearly() {
         "bad.json",
     );
 }
+
+#[test]
+fn damage_profile_json() {
+    let t = tempfile::tempdir().unwrap();
+    let g = t.path().join("snake.json");
+    modevo::genome::examples::snake_genome().save(&g).unwrap();
+    let cfg = t.path().join("short.toml");
+    std::fs::write(&cfg, "[evaluation]\nsettle_time = 0.2\nduration = 0.5\n").unwrap();
+    let o = modevo(&[
+        "damage",
+        g.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--modes",
+        "passive,limb_loss,pairs",
+        "--json",
+    ]);
+    let (so, se) = text(&o);
+    assert!(o.status.success(), "{so}{se}");
+    let v: serde_json::Value = serde_json::from_str(so.trim()).unwrap();
+    assert_eq!(v["rows"].as_array().unwrap().len(), 2 * 4 + 2 * 6);
+    assert_eq!(v["summary"].as_array().unwrap().len(), 2);
+    assert_eq!(v["summary"][1]["mode"], "limb_loss");
+    assert_clean_failure(
+        &modevo(&["damage", g.to_str().unwrap(), "--modes", "melted"]),
+        "melted",
+    );
+}

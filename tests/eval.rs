@@ -98,11 +98,18 @@ fn torque_stays_within_the_limit_and_the_motor_stops_at_5_rad_s() {
     let mut ctrl = Controller::new(&genome, &body, p.limits(), &p.control);
     let (mut max_torque, mut max_speed) = (0.0f64, 0.0f64);
     let mut speeds = [0.0];
-    drive(&mut world, &mut ctrl, &Damage::none(1), 0.25, p.control.rate, |w, t| {
-        max_torque = max_torque.max(t[0].abs());
-        w.joint_speeds(&mut speeds);
-        max_speed = max_speed.max(speeds[0].abs());
-    })
+    drive(
+        &mut world,
+        &mut ctrl,
+        &Damage::none(1),
+        0.25,
+        p.control.rate,
+        |w, t| {
+            max_torque = max_torque.max(t[0].abs());
+            w.joint_speeds(&mut speeds);
+            max_speed = max_speed.max(speeds[0].abs());
+        },
+    )
     .unwrap();
     assert!(max_torque <= 1.75, "{max_torque}");
     assert!(
@@ -123,11 +130,18 @@ fn torque_never_exceeds_the_limit_on_a_walking_snake() {
     world.reset();
     let mut ctrl = Controller::new(&genome, &body, p.limits(), &p.control);
     let mut max_torque = 0.0f64;
-    drive(&mut world, &mut ctrl, &Damage::none(4), 3.0, p.control.rate, |w, _| {
-        for a in w.data().actuator_force() {
-            max_torque = max_torque.max(a.abs());
-        }
-    })
+    drive(
+        &mut world,
+        &mut ctrl,
+        &Damage::none(4),
+        3.0,
+        p.control.rate,
+        |w, _| {
+            for a in w.data().actuator_force() {
+                max_torque = max_torque.max(a.abs());
+            }
+        },
+    )
     .unwrap();
     assert!(max_torque <= 1.75, "{max_torque}");
     assert!(

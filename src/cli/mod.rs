@@ -5,6 +5,7 @@
 
 mod bench;
 mod bench_eval;
+mod damage;
 mod robot;
 mod run;
 mod sim;
@@ -35,6 +36,8 @@ enum Command {
     Export(robot::ExportArgs),
     /// Evaluate one genome: intact run and every single-joint failure.
     Eval(robot::EvalArgs),
+    /// Resilience profile of one robot under every kind of damage.
+    Damage(damage::DamageArgs),
     /// Run an experiment (one or many evolutionary runs).
     Run(run::RunArgs),
     /// Continue interrupted runs from their last checkpoint.
@@ -68,6 +71,7 @@ pub fn main() -> ExitCode {
         Command::Random(a) => robot::random(a),
         Command::Export(a) => robot::export(a),
         Command::Eval(a) => robot::eval(a),
+        Command::Damage(a) => damage::run(a),
         Command::Run(a) => run::run(a),
         Command::Resume(a) => run::resume(a),
     };

@@ -69,7 +69,13 @@ pub struct FailureSet {
 impl FailureSet {
     /// The paper's set: every single joint, passive.
     pub fn paper() -> FailureSet {
-        FailureSet { modes: vec![FailureMode::Passive], pairs: false, pairs_max_joints: 8, pairs_sample: 28, pairs_seed: 0 }
+        FailureSet {
+            modes: vec![FailureMode::Passive],
+            pairs: false,
+            pairs_max_joints: 8,
+            pairs_sample: 28,
+            pairs_seed: 0,
+        }
     }
 
     /// Every single-joint failure of every mode (mode-major), then, with `pairs`, every
@@ -79,18 +85,25 @@ impl FailureSet {
     pub fn failures(&self, joints: usize) -> Vec<Failure> {
         let mut out = Vec::new();
         for &mode in &self.modes {
-            out.extend((0..joints).map(|j| Failure { mode, joints: vec![j] }));
+            out.extend((0..joints).map(|j| Failure {
+                mode,
+                joints: vec![j],
+            }));
         }
         if self.pairs && joints >= 2 {
             let mut all = pairs(joints);
             if joints > self.pairs_max_joints {
-                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.pairs_seed ^ (joints as u64) << 32);
+                let mut rng =
+                    rand_chacha::ChaCha8Rng::seed_from_u64(self.pairs_seed ^ (joints as u64) << 32);
                 all.shuffle(&mut rng);
                 all.truncate(self.pairs_sample);
                 all.sort_unstable();
             }
             for &mode in &self.modes {
-                out.extend(all.iter().map(|&(a, b)| Failure { mode, joints: vec![a, b] }));
+                out.extend(all.iter().map(|&(a, b)| Failure {
+                    mode,
+                    joints: vec![a, b],
+                }));
             }
         }
         out
@@ -99,7 +112,9 @@ impl FailureSet {
 
 /// Every pair (a, b) with a < b < n, in lexicographic order: C(n, 2) of them.
 pub fn pairs(n: usize) -> Vec<(usize, usize)> {
-    (0..n).flat_map(|a| (a + 1..n).map(move |b| (a, b))).collect()
+    (0..n)
+        .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+        .collect()
 }
 
 /// What the controller loop must do differently during a damaged run (the damage that
@@ -115,7 +130,10 @@ pub struct Damage {
 impl Damage {
     /// No damage.
     pub fn none(joints: usize) -> Damage {
-        Damage { torque_scale: vec![1.0; joints], blind: vec![] }
+        Damage {
+            torque_scale: vec![1.0; joints],
+            blind: vec![],
+        }
     }
 
     /// The paper's damage: joint `j`'s motor gives zero torque.
@@ -125,15 +143,16 @@ impl Damage {
         d
     }
 
-    /// The controller-side part of `f` (locked and limb_loss have none).
+    /// The controller-side part of `f`: a locked joint's motor is dead too (its torque
+    /// would only strain the weld); limb_loss has none (the joint is gone).
     pub fn of(f: &Failure, joints: usize, weak_factor: f64) -> Damage {
         let mut d = Damage::none(joints);
         for &j in &f.joints {
             match f.mode {
-                FailureMode::Passive => d.torque_scale[j] = 0.0,
+                FailureMode::Passive | FailureMode::Locked => d.torque_scale[j] = 0.0,
                 FailureMode::Weak => d.torque_scale[j] = weak_factor,
                 FailureMode::SensorLoss => d.blind.push(j + 1),
-                FailureMode::Locked | FailureMode::LimbLoss => {}
+                FailureMode::LimbLoss => {}
             }
         }
         d

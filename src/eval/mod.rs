@@ -221,7 +221,11 @@ struct Settled<W: World> {
 }
 
 /// Drop and passive settle of `body` (DESIGN §5.1–2).
-fn settle<B: Backend>(backend: &B, body: &Phenotype, p: &Protocol) -> Result<Settled<B::World>, String> {
+fn settle<B: Backend>(
+    backend: &B,
+    body: &Phenotype,
+    p: &Protocol,
+) -> Result<Settled<B::World>, String> {
     let mut world = backend.build(body, &p.physics).map_err(|e| e.to_string())?;
     settle_world(&mut world, p)?;
     Ok(Settled {
@@ -261,7 +265,14 @@ fn run_world<W: World>(
         let c = world.com();
         let mut traj = vec![[0.0, c[0], c[1], c[2]]];
         let t0 = world.time();
-        let stable = drive(world, &mut ctrl, damage, d, rate, recorder(t0, every, &mut traj))?;
+        let stable = drive(
+            world,
+            &mut ctrl,
+            damage,
+            d,
+            rate,
+            recorder(t0, every, &mut traj),
+        )?;
         Ok((world.com(), stable, Some(traj)))
     } else {
         let stable = drive(world, &mut ctrl, damage, d, rate, |_, _| {})?;
@@ -288,7 +299,15 @@ fn run_task<B: Backend>(
         match kind {
             RunKind::Intact => {
                 let mut w = B::World::fork(&settled.snapshot).map_err(err)?;
-                run_world(&mut w, &robot.genome, &robot.body, &Damage::none(n), p, record).map_err(err)
+                run_world(
+                    &mut w,
+                    &robot.genome,
+                    &robot.body,
+                    &Damage::none(n),
+                    p,
+                    record,
+                )
+                .map_err(err)
             }
             RunKind::Damaged(f) => match f.mode {
                 FailureMode::Passive | FailureMode::Weak | FailureMode::SensorLoss => {
@@ -300,25 +319,46 @@ fn run_task<B: Backend>(
                     let probe = B::World::fork(&settled.snapshot).map_err(err)?;
                     let mut readings = vec![ModuleReading::default(); probe.modules()];
                     probe.read_sensors(&mut readings);
-                    let locks: Vec<(usize, f64)> = f.joints.iter().map(|&j| (j, readings[j + 1].joint_angle)).collect();
-                    let mut w = backend.build_locked(&robot.body, &p.physics, &locks).map_err(err)?;
+                    let locks: Vec<(usize, f64)> = f
+                        .joints
+                        .iter()
+                        .map(|&j| (j, readings[j + 1].joint_angle))
+                        .collect();
+                    let mut w = backend
+                        .build_locked(&robot.body, &p.physics, &locks)
+                        .map_err(err)?;
                     w.transfer_from(&settled.snapshot).map_err(err)?;
-                    run_world(&mut w, &robot.genome, &robot.body, &Damage::none(n), p, record).map_err(err)
+                    let damage = Damage::of(f, n, p.eval.weak_factor);
+                    run_world(&mut w, &robot.genome, &robot.body, &damage, p, record).map_err(err)
                 }
                 FailureMode::LimbLoss => {
-                    let roots: Vec<usize> = f.joints.iter().map(|&j| robot.body.joints[j].child).collect();
+                    let roots: Vec<usize> = f
+                        .joints
+                        .iter()
+                        .map(|&j| robot.body.joints[j].child)
+                        .collect();
                     let body = robot.body.without_subtrees(&roots);
                     let mut w = backend.build(&body, &p.physics).map_err(err)?;
                     settle_world(&mut w, p)?;
                     let own_start = w.com();
-                    let (end, stable, traj) =
-                        run_world(&mut w, &robot.genome, &body, &Damage::none(body.joints.len()), p, record).map_err(err)?;
-                    let shift = |c: [f64; 3]| [0, 1, 2].map(|k| settled.start[k] + c[k] - own_start[k]);
+                    let (end, stable, traj) = run_world(
+                        &mut w,
+                        &robot.genome,
+                        &body,
+                        &Damage::none(body.joints.len()),
+                        p,
+                        record,
+                    )
+                    .map_err(err)?;
+                    let shift =
+                        |c: [f64; 3]| [0, 1, 2].map(|k| settled.start[k] + c[k] - own_start[k]);
                     let traj = traj.map(|t| {
-                        t.into_iter().map(|s| {
-                            let c = shift([s[1], s[2], s[3]]);
-                            [s[0], c[0], c[1], c[2]]
-                        }).collect()
+                        t.into_iter()
+                            .map(|s| {
+                                let c = shift([s[1], s[2], s[3]]);
+                                [s[0], c[0], c[1], c[2]]
+                            })
+                            .collect()
                     });
                     Ok((shift(end), stable, traj))
                 }
@@ -368,8 +408,10 @@ pub fn evaluate_with<B: Backend>(
     record: bool,
 ) -> Vec<(Evaluation, Vec<Trajectory>)> {
     // Phase 1: drop and settle every robot.
-    let settled: Vec<Result<Settled<B::World>, String>> =
-        robots.par_iter().map(|r| settle(backend, &r.body, p)).collect();
+    let settled: Vec<Result<Settled<B::World>, String>> = robots
+        .par_iter()
+        .map(|r| settle(backend, &r.body, p))
+        .collect();
     // Phase 2: every (robot, run) pair. Jointless robots need no run (DESIGN §5.6).
     let set = p.eval.failure_set();
     let tasks: Vec<(usize, RunKind)> = settled
@@ -378,8 +420,11 @@ pub fn evaluate_with<B: Backend>(
         .filter_map(|(i, s)| s.as_ref().ok().map(|s| (i, s.joints)))
         .filter(|&(_, joints)| joints > 0)
         .flat_map(|(i, joints)| {
-            std::iter::once((i, RunKind::Intact))
-                .chain(set.failures(joints).into_iter().map(move |f| (i, RunKind::Damaged(f))))
+            std::iter::once((i, RunKind::Intact)).chain(
+                set.failures(joints)
+                    .into_iter()
+                    .map(move |f| (i, RunKind::Damaged(f))),
+            )
         })
         .collect();
     let outcomes: Vec<RunOutcome> = tasks
@@ -390,7 +435,8 @@ pub fn evaluate_with<B: Backend>(
         })
         .collect();
     // Gather in task order.
-    let mut per_robot: Vec<Vec<(RunKind, RunOutcome)>> = robots.iter().map(|_| Vec::new()).collect();
+    let mut per_robot: Vec<Vec<(RunKind, RunOutcome)>> =
+        robots.iter().map(|_| Vec::new()).collect();
     for ((i, kind), o) in tasks.into_iter().zip(outcomes) {
         per_robot[i].push((kind, o));
     }

@@ -287,7 +287,8 @@ pub fn to_mjcf(
 }
 
 /// As [`to_mjcf`], with joint `j` of every `(j, angle)` welded at `angle` by a joint
-/// equality constraint `m<j+1>_lock` (the `locked` damage mode).
+/// equality constraint `m<j+1>_lock` (the `locked` damage mode), as stiff as MuJoCo
+/// allows at this timestep (solref time constant 2·dt, critically damped).
 pub fn to_mjcf_locked(
     p: &Phenotype,
     physics: &PhysicsConfig,
@@ -300,8 +301,9 @@ pub fn to_mjcf_locked(
         let m = j + 1;
         let _ = writeln!(
             eq,
-            "    <joint name=\"m{m}_lock\" joint1=\"m{m}_hinge\" polycoef=\"{} 0 0 0 0\"/>",
-            num(angle)
+            "    <joint name=\"m{m}_lock\" joint1=\"m{m}_hinge\" polycoef=\"{} 0 0 0 0\" solref=\"{} 1\"/>",
+            num(angle),
+            num(2.0 * physics.timestep)
         );
     }
     eq.push_str("  </equality>\n</mujoco>");

@@ -191,7 +191,8 @@ impl Data {
         self.qpos_mut().copy_from_slice(src.qpos());
         self.qvel_mut().copy_from_slice(src.qvel());
         self.act_mut().copy_from_slice(src.act());
-        self.qacc_warmstart_mut().copy_from_slice(src.qacc_warmstart());
+        self.qacc_warmstart_mut()
+            .copy_from_slice(src.qacc_warmstart());
         self.forward()
     }
 

@@ -129,7 +129,12 @@ impl Phenotype {
         let mut joints = Vec::new();
         for (new, m) in modules.iter_mut().enumerate() {
             m.parent = m.parent.map(|p| index[p]);
-            m.children = m.children.iter().filter(|&&c| !gone[c]).map(|&c| index[c]).collect();
+            m.children = m
+                .children
+                .iter()
+                .filter(|&&c| !gone[c])
+                .map(|&c| index[c])
+                .collect();
             if let Some(j) = m.joint {
                 let mut joint = self.joints[j].clone();
                 joint.parent = m.parent.expect("a module with a joint has a parent");
@@ -138,6 +143,11 @@ impl Phenotype {
                 joints.push(joint);
             }
         }
-        Phenotype { modules, joints, pruned_overlap: self.pruned_overlap, pruned_max_modules: self.pruned_max_modules }
+        Phenotype {
+            modules,
+            joints,
+            pruned_overlap: self.pruned_overlap,
+            pruned_max_modules: self.pruned_max_modules,
+        }
     }
 }

@@ -16,7 +16,10 @@ pub enum SimError {
     #[error("MJCF emission failed: {0}")]
     Mjcf(#[from] crate::mjcf::MjcfError),
     #[error("the {engine} backend does not support {what}")]
-    Unsupported { engine: &'static str, what: &'static str },
+    Unsupported {
+        engine: &'static str,
+        what: &'static str,
+    },
 }
 
 /// A simulated robot on the floor. Joint `j` is `Phenotype::joints[j]` (it moves module
@@ -55,7 +58,10 @@ pub trait World: Send + Sized {
     /// Takes over the state of `snap`, a snapshot of the same robot in a world with the
     /// same degrees of freedom (e.g. one with some joints locked).
     fn transfer_from(&mut self, _snap: &Self::Snapshot) -> Result<(), SimError> {
-        Err(SimError::Unsupported { engine: "this", what: "state transfer (locked joints)" })
+        Err(SimError::Unsupported {
+            engine: "this",
+            what: "state transfer (locked joints)",
+        })
     }
 }
 
@@ -72,7 +78,10 @@ pub trait Backend: Sync {
         _physics: &PhysicsConfig,
         _locks: &[(usize, f64)],
     ) -> Result<Self::World, SimError> {
-        Err(SimError::Unsupported { engine: self.name(), what: "locked joints" })
+        Err(SimError::Unsupported {
+            engine: self.name(),
+            what: "locked joints",
+        })
     }
 }
 

@@ -248,6 +248,7 @@ impl Controller {
         let previous_broadcast = self.broadcast;
         let [b, g, f] = self.output;
         let [lo, hi] = self.freq_range;
+        #[allow(clippy::needless_range_loop)] // i indexes locals, readings and the comm buffers
         for i in 0..n {
             let l = &self.locals[i];
             for (k, &c) in l.sensors.iter().enumerate() {

@@ -19,6 +19,7 @@ pub mod moo;
 pub mod mujoco;
 pub mod phenotype;
 pub mod physics;
+pub mod report;
 pub mod sim;
 
 pub use genome::Genome;

@@ -4,6 +4,7 @@
 //! 2 the command ran but found a problem it reports (e.g. `sim` saw an instability).
 
 mod bench;
+mod report;
 mod robot;
 mod run;
 mod sim;
@@ -38,6 +39,10 @@ enum Command {
     Run(run::RunArgs),
     /// Continue interrupted runs from their last checkpoint.
     Resume(run::ResumeArgs),
+    /// Figures (Fig. 3, Fig. 4, hypervolume) and tables over run or experiment folders.
+    Report(report::ReportArgs),
+    /// Re-evaluate one genome and write its centre-of-mass paths (CSV and top-view plot).
+    Replay(report::ReplayArgs),
 }
 
 /// Outcome of a subcommand that ran to the end.
@@ -69,6 +74,8 @@ pub fn main() -> ExitCode {
         Command::Eval(a) => robot::eval(a),
         Command::Run(a) => run::run(a),
         Command::Resume(a) => run::resume(a),
+        Command::Report(a) => report::report(a),
+        Command::Replay(a) => report::replay_cmd(a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

@@ -1,0 +1,362 @@
+//! Reading run folders (docs/runs.md) for the report: `run.json`, `config.toml`,
+//! `generations.csv`, and the last generation's first front (`final_front.json`, or the
+//! last generation of `fronts.jsonl` for a run still in progress).
+
+use super::ReportError;
+use crate::config::Config;
+use crate::experiment::{GenerationSummary, Individual, RunInfo};
+use crate::genome::Genome;
+use serde::Deserialize;
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+
+/// One robot of a run's last first front.
+#[derive(Clone, Debug)]
+pub struct FrontRobot {
+    /// Position in the front as stored (`robots/front_NN` of a finished run).
+    pub index: usize,
+    pub dis: f64,
+    pub rem: f64,
+    /// Worst forward progress over the single-joint failures (m; negative = backwards).
+    pub worst_progress: f64,
+    pub stable: bool,
+    pub genome: Genome,
+}
+
+/// Where a run's front came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrontSource {
+    /// `final_front.json` (a finished run).
+    FinalFront,
+    /// The last generation of `fronts.jsonl` (a run in progress).
+    FrontsJsonl,
+    /// Neither file holds a front.
+    Missing,
+}
+
+/// Everything the report reads from one run folder.
+#[derive(Clone, Debug)]
+pub struct RunData {
+    pub dir: PathBuf,
+    /// Short unique name in tables and legends (the folder name, or parent/name).
+    pub label: String,
+    pub info: RunInfo,
+    pub config: Config,
+    /// Rows of `generations.csv` (at least one).
+    pub generations: Vec<GenerationSummary>,
+    /// The last generation's first front.
+    pub front: Vec<FrontRobot>,
+    pub front_source: FrontSource,
+}
+
+impl RunData {
+    /// The last row of `generations.csv`.
+    pub fn last(&self) -> &GenerationSummary {
+        self.generations
+            .last()
+            .expect("a loaded run has a generation")
+    }
+}
+
+/// The run folders named by `inputs`: each is a run folder (holding `run.json`) or an
+/// experiment folder whose `run_*` subfolders are runs.
+pub fn run_folders(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, ReportError> {
+    let mut out = Vec::new();
+    for dir in inputs {
+        if !dir.exists() {
+            return Err(ReportError::NotFound { path: dir.clone() });
+        }
+        if dir.join("run.json").is_file() {
+            out.push(dir.clone());
+            continue;
+        }
+        let entries = std::fs::read_dir(dir).map_err(|source| ReportError::Read {
+            path: dir.clone(),
+            source,
+        })?;
+        let mut runs: Vec<PathBuf> = entries
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| {
+                p.is_dir()
+                    && p.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| n.starts_with("run_"))
+            })
+            .collect();
+        if runs.is_empty() {
+            return Err(ReportError::NotARun { path: dir.clone() });
+        }
+        runs.sort();
+        out.extend(runs);
+    }
+    Ok(out)
+}
+
+/// Loads runs and gives them unique labels.
+pub fn load_runs(dirs: &[PathBuf]) -> Result<Vec<RunData>, ReportError> {
+    let mut runs = dirs
+        .iter()
+        .map(|d| load_run(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let name = |d: &Path| {
+        d.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| d.display().to_string())
+    };
+    let names: Vec<String> = runs.iter().map(|r| name(&r.dir)).collect();
+    for (i, r) in runs.iter_mut().enumerate() {
+        let dup = names.iter().filter(|n| **n == names[i]).count() > 1;
+        r.label = if dup {
+            let parent = r.dir.parent().map(name).unwrap_or_default();
+            format!("{parent}/{}", names[i])
+        } else {
+            names[i].clone()
+        };
+    }
+    Ok(runs)
+}
+
+fn read(path: &Path) -> Result<String, ReportError> {
+    std::fs::read_to_string(path).map_err(|source| ReportError::Read {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Loads one run folder.
+pub fn load_run(dir: &Path) -> Result<RunData, ReportError> {
+    if !dir.is_dir() {
+        return Err(ReportError::NotARun {
+            path: dir.to_owned(),
+        });
+    }
+    let p = dir.join("run.json");
+    if !p.is_file() {
+        return Err(ReportError::NotARun {
+            path: dir.to_owned(),
+        });
+    }
+    let info: RunInfo = serde_json::from_str(&read(&p)?).map_err(|e| ReportError::BadFile {
+        path: p.clone(),
+        reason: format!("not a valid run.json: {e}"),
+    })?;
+    let config = Config::load(&dir.join("config.toml"))?;
+    let p = dir.join("generations.csv");
+    let generations = parse_generations(&read(&p)?, &p)?;
+    if generations.is_empty() {
+        return Err(ReportError::NoGenerations { path: p });
+    }
+    let (front, front_source) = load_front(dir)?;
+    Ok(RunData {
+        dir: dir.to_owned(),
+        label: String::new(),
+        info,
+        config,
+        generations,
+        front,
+        front_source,
+    })
+}
+
+/// Parses `generations.csv` by its header, so column order does not matter; every column
+/// of [`crate::experiment::CSV_HEADER`] must be there. An empty file has no rows.
+pub fn parse_generations(text: &str, path: &Path) -> Result<Vec<GenerationSummary>, ReportError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, header)) = lines.next() else {
+        return Ok(vec![]);
+    };
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let bad = |line: usize, reason: String| ReportError::Parse {
+        path: path.to_owned(),
+        line,
+        reason,
+    };
+    let idx = |name: &str| {
+        cols.iter()
+            .position(|c| *c == name)
+            .ok_or_else(|| bad(1, format!("no `{name}` column in the header")))
+    };
+    let names = crate::experiment::CSV_HEADER.split(',');
+    let at: Vec<usize> = names.map(idx).collect::<Result<_, _>>()?;
+    let mut rows = Vec::new();
+    for (n, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != cols.len() {
+            return Err(bad(
+                n + 1,
+                format!("{} fields, the header has {}", fields.len(), cols.len()),
+            ));
+        }
+        let num = |k: usize| -> Result<f64, ReportError> {
+            let s = fields[at[k]];
+            s.parse::<f64>()
+                .map_err(|_| bad(n + 1, format!("`{}` is not a number: {s:?}", cols[at[k]])))
+        };
+        let int = |k: usize| -> Result<u64, ReportError> {
+            let s = fields[at[k]];
+            s.parse::<u64>().map_err(|_| {
+                bad(
+                    n + 1,
+                    format!("`{}` is not a whole number: {s:?}", cols[at[k]]),
+                )
+            })
+        };
+        rows.push(GenerationSummary {
+            generation: int(0)? as usize,
+            evaluations: int(1)?,
+            hypervolume: num(2)?,
+            front_size: int(3)? as usize,
+            best_dis: num(4)?,
+            best_dis_worst_progress: num(5)?,
+            best_dis_rem: num(6)?,
+            best_rem: num(7)?,
+            best_rem_dis: num(8)?,
+            best_rem_worst_progress: num(9)?,
+            median_dis: num(10)?,
+            median_rem: num(11)?,
+            wall_time_s: num(12)?,
+        });
+    }
+    Ok(rows)
+}
+
+/// One line of `fronts.jsonl` (the fields the report needs).
+#[derive(Deserialize)]
+struct FrontLine {
+    generation: usize,
+    index: usize,
+    dis: f64,
+    rem: f64,
+    worst_progress: f64,
+    stable: bool,
+    genome: Genome,
+}
+
+fn load_front(dir: &Path) -> Result<(Vec<FrontRobot>, FrontSource), ReportError> {
+    let p = dir.join("final_front.json");
+    if p.is_file() {
+        let front: Vec<Individual> =
+            serde_json::from_str(&read(&p)?).map_err(|e| ReportError::BadFile {
+                path: p.clone(),
+                reason: format!("not a valid front (a JSON list of {{genome, evaluation}}): {e}"),
+            })?;
+        let robots = front
+            .iter()
+            .enumerate()
+            .map(|(index, ind)| FrontRobot {
+                index,
+                dis: ind.evaluation.dis,
+                rem: ind.evaluation.rem,
+                worst_progress: ind.worst_progress(),
+                stable: ind.evaluation.stable,
+                genome: ind.genome.clone(),
+            })
+            .collect();
+        return Ok((robots, FrontSource::FinalFront));
+    }
+    let p = dir.join("fronts.jsonl");
+    if !p.is_file() {
+        return Ok((vec![], FrontSource::Missing));
+    }
+    // Keep only the last generation's lines; the file can be large.
+    let file = std::fs::File::open(&p).map_err(|source| ReportError::Read {
+        path: p.clone(),
+        source,
+    })?;
+    let mut last: Option<usize> = None;
+    let mut kept: Vec<(usize, String)> = Vec::new();
+    for (n, line) in std::io::BufReader::new(file).lines().enumerate() {
+        let line = line.map_err(|source| ReportError::Read {
+            path: p.clone(),
+            source,
+        })?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let g = line
+            .strip_prefix("{\"generation\":")
+            .and_then(|r| r.split(',').next())
+            .and_then(|x| x.trim().parse::<usize>().ok())
+            .ok_or_else(|| ReportError::Parse {
+                path: p.clone(),
+                line: n + 1,
+                reason: "does not start with {\"generation\":N,".into(),
+            })?;
+        if last.map_or(true, |l| g > l) {
+            last = Some(g);
+            kept.clear();
+        }
+        if Some(g) == last {
+            kept.push((n + 1, line));
+        }
+    }
+    let robots = kept
+        .iter()
+        .map(|(n, line)| {
+            let f: FrontLine = serde_json::from_str(line).map_err(|e| ReportError::Parse {
+                path: p.clone(),
+                line: *n,
+                reason: e.to_string(),
+            })?;
+            debug_assert_eq!(Some(f.generation), last);
+            Ok(FrontRobot {
+                index: f.index,
+                dis: f.dis,
+                rem: f.rem,
+                worst_progress: f.worst_progress,
+                stable: f.stable,
+                genome: f.genome,
+            })
+        })
+        .collect::<Result<Vec<_>, ReportError>>()?;
+    let source = if robots.is_empty() {
+        FrontSource::Missing
+    } else {
+        FrontSource::FrontsJsonl
+    };
+    Ok((robots, source))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_columns_are_found_by_name() {
+        let text = format!(
+            "{}\n0,4,0.1,2,0.3,-0.1,0.9,0.8,0.2,0.05,0.1,1.1,0.5\n",
+            crate::experiment::CSV_HEADER
+        );
+        let rows = parse_generations(&text, Path::new("g.csv")).unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!((rows[0].generation, rows[0].evaluations), (0, 4));
+        assert_eq!(rows[0].best_dis_worst_progress, -0.1);
+        assert_eq!(rows[0].best_rem_worst_progress, 0.05);
+    }
+
+    #[test]
+    fn bad_csv_names_file_line_and_column() {
+        let text = format!(
+            "{}\n0,4,x,2,0.3,-0.1,0.9,0.8,0.2,0.05,0.1,1.1,0.5\n",
+            crate::experiment::CSV_HEADER
+        );
+        let e = parse_generations(&text, Path::new("g.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("g.csv") && e.contains("line 2") && e.contains("hypervolume"),
+            "{e}"
+        );
+        let e = parse_generations("generation,dis\n", Path::new("g.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("evaluations"), "{e}");
+        assert!(parse_generations("", Path::new("g.csv"))
+            .unwrap()
+            .is_empty());
+    }
+}

@@ -6,6 +6,7 @@
 mod bench;
 mod bench_eval;
 mod damage;
+mod report;
 mod robot;
 mod run;
 mod sim;
@@ -42,6 +43,10 @@ enum Command {
     Run(run::RunArgs),
     /// Continue interrupted runs from their last checkpoint.
     Resume(run::ResumeArgs),
+    /// Figures (Fig. 3, Fig. 4, hypervolume) and tables over run or experiment folders.
+    Report(report::ReportArgs),
+    /// Re-evaluate one genome and write its centre-of-mass paths (CSV and top-view plot).
+    Replay(report::ReplayArgs),
 }
 
 /// Outcome of a subcommand that ran to the end.
@@ -74,6 +79,8 @@ pub fn main() -> ExitCode {
         Command::Damage(a) => damage::run(a),
         Command::Run(a) => run::run(a),
         Command::Resume(a) => run::resume(a),
+        Command::Report(a) => report::report(a),
+        Command::Replay(a) => report::replay_cmd(a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

@@ -4,6 +4,10 @@
 //! `libmujoco-dev` puts `mujoco/mujoco.h`) and the library in `$MUJOCO_LIB_DIR` (default: the
 //! system linker path). A missing header or libclang stops the build with one sentence that
 //! names the package to install, not a bindgen backtrace.
+//!
+//! With the `render` feature (on by default) it also links `libOSMesa` (Debian's
+//! `libosmesa6-dev`, looked for in `$OSMESA_LIB_DIR` or the usual library folders), the
+//! software OpenGL that `src/mujoco/render.rs` renders into without a display.
 
 use std::env;
 use std::path::PathBuf;
@@ -36,6 +40,9 @@ fn main() {
         println!("cargo:rustc-link-search=native={lib_dir}");
     }
     println!("cargo:rustc-link-lib=dylib=mujoco");
+    if env::var_os("CARGO_FEATURE_RENDER").is_some() {
+        link_osmesa();
+    }
 
     if clang_sys_missing() {
         fail(
@@ -70,6 +77,38 @@ fn main() {
     if let Err(e) = bindings.write_to_file(out.join("mujoco_bindings.rs")) {
         fail(&format!("could not write the MuJoCo bindings: {e}"));
     }
+}
+
+/// Links libOSMesa for the `render` feature, or stops with one sentence naming the package.
+fn link_osmesa() {
+    println!("cargo:rerun-if-env-changed=OSMESA_LIB_DIR");
+    let custom = env::var("OSMESA_LIB_DIR").ok();
+    let mut dirs: Vec<String> = custom.iter().cloned().collect();
+    dirs.extend(
+        [
+            "/usr/lib/x86_64-linux-gnu",
+            "/usr/lib/aarch64-linux-gnu",
+            "/usr/lib64",
+            "/usr/lib",
+            "/usr/local/lib",
+        ]
+        .map(String::from),
+    );
+    // The unversioned libOSMesa.so (from the -dev package) is what the linker needs.
+    if !dirs
+        .iter()
+        .any(|d| std::path::Path::new(d).join("libOSMesa.so").exists())
+    {
+        fail(
+            "libOSMesa.so was not found, and the `render` feature needs it for headless rendering: \
+             install Debian's `libosmesa6-dev` (`scripts/install-deps.sh` does it), set OSMESA_LIB_DIR, \
+             or build with `--no-default-features` to leave rendering out.",
+        );
+    }
+    if let Some(d) = custom {
+        println!("cargo:rustc-link-search=native={d}");
+    }
+    println!("cargo:rustc-link-lib=dylib=OSMesa");
 }
 
 /// True when no libclang shared library can be found where clang-sys would look.

@@ -7,6 +7,7 @@ PACKAGES=(
   libmujoco-dev      # MuJoCo 2.2 headers + libmujoco.so (the physics engine)
   libmujoco-samples  # mujoco-testspeed / mujoco-testxml (benchmark baseline, MJCF checks)
   libclang-dev       # libclang for bindgen in build.rs
+  libosmesa6-dev     # software OpenGL for headless rendering (`render` feature, modevo render)
   pkg-config
 )
 

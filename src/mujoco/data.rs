@@ -107,6 +107,13 @@ impl Data {
         &self.model
     }
 
+    /// The raw pointer, for MuJoCo calls that take `mjData*` but only read it
+    /// (`mjv_updateScene`). Data is not Sync, so no other thread can step it meanwhile.
+    #[cfg(feature = "render")]
+    pub(crate) fn as_ptr(&self) -> *mut ffi::mjData {
+        self.ptr.as_ptr()
+    }
+
     fn raw(&self) -> &ffi::mjData {
         // SAFETY: ptr is valid for the lifetime of self.
         unsafe { self.ptr.as_ref() }
@@ -225,14 +232,19 @@ impl Data {
         qfrc_actuator, qfrc_actuator_mut, qfrc_actuator, |m: &ffi::mjModel| m.nv as usize);
 
     fn vec3(&self, base: *const f64, id: usize, n: usize) -> [f64; 3] {
-        assert!(id < n, "body index out of range");
-        // SAFETY: `base` is an nbody×3 array of this data; id < nbody.
+        assert!(id < n, "index out of range");
+        // SAFETY: `base` is an n×3 array of this data (n = nbody or ngeom); id < n.
         unsafe { *(base.add(3 * id) as *const [f64; 3]) }
     }
 
     /// World position of body `id` (0 = world).
     pub fn body_position(&self, id: usize) -> [f64; 3] {
         self.vec3(self.raw().xpos, id, self.model.nbody())
+    }
+
+    /// World position of the centre of geom `id`.
+    pub fn geom_position(&self, id: usize) -> [f64; 3] {
+        self.vec3(self.raw().geom_xpos, id, self.model.ngeom())
     }
 
     /// World orientation of body `id` as a unit quaternion (w, x, y, z).

@@ -8,14 +8,19 @@
 //!   `MUJOCO_LOG.TXT` and exits). [`init`] installs handlers so that an error inside MuJoCo
 //!   unwinds back into Rust as [`MujocoError::Runtime`] and warnings are recorded, never
 //!   written to a log file (DESIGN §7).
+//! * [`Renderer`] (feature `render`) draws a data's scene headless, into an OSMesa context.
 
 mod data;
 mod ffi;
 mod handlers;
 mod model;
+#[cfg(feature = "render")]
+mod render;
 
 pub use data::{Data, Instability, Snapshot};
 pub use model::{Model, ObjectKind};
+#[cfg(feature = "render")]
+pub use render::{CameraSpec, Image, Renderer, MAX_SIDE as MAX_RENDER_SIDE};
 
 use std::path::PathBuf;
 
@@ -43,6 +48,9 @@ pub enum MujocoError {
         "libmujoco is version {found}, modevo needs {expected} (Debian's libmujoco-dev 2.2.2)"
     )]
     Version { found: i32, expected: i32 },
+    /// Headless rendering failed (OSMesa, OpenGL or a bad image/camera setting).
+    #[error("rendering failed: {0}")]
+    Render(String),
     /// A name that the model does not contain.
     #[error("the model has no {kind} named {name:?}")]
     NoSuchName { kind: &'static str, name: String },

@@ -250,6 +250,21 @@ impl Model {
         self.raw().opt.gravity
     }
 
+    /// Size (width, height) of the offscreen render buffer, `<visual><global offwidth
+    /// offheight>` (MuJoCo's default 640 × 480): the largest image a renderer made from
+    /// this model can produce.
+    pub fn offscreen_size(&self) -> (u32, u32) {
+        let g = &self.raw().vis.global;
+        (g.offwidth.max(0) as u32, g.offheight.max(0) as u32)
+    }
+
+    /// Sets the offscreen render buffer size; it takes effect in renderers made afterwards.
+    pub fn set_offscreen_size(&mut self, width: u32, height: u32) {
+        let g = &mut self.raw_mut().vis.global;
+        g.offwidth = width.min(i32::MAX as u32) as i32;
+        g.offheight = height.min(i32::MAX as u32) as i32;
+    }
+
     /// Size of the mjData stack in mjtNums, used by the next `Data::new`.
     pub fn set_nstack(&mut self, nstack: usize) {
         self.raw_mut().nstack = nstack.min(i32::MAX as usize) as i32;
@@ -308,6 +323,20 @@ impl Model {
         unsafe { std::slice::from_raw_parts(self.raw().body_mass, self.nbody()) }
     }
 
+    /// The body geom `id` belongs to (0 = world: floor and other static geoms).
+    pub fn geom_body(&self, id: usize) -> usize {
+        assert!(id < self.ngeom(), "geom index out of range");
+        // SAFETY: geom_bodyid has ngeom entries.
+        unsafe { *self.raw().geom_bodyid.add(id) as usize }
+    }
+
+    /// Radius of geom `id`'s bounding sphere around its centre (m; 0 for planes).
+    pub fn geom_radius(&self, id: usize) -> f64 {
+        assert!(id < self.ngeom(), "geom index out of range");
+        // SAFETY: geom_rbound has ngeom entries.
+        unsafe { *self.raw().geom_rbound.add(id) }
+    }
+
     /// qpos address of joint `id`.
     pub fn joint_qpos_adr(&self, id: usize) -> usize {
         assert!(id < self.njnt(), "joint index out of range");
@@ -323,9 +352,11 @@ impl Model {
     }
 }
 
-fn zeroed_box<T>() -> Box<T> {
+/// A zero-initialised heap value of a plain C struct (large ones must not touch the stack).
+/// Only for MuJoCo structs for which all-zero bytes are a valid value.
+pub(crate) fn zeroed_box<T>() -> Box<T> {
     let layout = std::alloc::Layout::new::<T>();
-    // SAFETY: T here is a plain C struct (mjVFS) for which all-zero bytes is a valid value;
+    // SAFETY: T here is a plain C struct (mjVFS, mjvScene, mjrContext) for which all-zero bytes is a valid value;
     // the layout is non-zero-sized; a null return is handled by handle_alloc_error.
     unsafe {
         let p = std::alloc::alloc_zeroed(layout) as *mut T;

@@ -19,6 +19,8 @@ pub mod moo;
 pub mod mujoco;
 pub mod phenotype;
 pub mod physics;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod sim;
 
 pub use genome::Genome;

@@ -4,6 +4,7 @@
 //! 2 the command ran but found a problem it reports (e.g. `sim` saw an instability).
 
 mod bench;
+mod render;
 mod robot;
 mod run;
 mod sim;
@@ -38,6 +39,8 @@ enum Command {
     Run(run::RunArgs),
     /// Continue interrupted runs from their last checkpoint.
     Resume(run::ResumeArgs),
+    /// Draw a genome's robot or an MJCF model headless: a PNG, or frames and an MP4.
+    Render(render::RenderArgs),
 }
 
 /// Outcome of a subcommand that ran to the end.
@@ -69,6 +72,7 @@ pub fn main() -> ExitCode {
         Command::Eval(a) => robot::eval(a),
         Command::Run(a) => run::run(a),
         Command::Resume(a) => run::resume(a),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

@@ -24,7 +24,7 @@ pub(crate) struct ConfigArg {
 }
 
 impl ConfigArg {
-    fn load(&self) -> Result<Config> {
+    pub(crate) fn load(&self) -> Result<Config> {
         Ok(match &self.config {
             Some(p) => Config::load(p)?,
             None => Config::default(),

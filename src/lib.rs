@@ -20,6 +20,8 @@ pub mod mujoco;
 pub mod phenotype;
 pub mod physics;
 pub mod report;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod sim;
 
 pub use genome::Genome;

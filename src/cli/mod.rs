@@ -7,6 +7,7 @@ mod bench;
 mod bench_eval;
 mod damage;
 mod report;
+mod render;
 mod robot;
 mod run;
 mod sim;
@@ -47,6 +48,8 @@ enum Command {
     Report(report::ReportArgs),
     /// Re-evaluate one genome and write its centre-of-mass paths (CSV and top-view plot).
     Replay(report::ReplayArgs),
+    /// Draw a genome's robot or an MJCF model headless: a PNG, or frames and an MP4.
+    Render(render::RenderArgs),
 }
 
 /// Outcome of a subcommand that ran to the end.
@@ -81,6 +84,7 @@ pub fn main() -> ExitCode {
         Command::Resume(a) => run::resume(a),
         Command::Report(a) => report::report(a),
         Command::Replay(a) => report::replay_cmd(a),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

@@ -144,9 +144,16 @@ pub fn renders(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, ReportErr
         );
         // The run's config beside the genome, so `modevo replay` develops the same body.
         files.push(write(&dir.join("config.toml"), &c.to_toml())?);
-        // TODO(render): when `crate::mujoco::render` lands (branch `render`), render
-        // `dir/robot.xml` (or `_body`) here into `dir/robot.png` and push it to `files`;
-        // `summary.md` already links `robots/<name>/robot.png` when that file exists.
+        // A real MuJoCo render of the robot, settled then 2 s into its intact run (Fig. 5);
+        // `summary.md` links it.
+        #[cfg(feature = "render")]
+        {
+            let png = dir.join("robot.png");
+            let opts = crate::render::RenderOptions { time: 2.0, ..Default::default() };
+            crate::render::render_genome_png(&p.robot.genome, c, &png, &opts)
+                .map_err(|e| ReportError::BadFile { path: png.clone(), reason: format!("render failed: {e}") })?;
+            files.push(png);
+        }
         let pick = serde_json::json!({
             "name": p.name,
             "run": p.run.label,

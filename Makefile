@@ -17,11 +17,12 @@ build: deps
 
 # The quick experiment end to end (configs/quick.toml, ~2 min on 2 cores) into a new
 # time-stamped folder under runs/, then its report (figures, tables, renders).
-RUN_DIR ?= runs/quick-$(shell date +%Y%m%d-%H%M%S)
+RUN_STAMP := $(shell date +%Y%m%d-%H%M%S)
+RUN_DIR ?= runs/quick-$(RUN_STAMP)
 run: build
 	$(MODEVO) run --config configs/quick.toml --out $(RUN_DIR)
 	$(MODEVO) report $(RUN_DIR) --out $(RUN_DIR)/report
-	@echo "robots: $(RUN_DIR)/run_000/robots/   report (plots, renders, summary): $(RUN_DIR)/report/" 
+	@echo "robots: $(RUN_DIR)/run_000/robots/   report (plots, renders, summary): $(RUN_DIR)/report/"
 
 lint:
 	$(CARGO) fmt --all -- --check

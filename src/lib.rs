@@ -19,9 +19,9 @@ pub mod moo;
 pub mod mujoco;
 pub mod phenotype;
 pub mod physics;
-pub mod report;
 #[cfg(feature = "render")]
 pub mod render;
+pub mod report;
 pub mod sim;
 
 pub use genome::Genome;

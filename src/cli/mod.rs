@@ -6,8 +6,8 @@
 mod bench;
 mod bench_eval;
 mod damage;
-mod report;
 mod render;
+mod report;
 mod robot;
 mod run;
 mod sim;

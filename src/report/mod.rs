@@ -149,9 +149,16 @@ pub fn renders(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, ReportErr
         #[cfg(feature = "render")]
         {
             let png = dir.join("robot.png");
-            let opts = crate::render::RenderOptions { time: 2.0, ..Default::default() };
-            crate::render::render_genome_png(&p.robot.genome, c, &png, &opts)
-                .map_err(|e| ReportError::BadFile { path: png.clone(), reason: format!("render failed: {e}") })?;
+            let opts = crate::render::RenderOptions {
+                time: 2.0,
+                ..Default::default()
+            };
+            crate::render::render_genome_png(&p.robot.genome, c, &png, &opts).map_err(|e| {
+                ReportError::BadFile {
+                    path: png.clone(),
+                    reason: format!("render failed: {e}"),
+                }
+            })?;
             files.push(png);
         }
         let pick = serde_json::json!({

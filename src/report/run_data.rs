@@ -286,7 +286,7 @@ fn load_front(dir: &Path) -> Result<(Vec<FrontRobot>, FrontSource), ReportError>
                 line: n + 1,
                 reason: "does not start with {\"generation\":N,".into(),
             })?;
-        if last.map_or(true, |l| g > l) {
+        if last.is_none_or(|l| g > l) {
             last = Some(g);
             kept.clear();
         }

@@ -65,12 +65,16 @@ fn individual(dis: f64, worst: f64) -> Individual {
             failures: vec![
                 FailureOutcome {
                     joint: 0,
+                    mode: Default::default(),
+                    joints: vec![0],
                     final_xy: [worst, 0.0],
                     rem,
                     progress: worst,
                 },
                 FailureOutcome {
                     joint: 1,
+                    mode: Default::default(),
+                    joints: vec![1],
                     final_xy: [dis, 0.0],
                     rem: 1.0 - dis,
                     progress: dis,

@@ -248,10 +248,10 @@ impl Controller {
         let previous_broadcast = self.broadcast;
         let [b, g, f] = self.output;
         let [lo, hi] = self.freq_range;
-        for i in 0..n {
+        for (i, reading) in readings.iter().enumerate().take(n) {
             let l = &self.locals[i];
             for (k, &c) in l.sensors.iter().enumerate() {
-                self.input[k] = self.channel(c, &readings[i], l.range);
+                self.input[k] = self.channel(c, reading, l.range);
             }
             self.input[SENSOR_SLOTS] = l.parent.map_or(0.0, |p| self.comm[p]);
             self.input[SENSOR_SLOTS + 1] = if l.children.is_empty() {

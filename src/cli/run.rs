@@ -59,7 +59,8 @@ pub(crate) struct OutputArgs {
     quiet: bool,
 }
 
-/// Set by Ctrl-C: the runs stop after checkpointing their current generation.
+/// Set by Ctrl-C, SIGTERM (Slurm's scancel, preemption, requeue) or SIGHUP: the runs stop
+/// after checkpointing their current generation; a second signal exits at once.
 fn stop_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
@@ -69,7 +70,7 @@ fn stop_flag() -> Arc<AtomicBool> {
             if g.swap(true, Ordering::SeqCst) {
                 std::process::exit(130); // second Ctrl-C: stop now
             }
-            eprintln!("\ninterrupt: finishing the current generation, then checkpointing (Ctrl-C again to quit now)");
+            eprintln!("\ninterrupt: finishing the current generation, then checkpointing (interrupt again to quit now)");
         });
         f
     })

@@ -7,6 +7,7 @@ mod bench;
 mod robot;
 mod run;
 mod sim;
+mod status;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -38,6 +39,8 @@ enum Command {
     Run(run::RunArgs),
     /// Continue interrupted runs from their last checkpoint.
     Resume(run::ResumeArgs),
+    /// Show where each run of an experiment folder stands (e.g. a Slurm job array's runs).
+    Status(status::StatusArgs),
 }
 
 /// Outcome of a subcommand that ran to the end.
@@ -69,6 +72,7 @@ pub fn main() -> ExitCode {
         Command::Eval(a) => robot::eval(a),
         Command::Run(a) => run::run(a),
         Command::Resume(a) => run::resume(a),
+        Command::Status(a) => status::run(a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

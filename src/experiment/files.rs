@@ -61,7 +61,12 @@ pub fn filter_lines(
 
 /// Current UTC time as RFC 3339 (seconds precision).
 pub fn utc_now() -> String {
-    let secs = std::time::SystemTime::now()
+    utc_string(std::time::SystemTime::now())
+}
+
+/// A time as RFC 3339 UTC (seconds precision), e.g. a file's modification time.
+pub fn utc_string(t: std::time::SystemTime) -> String {
+    let secs = t
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs() as i64)
         .unwrap_or(0);
@@ -99,6 +104,12 @@ mod tests {
         .unwrap();
         assert_eq!(fs::read_to_string(&p).unwrap(), "h\n1,x\n2,y\n");
         assert!(!dir.path().join(".a.csv.tmp").exists());
+    }
+
+    #[test]
+    fn utc_of_a_known_time() {
+        let t = std::time::UNIX_EPOCH + std::time::Duration::from_secs(951_782_400);
+        assert_eq!(utc_string(t), "2000-02-29T00:00:00Z");
     }
 
     #[test]

@@ -1,0 +1,294 @@
+//! `modevo status EXP_DIR`: where each run of an experiment stands, e.g. the run folders
+//! of a Slurm job array (docs/cluster.md): generation done of total, time of the last
+//! checkpoint, finished or not, and the best distances of the last generation.
+//!
+//! It only reads the run folders, so it is safe while the runs are going, on any machine
+//! that sees the shared file system.
+
+use super::Outcome;
+use crate::config::Config;
+use crate::experiment::{files, RunInfo};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+#[derive(Args, Debug)]
+pub(crate) struct StatusArgs {
+    /// An experiment folder holding run folders (run_000/, run_001/, ...), or one run folder.
+    dir: PathBuf,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One run folder as `status` reports it; `None` where the folder does not tell yet.
+#[derive(Debug, Default, PartialEq, Serialize)]
+struct RunState {
+    dir: String,
+    run_index: Option<usize>,
+    /// Last generation in generations.csv (0 = the random initial population).
+    generation: Option<usize>,
+    /// Generations the run's config asks for.
+    generations: Option<usize>,
+    /// final_front.json written and every generation done.
+    finished: bool,
+    /// Modification time of checkpoint.json, RFC 3339 UTC.
+    checkpoint_time: Option<String>,
+    checkpoint_age_s: Option<f64>,
+    evaluations: Option<u64>,
+    hypervolume: Option<f64>,
+    best_dis: Option<f64>,
+    best_rem: Option<f64>,
+    /// Why the folder could not be read, if it could not.
+    problem: Option<String>,
+}
+
+#[derive(Debug, Serialize)]
+struct ExperimentState {
+    dir: String,
+    runs: usize,
+    finished: usize,
+    generations_done: usize,
+    generations_total: usize,
+    run_states: Vec<RunState>,
+}
+
+/// The run folders under `dir`: itself if it holds run.json, else its children that hold
+/// run.json or are named run_* (a run_* folder without run.json is reported as a problem).
+fn run_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
+    if !dir.is_dir() {
+        bail!("{} is not a folder", dir.display());
+    }
+    if dir.join("run.json").exists() {
+        return Ok(vec![dir.to_owned()]);
+    }
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.is_dir()
+                && (p.join("run.json").exists()
+                    || p.file_name()
+                        .is_some_and(|n| n.to_string_lossy().starts_with("run_")))
+        })
+        .collect();
+    if v.is_empty() {
+        bail!(
+            "{} holds no run folders (run_*/ with run.json): is it the --out of `modevo run`?",
+            dir.display()
+        );
+    }
+    v.sort();
+    Ok(v)
+}
+
+/// The last data row of generations.csv as (column name → text), columns found by header.
+fn last_row(path: &Path) -> Result<Option<Vec<(String, String)>>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header: Vec<&str> = match lines.next() {
+        Some(h) => h.split(',').collect(),
+        None => return Err(format!("{} is empty (no header)", path.display())),
+    };
+    Ok(lines.next_back().map(|row| {
+        header
+            .iter()
+            .zip(row.split(','))
+            .map(|(h, x)| (h.to_string(), x.to_string()))
+            .collect()
+    }))
+}
+
+fn field<T: std::str::FromStr>(row: &[(String, String)], name: &str) -> Option<T> {
+    row.iter()
+        .find(|(h, _)| h == name)
+        .and_then(|(_, x)| x.trim().parse().ok())
+}
+
+fn read_run(dir: &Path, now: SystemTime) -> RunState {
+    let mut s = RunState {
+        dir: dir.display().to_string(),
+        ..RunState::default()
+    };
+    if let Err(problem) = fill(&mut s, dir, now) {
+        s.problem = Some(problem);
+    }
+    s
+}
+
+fn fill(s: &mut RunState, dir: &Path, now: SystemTime) -> Result<(), String> {
+    let p = dir.join("run.json");
+    let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+    let info: RunInfo = serde_json::from_str(&text)
+        .map_err(|e| format!("{} is not a valid run.json: {e}", p.display()))?;
+    s.run_index = Some(info.run_index);
+    let config = Config::load(&dir.join("config.toml")).map_err(|e| e.to_string())?;
+    s.generations = Some(config.experiment.generations);
+    if let Ok(t) = std::fs::metadata(dir.join("checkpoint.json")).and_then(|m| m.modified()) {
+        s.checkpoint_time = Some(files::utc_string(t));
+        s.checkpoint_age_s = Some(now.duration_since(t).map_or(0.0, |d| d.as_secs_f64()));
+    }
+    if let Some(row) = last_row(&dir.join("generations.csv"))? {
+        s.generation = field(&row, "generation");
+        s.evaluations = field(&row, "evaluations");
+        s.hypervolume = field(&row, "hypervolume");
+        s.best_dis = field(&row, "best_dis");
+        s.best_rem = field(&row, "best_rem");
+        if s.generation.is_none() {
+            return Err(format!(
+                "{}: the last row has no generation number",
+                dir.join("generations.csv").display()
+            ));
+        }
+    }
+    s.finished = dir.join("final_front.json").exists()
+        && s.generation == Some(config.experiment.generations);
+    Ok(())
+}
+
+fn experiment_state(dir: &Path) -> Result<ExperimentState> {
+    let now = SystemTime::now();
+    let run_states: Vec<RunState> = run_dirs(dir)?.iter().map(|d| read_run(d, now)).collect();
+    Ok(ExperimentState {
+        dir: dir.display().to_string(),
+        runs: run_states.len(),
+        finished: run_states.iter().filter(|r| r.finished).count(),
+        generations_done: run_states.iter().filter_map(|r| r.generation).sum(),
+        generations_total: run_states.iter().filter_map(|r| r.generations).sum(),
+        run_states,
+    })
+}
+
+/// "42 s", "7 min", "3.5 h", "2.0 d".
+fn age(seconds: f64) -> String {
+    if seconds < 120.0 {
+        format!("{seconds:.0} s")
+    } else if seconds < 7200.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else if seconds < 172_800.0 {
+        format!("{:.1} h", seconds / 3600.0)
+    } else {
+        format!("{:.1} d", seconds / 86_400.0)
+    }
+}
+
+fn opt<T: std::fmt::Display>(x: Option<T>) -> String {
+    x.map_or_else(|| "-".into(), |v| v.to_string())
+}
+
+fn metres(x: Option<f64>) -> String {
+    x.map_or_else(|| "-".into(), |v| format!("{v:.3}"))
+}
+
+fn table(e: &ExperimentState) -> String {
+    let mut out = format!(
+        "{:<9} {:>4} {:>11}  {:<10} {:<34} {:>10} {:>10} {:>8}\n",
+        "folder", "run", "generation", "state", "last checkpoint", "best dis", "best rem", "HV"
+    );
+    for r in &e.run_states {
+        let folder = Path::new(&r.dir)
+            .file_name()
+            .map_or_else(|| r.dir.clone(), |n| n.to_string_lossy().into_owned());
+        let state = if r.problem.is_some() {
+            "unreadable"
+        } else if r.finished {
+            "finished"
+        } else {
+            "unfinished"
+        };
+        let checkpoint = match (&r.checkpoint_time, r.checkpoint_age_s) {
+            (Some(t), Some(a)) => format!("{t} ({} ago)", age(a)),
+            _ => "none yet".into(),
+        };
+        out.push_str(&format!(
+            "{folder:<9} {:>4} {:>11}  {state:<10} {checkpoint:<34} {:>10} {:>10} {:>8}\n",
+            opt(r.run_index),
+            format!("{}/{}", opt(r.generation), opt(r.generations)),
+            metres(r.best_dis),
+            metres(r.best_rem),
+            r.hypervolume
+                .map_or_else(|| "-".into(), |v| format!("{v:.4}")),
+        ));
+        if let Some(p) = &r.problem {
+            out.push_str(&format!("          problem: {p}\n"));
+        }
+    }
+    let pct = if e.generations_total > 0 {
+        100.0 * e.generations_done as f64 / e.generations_total as f64
+    } else {
+        0.0
+    };
+    out.push_str(&format!(
+        "{} of {} runs finished; {}/{} generations ({pct:.0}%) in {}\n",
+        e.finished, e.runs, e.generations_done, e.generations_total, e.dir
+    ));
+    out
+}
+
+pub(crate) fn run(a: StatusArgs) -> Result<Outcome> {
+    let e = experiment_state(&a.dir)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&e).expect("status serialises")
+        );
+    } else {
+        print!("{}", table(&e));
+    }
+    Ok(if e.run_states.iter().any(|r| r.problem.is_some()) {
+        Outcome::Problem
+    } else {
+        Outcome::Ok
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn last_row_finds_columns_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("generations.csv");
+        std::fs::write(&p, "generation,best_rem,best_dis\n0,1.4,0.1\n1,1.2,0.3\n\n").unwrap();
+        let row = last_row(&p).unwrap().unwrap();
+        assert_eq!(field::<usize>(&row, "generation"), Some(1));
+        assert_eq!(field::<f64>(&row, "best_dis"), Some(0.3));
+        assert_eq!(field::<f64>(&row, "best_rem"), Some(1.2));
+        assert_eq!(field::<f64>(&row, "hypervolume"), None);
+        std::fs::write(&p, "generation,best_dis\n").unwrap();
+        assert_eq!(last_row(&p).unwrap(), None);
+    }
+
+    #[test]
+    fn ages_read_naturally() {
+        assert_eq!(age(42.0), "42 s");
+        assert_eq!(age(600.0), "10 min");
+        assert_eq!(age(3.0 * 3600.0), "3.0 h");
+        assert_eq!(age(3.0 * 86_400.0), "3.0 d");
+    }
+
+    #[test]
+    fn a_run_folder_without_run_json_is_a_problem_not_a_failure() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("run_000")).unwrap();
+        let e = experiment_state(dir.path()).unwrap();
+        assert_eq!(e.runs, 1);
+        assert!(e.run_states[0]
+            .problem
+            .as_deref()
+            .unwrap()
+            .contains("run.json"));
+        assert!(table(&e).contains("unreadable"));
+    }
+
+    #[test]
+    fn an_empty_folder_is_refused_clearly() {
+        let dir = tempfile::tempdir().unwrap();
+        let err = experiment_state(dir.path()).unwrap_err().to_string();
+        assert!(err.contains("no run folders"), "{err}");
+    }
+}

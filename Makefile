@@ -5,7 +5,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 MODEVO := target/release/modevo
 
-.PHONY: all deps build run test lint bench clean
+.PHONY: all deps build run test test-cluster lint bench clean
 
 all: build
 
@@ -28,6 +28,11 @@ lint:
 test: deps lint
 	$(CARGO) test --release
 	@if [ -e MUJOCO_LOG.TXT ]; then echo "MuJoCo wrote MUJOCO_LOG.TXT during the tests" >&2; exit 1; fi
+
+# The Slurm scale-out end to end on a real one-host Slurm (root; installs slurmd, slurmctld,
+# slurm-client and munge if missing): a job array, requeue and time-limit resumes.
+test-cluster: deps
+	CARGO=$(CARGO) bash scripts/slurm/test-cluster.sh
 
 bench: build
 	$(MODEVO) bench

@@ -75,6 +75,8 @@ cleanup() {
   fi
 }
 trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
 log "starting Slurm in $MODEVO_SLURM_DIR (ports $port, $((port + 1)))"
 scripts/slurm/local-cluster.sh start
 

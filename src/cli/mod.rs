@@ -11,6 +11,7 @@ mod report;
 mod robot;
 mod run;
 mod sim;
+mod status;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -50,6 +51,8 @@ enum Command {
     Replay(report::ReplayArgs),
     /// Draw a genome's robot or an MJCF model headless: a PNG, or frames and an MP4.
     Render(render::RenderArgs),
+    /// Show where each run of an experiment folder stands (e.g. a Slurm job array's runs).
+    Status(status::StatusArgs),
 }
 
 /// Outcome of a subcommand that ran to the end.
@@ -85,6 +88,7 @@ pub fn main() -> ExitCode {
         Command::Report(a) => report::report(a),
         Command::Replay(a) => report::replay_cmd(a),
         Command::Render(a) => render::run(a),
+        Command::Status(a) => status::run(a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

@@ -248,6 +248,8 @@ impl Controller {
         let previous_broadcast = self.broadcast;
         let [b, g, f] = self.output;
         let [lo, hi] = self.freq_range;
+        // Index loop: `self` is borrowed mutably inside (inputs, MLP scratch, outputs).
+        #[allow(clippy::needless_range_loop)]
         for i in 0..n {
             let l = &self.locals[i];
             for (k, &c) in l.sensors.iter().enumerate() {

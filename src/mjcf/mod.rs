@@ -461,6 +461,6 @@ mod tests {
         assert_eq!(num(0.09000000000000001), "0.09");
         assert_eq!(num(-0.0), "0");
         assert_eq!(num(1.0), "1");
-        assert_eq!(num(-1.5707963267948966), "-1.570796327");
+        assert_eq!(num(-std::f64::consts::FRAC_PI_2), "-1.570796327");
     }
 }

@@ -1,7 +1,9 @@
 //! Simulation backends behind one small trait, so the controller and the evaluation
-//! protocol are written once for MuJoCo and (later) Rapier.
+//! protocol are written once for MuJoCo and Rapier.
 
 pub mod mujoco;
+#[cfg(feature = "rapier")]
+pub mod rapier;
 
 use crate::control::ModuleReading;
 use crate::phenotype::Phenotype;
@@ -15,6 +17,8 @@ pub enum SimError {
     Mujoco(#[from] crate::mujoco::MujocoError),
     #[error("MJCF emission failed: {0}")]
     Mjcf(#[from] crate::mjcf::MjcfError),
+    #[error("Rapier: {0}")]
+    Rapier(String),
 }
 
 /// A simulated robot on the floor. Joint `j` is `Phenotype::joints[j]` (it moves module

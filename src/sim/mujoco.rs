@@ -84,6 +84,11 @@ impl MujocoWorld {
     pub fn data(&self) -> &Data {
         &self.data
     }
+
+    /// The underlying MuJoCo data, mutable (tests set initial velocities through it).
+    pub fn data_mut(&mut self) -> &mut Data {
+        &mut self.data
+    }
 }
 
 impl Backend for MujocoBackend {

@@ -1,0 +1,575 @@
+//! Each engine against analytic physics (not against each other): free fall, sliding
+//! friction, a compound pendulum, hinge damping; and the contracts both backends share
+//! (sensor channels, failed joints, contained instabilities, determinism).
+
+mod common;
+
+use modevo::control::{Controller, ModuleReading};
+use modevo::eval::{drive, evaluate, Protocol, Robot, UNSTABLE_REM};
+use modevo::mjcf;
+use modevo::phenotype::{Joint, Module, Phenotype};
+use modevo::physics::PhysicsConfig;
+use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
+use modevo::sim::rapier::{RapierBackend, RapierWorld};
+use modevo::sim::{Backend, World};
+use nalgebra::{UnitQuaternion, Vector3};
+
+const H: f64 = 0.04; // half edge of the test cubes (8 cm)
+const GAP: f64 = 0.01;
+
+fn cube_mass() -> f64 {
+    1000.0 * (2.0 * H).powi(3)
+}
+
+fn relative_error(measured: f64, expected: f64) -> f64 {
+    (measured - expected).abs() / expected.abs()
+}
+
+/// A lone 8 cm cube.
+fn lone_cube() -> Phenotype {
+    common::snake(1, Vector3::y(), 0.0, &[], 0.0, 0.0).1
+}
+
+/// Two cubes, the second hanging below the first from a hinge about y at the centre of the
+/// gap (the first is welded to the world by the rigs below).
+fn hanging_pair() -> Phenotype {
+    let module = |i: usize, z: f64| Module {
+        node: i,
+        parent: (i == 1).then_some(0),
+        children: if i == 0 { vec![1] } else { vec![] },
+        position: Vector3::new(0.0, 0.0, z),
+        rotation: UnitQuaternion::identity(),
+        half_size: Vector3::new(H, H, H),
+        mass: cube_mass(),
+        joint: (i == 1).then_some(0),
+        depth: i,
+        reflected: false,
+    };
+    Phenotype {
+        modules: vec![module(0, 0.0), module(1, -(2.0 * H + GAP))],
+        joints: vec![Joint {
+            parent: 0,
+            child: 1,
+            anchor: Vector3::new(0.0, 0.0, -(H + GAP / 2.0)),
+            axis: Vector3::y(),
+            range: std::f64::consts::FRAC_PI_2,
+        }],
+        pruned_overlap: 0,
+        pruned_max_modules: 0,
+    }
+}
+
+/// Moment of inertia of the hanging cube about the hinge, and the pivot–centre distance.
+fn pivot_inertia() -> (f64, f64) {
+    let m = cube_mass();
+    let d = H + GAP / 2.0;
+    let a = 2.0 * H;
+    (m * a * a / 6.0 + m * d * d, d)
+}
+
+/// The hanging pair in MuJoCo with the first cube welded to the world (no free joint).
+fn mujoco_rig(physics: &PhysicsConfig) -> MujocoWorld {
+    let body = hanging_pair();
+    let xml = mjcf::to_mjcf(&body, physics, "rig").unwrap();
+    let welded = xml.replace("<freejoint name=\"root\"/>", "");
+    assert_ne!(
+        xml, welded,
+        "the writer's free joint is where the rig expects it"
+    );
+    let mut w = MujocoWorld::from_mjcf(&welded, "rig", 2).unwrap();
+    w.reset();
+    w
+}
+
+fn rapier_rig(physics: &PhysicsConfig) -> RapierWorld {
+    let mut w = RapierBackend { fixed_root: true }
+        .build(&hanging_pair(), physics)
+        .unwrap();
+    w.reset();
+    w
+}
+
+fn mujoco_set_joint_speed(w: &mut MujocoWorld, speed: f64) {
+    // Welded root: the hinge is the only DOF.
+    w.data_mut().qvel_mut()[0] = speed;
+}
+
+fn joint_angle<W: World>(w: &W) -> f64 {
+    let mut r = vec![ModuleReading::default(); w.modules()];
+    w.read_sensors(&mut r);
+    r[1].joint_angle
+}
+
+fn joint_speed<W: World>(w: &W) -> f64 {
+    let mut s = [0.0];
+    w.joint_speeds(&mut s);
+    s[0]
+}
+
+fn steps<W: World>(w: &mut W, seconds: f64) {
+    let zeros = vec![0.0; w.joints()];
+    for _ in 0..(seconds / w.timestep()).round() as usize {
+        w.set_torques(&zeros);
+        w.step().unwrap();
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Free fall: z(t) = z0 − ½gt².
+
+fn free_fall<W: World>(mut w: W) -> f64 {
+    w.reset();
+    let z0 = w.com()[2];
+    steps(&mut w, 0.5);
+    let fallen = z0 - w.com()[2];
+    let expected = 0.5 * 9.81 * 0.25;
+    let err = relative_error(fallen, expected);
+    eprintln!("free fall: {fallen:.5} m vs ½gt² = {expected:.5} m (error {err:.4})");
+    err
+}
+
+fn high_drop() -> PhysicsConfig {
+    PhysicsConfig {
+        drop_height: 10.0,
+        ..PhysicsConfig::default()
+    }
+}
+
+#[test]
+fn mujoco_free_fall_matches_half_g_t_squared() {
+    let w = MujocoBackend.build(&lone_cube(), &high_drop()).unwrap();
+    assert!(free_fall(w) < 0.01);
+}
+
+#[test]
+fn rapier_free_fall_matches_half_g_t_squared() {
+    let w = RapierBackend::default()
+        .build(&lone_cube(), &high_drop())
+        .unwrap();
+    assert!(free_fall(w) < 0.01);
+}
+
+// ---------------------------------------------------------------------------------------
+// Sliding: a box launched at v on the floor stops after v²/(2μg).
+
+const SLIDE_SPEED: f64 = 1.0;
+
+fn stopping_distance<W: World>(mut w: W, launch: impl FnOnce(&mut W)) -> f64 {
+    w.reset();
+    steps(&mut w, 0.5); // land and settle
+    let x0 = w.com()[0];
+    launch(&mut w);
+    let mut last = w.com()[0];
+    for _ in 0..1000 {
+        steps(&mut w, 0.01);
+        let x = w.com()[0];
+        if (x - last).abs() < 1e-7 {
+            break;
+        }
+        last = x;
+    }
+    let d = w.com()[0] - x0;
+    let expected = SLIDE_SPEED * SLIDE_SPEED / (2.0 * 0.5 * 9.81);
+    let err = relative_error(d, expected);
+    eprintln!("sliding: stopped after {d:.5} m vs v²/(2μg) = {expected:.5} m (error {err:.4})");
+    err
+}
+
+#[test]
+fn mujoco_sliding_box_stops_after_v2_over_2_mu_g() {
+    let w = MujocoBackend
+        .build(&lone_cube(), &PhysicsConfig::default())
+        .unwrap();
+    let err = stopping_distance(w, |w| {
+        w.data_mut().qvel_mut()[0] = SLIDE_SPEED;
+    });
+    assert!(err < 0.05);
+}
+
+#[test]
+fn rapier_sliding_box_stops_after_v2_over_2_mu_g() {
+    let w = RapierBackend::default()
+        .build(&lone_cube(), &PhysicsConfig::default())
+        .unwrap();
+    let err = stopping_distance(w, |w| {
+        w.set_lone_body_velocity(0, [SLIDE_SPEED, 0.0, 0.0], [0.0; 3]);
+    });
+    assert!(err < 0.05);
+}
+
+// ---------------------------------------------------------------------------------------
+// Compound pendulum: T = 2π √(I_pivot / (m g d)) for small swings.
+
+fn frictionless() -> PhysicsConfig {
+    PhysicsConfig {
+        joint_damping: 0.0,
+        joint_friction: 0.0,
+        ..PhysicsConfig::default()
+    }
+}
+
+/// Mean period from the upward zero crossings of the joint angle over 3 s.
+fn pendulum_period<W: World>(mut w: W) -> f64 {
+    let dt = w.timestep();
+    let mut crossings = Vec::new();
+    let mut prev = joint_angle(&w);
+    for k in 1..=(3.0 / dt) as usize {
+        steps(&mut w, dt);
+        let a = joint_angle(&w);
+        if prev < 0.0 && a >= 0.0 {
+            // Linear interpolation of the crossing time inside the step.
+            crossings.push((k as f64 - 1.0 + prev / (prev - a)) * dt);
+        }
+        prev = a;
+    }
+    assert!(crossings.len() >= 4, "the pendulum swings: {crossings:?}");
+    let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    let (i, d) = pivot_inertia();
+    let expected = 2.0 * std::f64::consts::PI * (i / (cube_mass() * 9.81 * d)).sqrt();
+    let err = relative_error(period, expected);
+    eprintln!("pendulum: T = {period:.5} s vs 2π√(I/mgd) = {expected:.5} s (error {err:.4})");
+    err
+}
+
+#[test]
+fn mujoco_pendulum_period_matches_compound_pendulum() {
+    let mut w = mujoco_rig(&frictionless());
+    mujoco_set_joint_speed(&mut w, 0.5);
+    assert!(pendulum_period(w) < 0.02);
+}
+
+#[test]
+fn rapier_pendulum_period_matches_compound_pendulum() {
+    let mut w = rapier_rig(&frictionless());
+    w.set_joint_speed(0, 0.5);
+    assert!(pendulum_period(w) < 0.02);
+}
+
+// ---------------------------------------------------------------------------------------
+// Hinge damping: with no gravity and no friction, ω(t) = ω0 exp(−c t / I_pivot).
+
+fn damped() -> PhysicsConfig {
+    PhysicsConfig {
+        gravity: 0.0,
+        joint_damping: 0.02,
+        joint_friction: 0.0,
+        ..PhysicsConfig::default()
+    }
+}
+
+fn decay_rate_error<W: World>(mut w: W) -> f64 {
+    let w0 = joint_speed(&w);
+    let t = 0.1;
+    steps(&mut w, t);
+    let rate = -(joint_speed(&w) / w0).ln() / t;
+    let (i, _) = pivot_inertia();
+    let expected = 0.02 / i;
+    let err = relative_error(rate, expected);
+    eprintln!("damping: decay rate {rate:.4} /s vs c/I = {expected:.4} /s (error {err:.4})");
+    err
+}
+
+#[test]
+fn mujoco_hinge_speed_decays_at_c_over_i() {
+    let mut w = mujoco_rig(&damped());
+    mujoco_set_joint_speed(&mut w, 1.0);
+    assert!(decay_rate_error(w) < 0.05);
+}
+
+#[test]
+fn rapier_hinge_speed_decays_at_c_over_i() {
+    let mut w = rapier_rig(&damped());
+    w.set_joint_speed(0, 1.0);
+    assert!(decay_rate_error(w) < 0.05);
+}
+
+// ---------------------------------------------------------------------------------------
+// Shared contracts.
+
+/// Module 0 resting on the floor and module 1 swinging under a positive motor torque, in
+/// zero gravity for the swing: what each channel reads must mean the same in both engines.
+fn sensor_conventions<W: World>(mut rig: W, mut resting: W, name: &str) {
+    // A constant positive torque turns the joint positively: angle, speed, torque > 0, and
+    // the child spins about +y in its own frame.
+    let mut r = vec![ModuleReading::default(); 2];
+    for _ in 0..50 {
+        rig.set_torques(&[0.01]);
+        rig.step().unwrap();
+    }
+    rig.read_sensors(&mut r);
+    let c = &r[1];
+    assert!(c.joint_angle > 0.0, "{name}: {c:?}");
+    assert!(c.joint_speed > 0.0, "{name}: {c:?}");
+    assert_eq!(
+        c.joint_torque, 0.01,
+        "{name}: torque reads the applied motor torque"
+    );
+    // Rapier's body velocities lag its joint speeds by a solver substep (dt/4): 1%.
+    assert!(
+        (c.angvel[1] - c.joint_speed).abs() < 0.01 * c.joint_speed,
+        "{name}: child spins about its +y at the joint speed: {c:?}"
+    );
+    assert!(
+        c.angvel[0].abs() < 1e-6 && c.angvel[2].abs() < 1e-6,
+        "{name}: {c:?}"
+    );
+    // The hinge is above the child's centre: turning about +y swings the centre towards −x.
+    assert!(c.linvel[0] < 0.0, "{name}: {c:?}");
+    assert_eq!(r[0].joint_angle, 0.0, "{name}: the root has no joint");
+    assert_eq!(
+        r[0].touch, 0.0,
+        "{name}: a welded module in the air touches nothing"
+    );
+
+    // A box at rest on the floor: gravity −z in its frame, touch ≈ its weight.
+    resting.reset();
+    steps(&mut resting, 1.0);
+    let mut r = vec![ModuleReading::default(); 1];
+    resting.read_sensors(&mut r);
+    let g = r[0].gravity;
+    assert!(
+        (g[0].abs() + g[1].abs()) < 1e-6 && (g[2] + 1.0).abs() < 1e-9,
+        "{name}: {g:?}"
+    );
+    let weight = cube_mass() * 9.81;
+    let err = relative_error(r[0].touch, weight);
+    eprintln!(
+        "{name}: touch {:.4} N vs weight {weight:.4} N (error {err:.4})",
+        r[0].touch
+    );
+    assert!(
+        err < 0.05,
+        "{name}: touch {} N, weight {weight} N",
+        r[0].touch
+    );
+    assert!(r[0].linvel.iter().all(|v| v.abs() < 1e-3), "{name}: {r:?}");
+}
+
+#[test]
+fn sensor_channels_mean_the_same_in_both_engines() {
+    let mut p = frictionless();
+    p.gravity = 0.0;
+    let lone = PhysicsConfig::default();
+    sensor_conventions(
+        mujoco_rig(&p),
+        MujocoBackend.build(&lone_cube(), &lone).unwrap(),
+        "mujoco",
+    );
+    sensor_conventions(
+        rapier_rig(&p),
+        RapierBackend::default().build(&lone_cube(), &lone).unwrap(),
+        "rapier",
+    );
+}
+
+/// Runs the wave snake for 2 s and checks every channel's range at every control tick.
+fn channel_ranges<B: Backend>(backend: &B) -> usize {
+    let (genome, body) = common::wave_snake();
+    let p = Protocol::default();
+    let mut world = backend.build(&body, &p.physics).unwrap();
+    world.reset();
+    assert_eq!(world.modules(), body.modules.len());
+    assert_eq!(world.joints(), body.joints.len());
+    let mut ctrl = Controller::new(&genome, &body, p.limits(), &p.control);
+    let mut readings = vec![ModuleReading::default(); world.modules()];
+    let mut touching = 0usize;
+    let mut n = 0usize;
+    drive(
+        &mut world,
+        &mut ctrl,
+        None,
+        2.0,
+        p.control.rate,
+        |w, torques| {
+            n += 1;
+            if n % 5 != 0 {
+                return;
+            }
+            w.read_sensors(&mut readings);
+            for (m, r) in readings.iter().enumerate() {
+                let norm = r.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
+                assert!(
+                    (norm - 1.0).abs() < 1e-9,
+                    "{}: gravity {r:?}",
+                    backend.name()
+                );
+                assert!(r.touch >= 0.0 && r.touch.is_finite());
+                assert!(r.linvel.iter().chain(&r.angvel).all(|v| v.is_finite()));
+                if m == 0 {
+                    assert_eq!(
+                        (r.joint_angle, r.joint_speed, r.joint_torque),
+                        (0.0, 0.0, 0.0)
+                    );
+                } else {
+                    let range = body.joints[m - 1].range;
+                    assert!(
+                        r.joint_angle.abs() <= range + 0.05,
+                        "{}: {r:?}",
+                        backend.name()
+                    );
+                    assert_eq!(r.joint_torque, torques[m - 1]);
+                }
+                touching += usize::from(r.touch > 0.0);
+            }
+        },
+    )
+    .unwrap();
+    touching
+}
+
+#[test]
+fn sensor_ranges_on_a_walking_snake_in_both_engines() {
+    assert!(channel_ranges(&MujocoBackend) > 0);
+    assert!(channel_ranges(&RapierBackend::default()) > 0);
+}
+
+/// A failed joint gets zero torque (and the others are driven).
+fn failed_joint_is_passive<B: Backend>(backend: &B) {
+    let (genome, body) = common::wave_snake();
+    let p = Protocol::default();
+    let mut world = backend.build(&body, &p.physics).unwrap();
+    let mut readings = vec![ModuleReading::default(); world.modules()];
+    for failed in 0..world.joints() {
+        world.reset();
+        let mut ctrl = Controller::new(&genome, &body, p.limits(), &p.control);
+        let mut driven = vec![0usize; world.joints()];
+        drive(
+            &mut world,
+            &mut ctrl,
+            Some(failed),
+            1.0,
+            p.control.rate,
+            |w, torques| {
+                w.read_sensors(&mut readings);
+                for (j, &t) in torques.iter().enumerate() {
+                    assert_eq!(readings[j + 1].joint_torque, t);
+                    if j == failed {
+                        assert_eq!(t, 0.0, "{}: failed joint {j} got {t}", backend.name());
+                    } else if t != 0.0 {
+                        driven[j] += 1;
+                    }
+                }
+            },
+        )
+        .unwrap();
+        for (j, &n) in driven.iter().enumerate() {
+            if j != failed {
+                assert!(n > 400, "{}: joint {j} driven in {n} steps", backend.name());
+            }
+        }
+    }
+}
+
+#[test]
+fn failed_joint_gets_zero_torque_in_both_engines() {
+    failed_joint_is_passive(&MujocoBackend);
+    failed_joint_is_passive(&RapierBackend::default());
+}
+
+#[test]
+fn rapier_instability_is_contained() {
+    let robot = || {
+        let (genome, body) = common::wave_snake();
+        Robot { genome, body }
+    };
+    let blow_up = |change: &dyn Fn(&mut Protocol), why: &str| {
+        let mut p = Protocol::default();
+        p.eval.duration = 2.0;
+        change(&mut p);
+        let e = &evaluate(&RapierBackend::default(), &[robot()], &p)[0];
+        assert!(!e.stable, "{why}: expected an instability: {e:?}");
+        assert_eq!((e.dis, e.rem), (0.0, UNSTABLE_REM), "{why}");
+        assert!(
+            e.note.as_deref().unwrap_or("").contains("unstable"),
+            "{why}: {e:?}"
+        );
+    };
+    // Joints that feed energy in (MuJoCo's test uses −50, which Rapier's multibody energy
+    // guard absorbs; −1 gets through it): NaN, quarantined by Rapier, seen by the world.
+    blow_up(&|p| p.physics.joint_damping = -1.0, "negative damping");
+    // Absurd motors: the robot tears itself apart during the intact run.
+    blow_up(
+        &|p| {
+            p.physics.torque_limit = 1e9;
+            p.physics.max_joint_speed = 1e12;
+        },
+        "absurd torque",
+    );
+    // Gravity pointing up: the robot escapes the sane box.
+    blow_up(&|p| p.physics.gravity = -1000.0, "escape");
+}
+
+#[test]
+fn rapier_results_do_not_depend_on_the_thread_count() {
+    let phases = [0.3, -0.2, 0.7];
+    let robots: Vec<Robot> = [
+        common::wave_snake(),
+        common::snake(3, Vector3::z(), 2.0, &phases, 1.0, 0.5),
+        common::snake(1, Vector3::y(), 1.0, &[], 1.0, 0.0),
+    ]
+    .into_iter()
+    .map(|(genome, body)| Robot { genome, body })
+    .collect();
+    let mut p = Protocol::default();
+    p.eval.duration = 3.0;
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| evaluate(&RapierBackend::default(), &robots, &p))
+    };
+    let bits = |v: &[modevo::eval::Evaluation]| {
+        v.iter()
+            .map(|e| {
+                let mut b = vec![e.dis.to_bits(), e.rem.to_bits()];
+                b.extend(e.failures.iter().map(|f| f.progress.to_bits()));
+                b
+            })
+            .collect::<Vec<_>>()
+    };
+    let one = run(1);
+    assert!(one.iter().all(|e| e.stable), "{one:?}");
+    assert_eq!(bits(&one), bits(&run(3)));
+}
+
+#[test]
+fn rapier_hand_set_snake_moves_and_less_far_when_damaged() {
+    let (genome, body) = common::wave_snake();
+    let e = &evaluate(
+        &RapierBackend::default(),
+        &[Robot { genome, body }],
+        &Protocol::default(),
+    )[0];
+    eprintln!(
+        "rapier wave snake: dis {:.3} m, progress {:?}",
+        e.dis,
+        e.failures.iter().map(|f| f.progress).collect::<Vec<_>>()
+    );
+    assert!(e.stable, "{:?}", e.note);
+    assert!(e.dis > 0.05, "intact snake moved only {:.3} m", e.dis);
+    assert_eq!(e.failures.len(), 4);
+}
+
+#[test]
+fn both_engines_build_the_same_rigid_bodies() {
+    // Not a physics check but a modelling identity: the same masses, joint placement and
+    // (M⁻¹)_jj of the whole free-floating tree (what the one-step speed cap uses).
+    let (_, body) = common::snake(4, Vector3::z(), 0.0, &[], 0.0, 0.0);
+    let p = PhysicsConfig::default();
+    let mut mj = MujocoBackend.build(&body, &p).unwrap();
+    let mut ra = RapierBackend::default().build(&body, &p).unwrap();
+    mj.reset();
+    ra.reset();
+    assert!(relative_error(ra.total_mass(), body.total_mass()) < 1e-12);
+    for (a, b) in mj.com().iter().zip(ra.com()) {
+        assert!((a - b).abs() < 1e-9, "{:?} vs {:?}", mj.com(), ra.com());
+    }
+    let (mut a, mut b) = (vec![0.0; 3], vec![0.0; 3]);
+    mj.joint_inverse_inertias(&mut a);
+    ra.joint_inverse_inertias(&mut b);
+    eprintln!("(M⁻¹)_jj mujoco {a:?} rapier {b:?}");
+    for (x, y) in a.iter().zip(&b) {
+        assert!(relative_error(*y, *x) < 1e-6, "{a:?} vs {b:?}");
+    }
+}

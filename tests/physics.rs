@@ -5,7 +5,7 @@
 mod common;
 
 use modevo::control::{Controller, ModuleReading};
-use modevo::eval::{drive, evaluate, Protocol, Robot, UNSTABLE_REM};
+use modevo::eval::{drive, evaluate, Damage, Protocol, Robot, UNSTABLE_REM};
 use modevo::mjcf;
 use modevo::phenotype::{Joint, Module, Phenotype};
 use modevo::physics::PhysicsConfig;
@@ -377,7 +377,7 @@ fn channel_ranges<B: Backend>(backend: &B) -> usize {
     drive(
         &mut world,
         &mut ctrl,
-        None,
+        &Damage::none(body.joints.len()),
         2.0,
         p.control.rate,
         |w, torques| {
@@ -436,7 +436,7 @@ fn failed_joint_is_passive<B: Backend>(backend: &B) {
         drive(
             &mut world,
             &mut ctrl,
-            Some(failed),
+            &Damage::passive(body.joints.len(), failed),
             1.0,
             p.control.rate,
             |w, torques| {

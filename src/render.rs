@@ -9,7 +9,7 @@
 
 use crate::config::Config;
 use crate::control::Controller;
-use crate::eval::drive;
+use crate::eval::{drive, Damage};
 use crate::genome::Genome;
 use crate::mujoco::{CameraSpec, Data, Image, Model, MujocoError, Renderer};
 use crate::phenotype::develop;
@@ -424,10 +424,11 @@ fn film_genome(
     if out.stable && next < when.len() {
         let mut ctrl = Controller::new(genome, &body, p.limits(), &p.control);
         let mut step = 0usize;
+        let intact = Damage::none(world.joints());
         let stable = drive(
             &mut world,
             &mut ctrl,
-            None,
+            &intact,
             opts.time,
             p.control.rate,
             |w, _| {

@@ -30,7 +30,6 @@ fn bench(c: &mut Criterion) {
     c.bench_function("emit_mjcf_20_modules", |b| {
         b.iter(|| to_mjcf(black_box(&body), &physics, "bench").unwrap())
     });
-    let xml = to_mjcf(&body, &physics, "bench").unwrap();
     let scene = modevo::mjcf::SCENE_TEMPLATE;
     c.bench_function("compile_empty_scene", |b| {
         b.iter(|| Model::from_xml_str(black_box(scene), "scene").unwrap())

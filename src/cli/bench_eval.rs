@@ -47,7 +47,7 @@ fn robots(count: usize, modules: Option<usize>) -> Vec<Robot> {
         let genome = Genome::random(&mut rng, &params);
         let body = develop(&genome, &dev);
         let n = body.modules.len();
-        if n >= 2 && modules.is_none_or(|m| n == m) {
+        if n >= 2 && modules.map_or(true, |m| n == m) {
             out.push(Robot { genome, body });
         }
     }

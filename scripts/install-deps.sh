@@ -9,6 +9,7 @@ PACKAGES=(
   libclang-dev       # libclang for bindgen in build.rs
   libosmesa6-dev     # software OpenGL for headless rendering (`render` feature, modevo render)
   pkg-config
+  fonts-dejavu-core  # DejaVu Sans, the text of the report plots (modevo report / replay)
 )
 
 if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>&1; then

@@ -21,6 +21,7 @@ pub mod phenotype;
 pub mod physics;
 #[cfg(feature = "render")]
 pub mod render;
+pub mod report;
 pub mod sim;
 
 pub use genome::Genome;

@@ -9,7 +9,7 @@
 
 use crate::config::Config;
 use crate::control::Controller;
-use crate::eval::{drive, Damage};
+use crate::eval::drive;
 use crate::genome::Genome;
 use crate::mujoco::{CameraSpec, Data, Image, Model, MujocoError, Renderer};
 use crate::phenotype::develop;
@@ -424,7 +424,7 @@ fn film_genome(
     if out.stable && next < when.len() {
         let mut ctrl = Controller::new(genome, &body, p.limits(), &p.control);
         let mut step = 0usize;
-        let intact = Damage::none(world.joints());
+        let intact = crate::eval::Damage::none(body.joints.len());
         let stable = drive(
             &mut world,
             &mut ctrl,

@@ -7,6 +7,7 @@ mod bench;
 mod bench_eval;
 mod damage;
 mod render;
+mod report;
 mod robot;
 mod run;
 mod sim;
@@ -43,6 +44,10 @@ enum Command {
     Run(run::RunArgs),
     /// Continue interrupted runs from their last checkpoint.
     Resume(run::ResumeArgs),
+    /// Figures (Fig. 3, Fig. 4, hypervolume) and tables over run or experiment folders.
+    Report(report::ReportArgs),
+    /// Re-evaluate one genome and write its centre-of-mass paths (CSV and top-view plot).
+    Replay(report::ReplayArgs),
     /// Draw a genome's robot or an MJCF model headless: a PNG, or frames and an MP4.
     Render(render::RenderArgs),
 }
@@ -77,6 +82,8 @@ pub fn main() -> ExitCode {
         Command::Damage(a) => damage::run(a),
         Command::Run(a) => run::run(a),
         Command::Resume(a) => run::resume(a),
+        Command::Report(a) => report::report(a),
+        Command::Replay(a) => report::replay_cmd(a),
         Command::Render(a) => render::run(a),
     };
     match result {

@@ -70,7 +70,15 @@ fn sim_rejects_bad_numbers() {
 
 #[test]
 fn bench_json_has_the_documented_keys() {
-    let o = modevo(&["bench", "--json", "--steps", "500", "--repeats", "1"]);
+    let o = modevo(&[
+        "bench",
+        "--json",
+        "--steps",
+        "500",
+        "--repeats",
+        "1",
+        "--stepping-only",
+    ]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{out}{err}");
     let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");

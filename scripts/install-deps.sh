@@ -8,6 +8,7 @@ PACKAGES=(
   libmujoco-samples  # mujoco-testspeed / mujoco-testxml (benchmark baseline, MJCF checks)
   libclang-dev       # libclang for bindgen in build.rs
   pkg-config
+  fonts-dejavu-core  # DejaVu Sans, the text of the plots (modevo crossval, report)
 )
 
 if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>&1; then

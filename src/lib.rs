@@ -9,6 +9,8 @@
 pub mod cli;
 pub mod config;
 pub mod control;
+#[cfg(feature = "rapier")]
+pub mod crossval;
 pub mod eval;
 pub mod experiment;
 pub mod export;

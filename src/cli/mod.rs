@@ -5,6 +5,8 @@
 
 mod bench;
 mod bench_eval;
+#[cfg(feature = "rapier")]
+mod crossval;
 mod damage;
 mod robot;
 mod run;
@@ -38,6 +40,9 @@ enum Command {
     Eval(robot::EvalArgs),
     /// Resilience profile of one robot under every kind of damage.
     Damage(damage::DamageArgs),
+    /// Re-evaluate a final front in MuJoCo and Rapier and compare the engines.
+    #[cfg(feature = "rapier")]
+    Crossval(crossval::CrossvalArgs),
     /// Run an experiment (one or many evolutionary runs).
     Run(run::RunArgs),
     /// Continue interrupted runs from their last checkpoint.
@@ -72,6 +77,8 @@ pub fn main() -> ExitCode {
         Command::Export(a) => robot::export(a),
         Command::Eval(a) => robot::eval(a),
         Command::Damage(a) => damage::run(a),
+        #[cfg(feature = "rapier")]
+        Command::Crossval(a) => crossval::run(a),
         Command::Run(a) => run::run(a),
         Command::Resume(a) => run::resume(a),
     };

@@ -73,6 +73,25 @@ pub(crate) struct EvalArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
+    /// Physics engine.
+    #[arg(long, value_enum, default_value_t = Engine::Mujoco)]
+    engine: Engine,
+}
+
+/// The physics engines a robot can be evaluated in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum Engine {
+    Mujoco,
+    Rapier,
+}
+
+impl Engine {
+    fn name(self) -> &'static str {
+        match self {
+            Engine::Mujoco => "mujoco",
+            Engine::Rapier => "rapier",
+        }
+    }
 }
 
 pub(crate) fn load_genome(path: &Path) -> Result<Genome> {
@@ -143,15 +162,26 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         .build()
         .context("cannot start worker threads")?;
     let t = Instant::now();
-    let (e, trajectories) = pool
-        .install(|| {
+    let (robots, p, record) = (
+        std::slice::from_ref(&robot),
+        config.protocol(),
+        a.trajectory.is_some(),
+    );
+    let results = match a.engine {
+        Engine::Mujoco => pool.install(|| evaluate_with(&MujocoBackend, robots, &p, record)),
+        #[cfg(feature = "rapier")]
+        Engine::Rapier => pool.install(|| {
             evaluate_with(
-                &MujocoBackend,
-                std::slice::from_ref(&robot),
-                &config.protocol(),
-                a.trajectory.is_some(),
+                &crate::sim::rapier::RapierBackend::default(),
+                robots,
+                &p,
+                record,
             )
-        })
+        }),
+        #[cfg(not(feature = "rapier"))]
+        Engine::Rapier => bail!("this modevo was built without the `rapier` feature"),
+    };
+    let (e, trajectories) = results
         .into_iter()
         .next()
         .expect("one robot in, one result out");
@@ -176,6 +206,7 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     let mut out = std::io::stdout().lock();
     if a.json {
         let v = json!({
+            "engine": a.engine.name(),
             "dis": e.dis,
             "rem": e.rem,
             "stable": e.stable,
@@ -195,9 +226,10 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     } else {
         writeln!(
             out,
-            "robot: {} modules, {} joints",
+            "robot: {} modules, {} joints ({})",
             robot.body.modules.len(),
-            robot.body.joints.len()
+            robot.body.joints.len(),
+            a.engine.name()
         )?;
         if !e.stable {
             writeln!(

@@ -1,0 +1,175 @@
+//! `modevo crossval`: re-evaluates a final front (or any genomes) in MuJoCo and in Rapier
+//! and compares the engines (src/crossval, docs/crossval.md).
+
+use super::Outcome;
+use crate::config::Config;
+use crate::crossval::{self, plot};
+use crate::eval::Robot;
+use crate::genome::Genome;
+use crate::phenotype::develop;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+#[derive(Args, Debug)]
+pub(crate) struct CrossvalArgs {
+    /// A run folder (its final_front.json and config.toml), a folder of runs, a
+    /// final_front.json, or genome files.
+    #[arg(required = true, value_name = "RUN_DIR | FILE")]
+    inputs: Vec<PathBuf>,
+    /// Output folder (default: RUN_DIR/crossval, or ./crossval for files).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Config for physics, controller and evaluation (default: the run folder's
+    /// config.toml, else the paper's).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Worker threads (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Robots to compare, with labels, and the run folder config if one was found.
+struct Inputs {
+    genomes: Vec<(String, Genome)>,
+    config: Option<PathBuf>,
+}
+
+/// Genomes of a JSON file: a list of `{genome, evaluation}` (a front) or of genomes, or one
+/// genome.
+fn genomes_in_file(path: &Path, prefix: &str) -> Result<Vec<(String, Genome)>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
+    let parse = |v: &serde_json::Value, what: String| -> Result<(String, Genome)> {
+        let g = v.get("genome").unwrap_or(v);
+        let genome = Genome::from_json_str(&g.to_string())
+            .map_err(|e| e.in_path(path))
+            .with_context(|| format!("{what} is not a genome"))?;
+        Ok((what, genome))
+    };
+    match &value {
+        serde_json::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .map(|(k, v)| parse(v, format!("{prefix}{k:02}")))
+            .collect(),
+        _ => {
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            Ok(vec![parse(&value, format!("{prefix}{stem}"))?])
+        }
+    }
+}
+
+fn collect(inputs: &[PathBuf]) -> Result<Inputs> {
+    let mut genomes = Vec::new();
+    let mut config = None;
+    for p in inputs {
+        if p.is_dir() {
+            for dir in super::run::run_folders(p)? {
+                let front = dir.join("final_front.json");
+                if !front.exists() {
+                    bail!(
+                        "{} has no final_front.json: the run has not finished (modevo resume)",
+                        dir.display()
+                    );
+                }
+                let name = dir
+                    .file_name()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                genomes.extend(genomes_in_file(&front, &format!("{name}/front_"))?);
+                let c = dir.join("config.toml");
+                if config.is_none() && c.exists() {
+                    config = Some(c);
+                }
+            }
+        } else {
+            genomes.extend(genomes_in_file(p, "")?);
+        }
+    }
+    if genomes.is_empty() {
+        bail!("no robot to compare: the inputs hold no genome");
+    }
+    Ok(Inputs { genomes, config })
+}
+
+pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
+    let inputs = collect(&a.inputs)?;
+    let config = match a.config.as_ref().or(inputs.config.as_ref()) {
+        Some(p) => Config::load(p)?,
+        None => Config::default(),
+    };
+    let out = a.out.clone().unwrap_or_else(|| match &a.inputs[..] {
+        [dir] if dir.is_dir() => dir.join("crossval"),
+        _ => PathBuf::from("crossval"),
+    });
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let dev = config.develop();
+    let (labels, robots): (Vec<String>, Vec<Robot>) = inputs
+        .genomes
+        .into_iter()
+        .map(|(label, genome)| {
+            let body = develop(&genome, &dev);
+            (label, Robot { genome, body })
+        })
+        .unzip();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .context("cannot start worker threads")?;
+    let protocol = config.protocol();
+    let rows = pool.install(|| crossval::cross_evaluate(&robots, &labels, &protocol));
+    let summary = crossval::summarise(&rows);
+    let source = a
+        .inputs
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let write = |name: &str, bytes: &[u8]| -> Result<()> {
+        let p = out.join(name);
+        std::fs::write(&p, bytes).with_context(|| format!("cannot write {}", p.display()))
+    };
+    write("crossval.csv", crossval::rows_csv(&rows).as_bytes())?;
+    let json = serde_json::json!({ "source": source, "summary": summary, "robots": rows });
+    write(
+        "crossval.json",
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    write(
+        "crossval.md",
+        crossval::markdown(&source, &summary, &rows).as_bytes(),
+    )?;
+    plot::scatter(
+        &rows,
+        plot::Quantity::Dis,
+        "Intact distance: Rapier vs MuJoCo",
+        &out.join("dis_scatter.png"),
+    )?;
+    plot::scatter(
+        &rows,
+        plot::Quantity::Rem,
+        "Worst remaining distance: Rapier vs MuJoCo",
+        &out.join("rem_scatter.png"),
+    )?;
+    if a.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        for l in crossval::summary_lines(&summary) {
+            println!("{l}");
+        }
+        println!(
+            "wrote {}/crossval.csv, crossval.json, crossval.md, dis_scatter.png, rem_scatter.png",
+            out.display()
+        );
+    }
+    Ok(Outcome::Ok)
+}

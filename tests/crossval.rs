@@ -1,0 +1,128 @@
+//! `modevo crossval` and `modevo eval --engine rapier` as a user runs them.
+
+use modevo::genome::examples::{quadruped_genome, snake_genome};
+use std::process::{Command, Output};
+
+fn modevo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .args(args)
+        .output()
+        .expect("run modevo")
+}
+
+fn ok(o: &Output) -> String {
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "stdout: {out}\nstderr: {err}");
+    out.into_owned()
+}
+
+const SHORT: &str = "[evaluation]\nsettle_time = 0.5\nduration = 1.0\n";
+
+#[test]
+fn eval_in_rapier_reports_the_engine() {
+    let t = tempfile::tempdir().unwrap();
+    let g = t.path().join("snake.json");
+    snake_genome().save(&g).unwrap();
+    let cfg = t.path().join("short.toml");
+    std::fs::write(&cfg, SHORT).unwrap();
+    let args = |engine| {
+        vec![
+            "eval".to_string(),
+            g.display().to_string(),
+            "--config".into(),
+            cfg.display().to_string(),
+            "--json".into(),
+            "--engine".into(),
+            engine,
+        ]
+    };
+    let run = |engine: &str| {
+        let a = args(engine.to_string());
+        let v: serde_json::Value = serde_json::from_str(
+            ok(&modevo(&a.iter().map(|s| s.as_str()).collect::<Vec<_>>())).trim(),
+        )
+        .unwrap();
+        v
+    };
+    let r = run("rapier");
+    assert_eq!(r["engine"], "rapier");
+    assert_eq!(r["stable"], true);
+    assert_eq!(r["failures"].as_array().unwrap().len(), 4);
+    assert_eq!(run("mujoco")["engine"], "mujoco");
+    let o = modevo(&["eval", g.to_str().unwrap(), "--engine", "bullet"]);
+    assert_eq!(o.status.code(), Some(1));
+}
+
+#[test]
+fn crossval_of_genome_files_writes_table_summary_and_plots() {
+    let t = tempfile::tempdir().unwrap();
+    let (a, b) = (t.path().join("snake.json"), t.path().join("quadruped.json"));
+    snake_genome().save(&a).unwrap();
+    quadruped_genome().save(&b).unwrap();
+    // A front file: a list of {genome, evaluation}; the evaluation is not read.
+    let front = t.path().join("final_front.json");
+    let item = |g: modevo::Genome| serde_json::json!({ "genome": g, "evaluation": null });
+    std::fs::write(
+        &front,
+        serde_json::to_string(&vec![item(snake_genome()), item(quadruped_genome())]).unwrap(),
+    )
+    .unwrap();
+    let cfg = t.path().join("short.toml");
+    std::fs::write(&cfg, SHORT).unwrap();
+    let out = t.path().join("cv");
+    let o = modevo(&[
+        "crossval",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        front.to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let s: serde_json::Value = serde_json::from_str(ok(&o).trim()).unwrap();
+    assert_eq!(s["robots"], 4);
+    assert_eq!(s["stable_both"], 4);
+    for k in [
+        "spearman_dis",
+        "spearman_rem",
+        "heading_agreement",
+        "resilient_kept",
+    ] {
+        assert!(s.get(k).is_some(), "summary lacks {k}: {s}");
+    }
+    let csv = std::fs::read_to_string(out.join("crossval.csv")).unwrap();
+    assert!(csv.starts_with("robot,modules,joints,"));
+    assert_eq!(csv.lines().count(), 5, "{csv}");
+    assert!(csv.contains("\nsnake,5,4,true,true,"), "{csv}");
+    assert!(
+        csv.contains("\n01,10,9,"),
+        "front items are numbered: {csv}"
+    );
+    let md = std::fs::read_to_string(out.join("crossval.md")).unwrap();
+    assert!(md.contains("Spearman"));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("crossval.json")).unwrap()).unwrap();
+    assert_eq!(j["robots"].as_array().unwrap().len(), 4);
+    for png in ["dis_scatter.png", "rem_scatter.png"] {
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "{png}");
+    }
+}
+
+#[test]
+fn crossval_refuses_what_is_not_a_genome() {
+    let t = tempfile::tempdir().unwrap();
+    let p = t.path().join("notes.json");
+    std::fs::write(&p, "[1, 2, 3]").unwrap();
+    let o = modevo(&["crossval", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("not a genome"), "{err}");
+    let o = modevo(&["crossval", t.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+}

@@ -2,7 +2,7 @@
 //! band statistics, and clear messages for bad input.
 
 use modevo::config::Config;
-use modevo::eval::{Evaluation, FailureOutcome};
+use modevo::eval::{Evaluation, FailureMode, FailureOutcome};
 use modevo::experiment::{Individual, RunInfo, CSV_HEADER};
 use modevo::genome::examples::snake_genome;
 use modevo::report::{band, bands_per_generation};
@@ -65,12 +65,16 @@ fn individual(dis: f64, worst: f64) -> Individual {
             failures: vec![
                 FailureOutcome {
                     joint: 0,
+                    mode: FailureMode::Passive,
+                    joints: vec![0],
                     final_xy: [worst, 0.0],
                     rem,
                     progress: worst,
                 },
                 FailureOutcome {
                     joint: 1,
+                    mode: FailureMode::Passive,
+                    joints: vec![1],
                     final_xy: [dis, 0.0],
                     rem: 1.0 - dis,
                     progress: dis,
@@ -415,19 +419,25 @@ fn replay_writes_trajectories_and_a_top_view() {
     let o = run(&[]);
     assert!(o.status.success(), "{:?}", text(&o));
     let csv = csv_rows(&out.join("trajectories.csv"));
-    assert_eq!(csv[0].join(","), "run,joint,t,x,y,z");
+    assert_eq!(csv[0].join(","), "run,mode,joint,t,x,y,z");
+    assert!(csv.iter().all(|r| r.len() == 7));
     let runs: std::collections::BTreeSet<String> = csv[1..]
         .iter()
-        .map(|r| format!("{}{}", r[0], r[1]))
+        .map(|r| format!("{}{}{}", r[0], r[1], r[2]))
         .collect();
-    let expected: std::collections::BTreeSet<String> =
-        ["intact", "failed0", "failed1", "failed2", "failed3"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+    let expected: std::collections::BTreeSet<String> = [
+        "intact",
+        "damagedpassive0",
+        "damagedpassive1",
+        "damagedpassive2",
+        "damagedpassive3",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     assert_eq!(runs, expected, "the snake has 4 joints");
     // 1 s at the control rate, plus the start sample, per run.
-    let last_t: f64 = csv[1..].iter().rev().find(|r| r[0] == "intact").unwrap()[2]
+    let last_t: f64 = csv[1..].iter().rev().find(|r| r[0] == "intact").unwrap()[3]
         .parse()
         .unwrap();
     assert!((last_t - 1.0).abs() < 0.02, "{last_t}");
@@ -437,14 +447,14 @@ fn replay_writes_trajectories_and_a_top_view() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("replay.json")).unwrap()).unwrap();
     assert_eq!(summary["joints"], 4);
-    assert_eq!(summary["failures"].as_array().unwrap().len(), 4);
+    assert_eq!(summary["damaged_runs"].as_array().unwrap().len(), 4);
 
     // Only joint 2's failure.
     let o = run(&["--fail", "2"]);
     assert!(o.status.success(), "{:?}", text(&o));
     let csv = csv_rows(&out.join("trajectories.csv"));
-    assert!(csv[1..].iter().all(|r| r[0] == "intact" || r[1] == "2"));
-    assert!(csv[1..].iter().any(|r| r[1] == "2"));
+    assert!(csv[1..].iter().all(|r| r[0] == "intact" || r[2] == "2"));
+    assert!(csv[1..].iter().any(|r| r[2] == "2"));
 
     assert_clean_failure(
         &run(&["--fail", "9"]),

@@ -24,7 +24,8 @@ pub(crate) struct ReportArgs {
 pub(crate) struct ReplayArgs {
     /// Genome file (JSON), or a folder holding genome.json (e.g. RUN/robots/front_00).
     genome: PathBuf,
-    /// Show only the run with joint J failed (default: every single-joint failure).
+    /// Show only the damaged runs involving joint J (default: every run of the config's
+    /// failure set; the paper's is each single joint, passive).
     #[arg(long, value_name = "J")]
     fail: Option<usize>,
     /// Output folder for trajectories.csv, replay.json and paths.png/.svg.
@@ -104,16 +105,20 @@ pub(crate) fn replay_cmd(a: ReplayArgs) -> Result<Outcome> {
         )?;
     }
     writeln!(o, "dis = {:.4} m, rem = {:.4} m", e.dis, e.rem)?;
-    for f in e
-        .failures
-        .iter()
-        .filter(|f| r.failures_shown.contains(&f.joint))
-    {
-        writeln!(
-            o,
-            "joint {:>2} failed: progress {:>8.4} m, distance to target {:.4} m",
-            f.joint, f.progress, f.rem
-        )?;
+    if let Some(n) = &r.note {
+        writeln!(o, "note: {n}")?;
+    }
+    for (f, outcome) in &r.shown {
+        let joints: Vec<String> = f.joints.iter().map(|j| j.to_string()).collect();
+        let what = format!("{} {}", f.mode.name(), joints.join("+"));
+        match outcome {
+            Some(x) => writeln!(
+                o,
+                "{what:>14}: progress {:>8.4} m, distance to target {:.4} m",
+                x.progress, x.rem
+            )?,
+            None => writeln!(o, "{what:>14}: (no outcome: the robot is unstable)")?,
+        }
     }
     for f in &r.files {
         writeln!(o, "wrote {}", f.display())?;

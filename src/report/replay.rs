@@ -1,11 +1,12 @@
 //! `modevo replay`: one robot's evaluation again, with its centre-of-mass paths — the
-//! intact run and the single-joint failure runs — as CSV and as a top view (x–y) with the
-//! start i and the target o of Eq. 1–3.
+//! intact run and the damaged runs of its config's failure set (the paper's: each single
+//! joint, passive) — as CSV and as a top view (x–y) with the start i and the target o of
+//! Eq. 1–3.
 
 use super::plot::{self, Axes, Mark, PathSeries, PathsView, DAMAGED, INTACT};
 use super::ReportError;
 use crate::config::Config;
-use crate::eval::{evaluate_with, Evaluation, Robot, Trajectory};
+use crate::eval::{evaluate_with, Evaluation, Failure, FailureOutcome, Robot, Trajectory};
 use crate::genome::Genome;
 use crate::phenotype::develop;
 use crate::sim::mujoco::MujocoBackend;
@@ -13,21 +14,33 @@ use plotters::style::RGBColor;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
+/// Beyond this many damaged runs the plot's legend names only the intact run.
+const LEGEND_RUNS: usize = 12;
+
 /// What a replay wrote and found.
 #[derive(Clone, Debug)]
 pub struct Replay {
     pub evaluation: Evaluation,
     pub modules: usize,
     pub joints: usize,
-    /// Failed joints whose runs were written (all, or the one asked for).
-    pub failures_shown: Vec<usize>,
+    /// The damaged runs written (all of the failure set, or those involving `--fail J`),
+    /// with their outcome (None for an unstable robot, whose outcomes are not kept).
+    pub shown: Vec<(Failure, Option<FailureOutcome>)>,
+    /// Why the damaged runs could not be shown, if so.
+    pub note: Option<String>,
     pub files: Vec<PathBuf>,
 }
 
-/// Evaluates `genome` under `config` (all runs are simulated, as the objectives need them)
-/// and writes into `out`: `trajectories.csv` (run, joint, t, x, y, z; the intact run and
-/// each failure run shown), `replay.json` (the evaluation) and `paths.png`/`paths.svg`.
-/// `fail = Some(j)` shows only joint j's failure run beside the intact one.
+/// `2`, or `1+3` for a pair.
+fn joints_label(f: &Failure) -> String {
+    let j: Vec<String> = f.joints.iter().map(|j| j.to_string()).collect();
+    j.join("+")
+}
+
+/// Evaluates `genome` under `config` (every run is simulated, as the objectives need them)
+/// and writes into `out`: `trajectories.csv` (run, mode, joint, t, x, y, z: the intact run
+/// and each damaged run shown), `replay.json` (the evaluation) and `paths.png`/`.svg`.
+/// `fail = Some(j)` shows only the damaged runs that involve joint j.
 pub fn replay(
     genome: &Genome,
     config: &Config,
@@ -55,43 +68,64 @@ pub fn replay(
     .into_iter()
     .next()
     .expect("one robot in, one result out");
-    let failures_shown: Vec<usize> = match fail {
-        Some(j) => vec![j],
-        None => (0..joints).collect(),
+    let e = &evaluation;
+    // The runs in task order: the intact one, then the failure set's (the order of
+    // `evaluate_with`'s trajectories and of `e.failures`).
+    let set = if joints > 0 {
+        config.evaluation.failure_set().failures(joints)
+    } else {
+        vec![]
     };
-    // trajectories[0] is the intact run, trajectories[1 + j] joint j's failure run.
-    let shown: Vec<(Option<usize>, &Trajectory)> = trajectories
-        .first()
-        .map(|t| (None, t))
-        .into_iter()
-        .chain(
-            failures_shown
-                .iter()
-                .filter_map(|&j| trajectories.get(1 + j).map(|t| (Some(j), t))),
-        )
-        .collect();
+    let mut note = None;
+    let damaged: Vec<(usize, &Failure)> = if trajectories.len() == 1 + set.len() {
+        set.iter()
+            .enumerate()
+            .filter(|(_, f)| fail.map_or(true, |j| f.joints.contains(&j)))
+            .collect()
+    } else {
+        if !set.is_empty() {
+            note = Some(format!(
+                "only {} of {} runs left a path (a simulation error): damaged runs not shown",
+                trajectories.len(),
+                1 + set.len()
+            ));
+        }
+        vec![]
+    };
+    let outcome = |k: usize| e.failures.get(k).filter(|_| e.stable);
     std::fs::create_dir_all(out).map_err(|source| ReportError::Write {
         path: out.to_owned(),
         source,
     })?;
     let mut files = Vec::new();
-    let mut csv = String::from("run,joint,t,x,y,z\n");
-    for (joint, traj) in &shown {
-        let (run, j) = match joint {
-            None => ("intact", String::new()),
-            Some(j) => ("failed", j.to_string()),
-        };
-        for s in traj.iter() {
-            csv.push_str(&format!("{run},{j},{},{},{},{}\n", s[0], s[1], s[2], s[3]));
+    let mut csv = String::from("run,mode,joint,t,x,y,z\n");
+    let rows = trajectories
+        .first()
+        .filter(|_| note.is_none())
+        .map(|t| ("intact".to_string(), String::new(), t))
+        .into_iter()
+        .chain(damaged.iter().map(|&(k, f)| {
+            (
+                "damaged".to_string(),
+                format!("{},{}", f.mode.name(), joints_label(f)),
+                &trajectories[1 + k],
+            )
+        }));
+    for (run, what, traj) in rows {
+        let what = if what.is_empty() { ",".into() } else { what };
+        for s in traj {
+            csv.push_str(&format!(
+                "{run},{what},{},{},{},{}\n",
+                s[0], s[1], s[2], s[3]
+            ));
         }
     }
     files.push(super::write(&out.join("trajectories.csv"), &csv)?);
-    let e = &evaluation;
     let summary = json!({
         "dis": e.dis,
         "rem": e.rem,
         "stable": e.stable,
-        "note": e.note,
+        "note": e.note.clone().or(note.clone()),
         "start": e.start,
         "intact_final": e.intact_final,
         "direction": e.direction,
@@ -99,56 +133,90 @@ pub fn replay(
         "modules": modules,
         "joints": joints,
         "duration_s": config.evaluation.duration,
-        "failures": e.failures.iter().filter(|f| failures_shown.contains(&f.joint)).map(|f| json!({
-            "joint": f.joint, "final": f.final_xy, "rem": f.rem, "progress": f.progress,
-        })).collect::<Vec<_>>(),
+        "damaged_runs": damaged.iter().map(|&(k, f)| {
+            let o = outcome(k);
+            json!({
+                "mode": f.mode.name(),
+                "joints": f.joints,
+                "final": o.map(|o| o.final_xy),
+                "rem": o.map(|o| o.rem),
+                "progress": o.map(|o| o.progress),
+            })
+        }).collect::<Vec<_>>(),
     });
     let text = serde_json::to_string_pretty(&summary).expect("json serialises");
     files.push(super::write(&out.join("replay.json"), &text)?);
-    let view = paths_view(e, &shown, config);
+    let intact = trajectories.first().filter(|_| note.is_none());
+    let runs: Vec<(&Failure, Option<&FailureOutcome>, &Trajectory)> = damaged
+        .iter()
+        .map(|&(k, f)| (f, outcome(k), &trajectories[1 + k]))
+        .collect();
+    let view = paths_view(e, intact, &runs, config);
     files.extend(plot::save(&view, &out.join("paths"))?);
     Ok(Replay {
+        shown: damaged
+            .iter()
+            .map(|&(k, f)| (f.clone(), outcome(k).cloned()))
+            .collect(),
         evaluation,
         modules,
         joints,
-        failures_shown,
+        note,
         files,
     })
 }
 
 fn paths_view(
     e: &Evaluation,
-    shown: &[(Option<usize>, &Trajectory)],
+    intact: Option<&Trajectory>,
+    damaged: &[(&Failure, Option<&FailureOutcome>, &Trajectory)],
     config: &Config,
 ) -> PathsView {
-    let duration = config.evaluation.duration;
-    let n_fail = shown.iter().filter(|(j, _)| j.is_some()).count();
+    let xy = |t: &Trajectory| t.iter().map(|s| (s[1], s[2])).collect::<Vec<_>>();
+    let n = damaged.len();
     let mut paths = Vec::new();
-    for (k, (joint, traj)) in shown.iter().enumerate() {
-        let points: Vec<(f64, f64)> = traj.iter().map(|s| (s[1], s[2])).collect();
-        let (label, color, width) = match joint {
-            None => (format!("intact (dis = {:.3} m)", e.dis), INTACT, 3),
-            Some(j) => {
-                let progress = e
-                    .failures
-                    .iter()
-                    .find(|f| f.joint == *j)
-                    .map(|f| format!(", progress {:.3} m", f.progress))
-                    .unwrap_or_default();
-                let color = if n_fail == 1 {
-                    DAMAGED
-                } else {
-                    // Skip palette entry 0 (blue, the intact run's colour).
-                    plot::palette(k, n_fail + 1)
-                };
-                (format!("joint {j} failed{progress}"), color, 2)
-            }
+    if let Some(t) = intact {
+        paths.push(PathSeries {
+            label: format!("intact (dis = {:.3} m)", e.dis),
+            color: INTACT,
+            width: 3,
+            points: xy(t),
+        });
+    }
+    for (k, (f, o, t)) in damaged.iter().enumerate() {
+        let color = if n == 1 {
+            DAMAGED
+        } else {
+            // Skip palette entry 0 (blue, the intact run's colour).
+            plot::palette(k + 1, n + 1)
+        };
+        let label = if n > LEGEND_RUNS {
+            String::new()
+        } else {
+            let progress = o
+                .map(|o| format!(", progress {:.3} m", o.progress))
+                .unwrap_or_default();
+            let what = if f.joints.len() == 1 {
+                "joint"
+            } else {
+                "joints"
+            };
+            format!("{what} {} {}{progress}", joints_label(f), f.mode.name())
         };
         paths.push(PathSeries {
             label,
             color,
-            width,
-            points,
+            width: 2,
+            points: xy(t),
+        });
+    }
+    if n > LEGEND_RUNS {
+        // A legend entry for all of them, with no line of its own.
+        paths.push(PathSeries {
+            label: format!("{n} damaged runs (one colour each)"),
+            color: RGBColor(120, 120, 120),
+            width: 2,
+            points: vec![],
         });
     }
     let marks = vec![
@@ -172,8 +240,8 @@ fn paths_view(
     PathsView {
         axes: Axes::new(
             format!(
-                "Centre-of-mass paths, top view ({duration} s runs; rem = {:.3} m){stability}",
-                e.rem
+                "Centre-of-mass paths, top view ({} s runs; rem = {:.3} m){stability}",
+                config.evaluation.duration, e.rem
             ),
             "x (m)",
             "y (m)",

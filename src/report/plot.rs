@@ -485,6 +485,7 @@ impl Figure for Bands {
 /// A polyline in the plane.
 #[derive(Clone, Debug)]
 pub struct PathSeries {
+    /// Legend text; empty for none.
     pub label: String,
     pub color: RGBColor,
     pub width: u32,
@@ -546,7 +547,7 @@ impl Figure for PathsView {
         let (x, y) = self.equal_ranges(pw, ph);
         let mut chart = frame(root, &self.axes, x, y)?;
         // Legend in the given order, lines in reverse so that the first path is on top.
-        for p in &self.paths {
+        for p in self.paths.iter().filter(|p| !p.label.is_empty()) {
             let (c, width) = (p.color, p.width);
             chart
                 .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
@@ -571,17 +572,10 @@ impl Figure for PathsView {
                 .draw_series(std::iter::once(Cross::new(m.at, 9, c.stroke_width(3))))?
                 .label(&m.label)
                 .legend(move |(px, py)| Cross::new((px + 12, py), 6, c.stroke_width(3)));
-            chart.draw_series(std::iter::once(Text::new(
-                m.name.clone(),
-                m.at,
-                (FONT, 24)
-                    .into_font()
-                    .color(&c)
-                    .pos(plotters::style::text_anchor::Pos::new(
-                        plotters::style::text_anchor::HPos::Left,
-                        plotters::style::text_anchor::VPos::Bottom,
-                    )),
-            )))?;
+            // The name 12 px right of and above the marker, clear of the paths through it.
+            let name = EmptyElement::at(m.at)
+                + Text::new(m.name.clone(), (12, -30), (FONT, 26).into_font().color(&c));
+            chart.draw_series(std::iter::once(name))?;
         }
         legend(&mut chart, SeriesLabelPosition::UpperRight)
     }

@@ -80,7 +80,7 @@ pub fn replay(
     let damaged: Vec<(usize, &Failure)> = if trajectories.len() == 1 + set.len() {
         set.iter()
             .enumerate()
-            .filter(|(_, f)| fail.map_or(true, |j| f.joints.contains(&j)))
+            .filter(|(_, f)| fail.is_none_or(|j| f.joints.contains(&j)))
             .collect()
     } else {
         if !set.is_empty() {

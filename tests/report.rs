@@ -393,6 +393,20 @@ fn an_unreadable_generations_file_names_the_file_and_line() {
 }
 
 #[test]
+fn a_bad_font_is_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    synthetic_experiment(tmp.path());
+    let not_a_font = tmp.path().join("font.ttf");
+    std::fs::write(&not_a_font, "not a font").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .args(["report", tmp.path().to_str().unwrap()])
+        .env("MODEVO_FONT", &not_a_font)
+        .output()
+        .unwrap();
+    assert_clean_failure(&o, "font.ttf is not a TrueType/OpenType font");
+}
+
+#[test]
 fn replay_writes_trajectories_and_a_top_view() {
     let tmp = tempfile::tempdir().unwrap();
     let genome = tmp.path().join("snake.json");

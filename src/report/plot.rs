@@ -42,8 +42,8 @@ pub enum PlotError {
          fonts-dejavu-core (scripts/install-deps.sh) or set {FONT_ENV} to a .ttf file"
     )]
     NoFont { tried: String },
-    #[error("{path}: not a usable TrueType font")]
-    BadFont { path: PathBuf },
+    #[error("font {path} {reason}")]
+    BadFont { path: PathBuf, reason: String },
     #[error("cannot draw {path}: {message}")]
     Draw { path: PathBuf, message: String },
 }
@@ -72,11 +72,15 @@ fn load_font() -> Result<(), PlotError> {
         }
     };
     let register = |path: &Path, style: FontStyle| -> Result<(), PlotError> {
-        let bad = || PlotError::BadFont {
+        let bad = |reason: String| PlotError::BadFont {
             path: path.to_owned(),
+            reason,
         };
-        let bytes: &'static [u8] = std::fs::read(path).map_err(|_| bad())?.leak();
-        plotters::style::register_font(FONT, style, bytes).map_err(|_| bad())
+        let bytes: &'static [u8] = std::fs::read(path)
+            .map_err(|e| bad(format!("cannot be read: {e}")))?
+            .leak();
+        plotters::style::register_font(FONT, style, bytes)
+            .map_err(|_| bad("is not a TrueType/OpenType font".into()))
     };
     register(&regular, FontStyle::Normal)?;
     if let Some(b) = bold.filter(|b| b.is_file()) {

@@ -274,7 +274,7 @@ fn random_export_and_eval() {
         "t = 0 and 100 ticks"
     );
     assert_eq!(
-        csv.lines().filter(|l| l.starts_with("failed,3,")).count(),
+        csv.lines().filter(|l| l.starts_with("passive,3,")).count(),
         101
     );
 }

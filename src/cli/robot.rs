@@ -187,12 +187,15 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         .expect("one robot in, one result out");
     let wall = t.elapsed().as_secs_f64();
     if let Some(path) = &a.trajectory {
+        // Trajectories come intact first, then in the order of `e.failures`.
         let mut csv = String::from("run,joint,t,x,y,z\n");
         for (k, traj) in trajectories.iter().enumerate() {
-            let (run, joint) = if k == 0 {
-                ("intact", String::new())
-            } else {
-                ("failed", (k - 1).to_string())
+            let (run, joint) = match k.checked_sub(1).and_then(|f| e.failures.get(f)) {
+                None => ("intact", String::new()),
+                Some(f) => {
+                    let j: Vec<String> = f.joints.iter().map(|j| j.to_string()).collect();
+                    (f.mode.name(), j.join("+"))
+                }
             };
             for s in traj {
                 csv.push_str(&format!(

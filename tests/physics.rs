@@ -82,9 +82,12 @@ fn mujoco_rig(physics: &PhysicsConfig) -> MujocoWorld {
 }
 
 fn rapier_rig(physics: &PhysicsConfig) -> RapierWorld {
-    let mut w = RapierBackend { fixed_root: true }
-        .build(&hanging_pair(), physics)
-        .unwrap();
+    let mut w = RapierBackend {
+        fixed_root: true,
+        ..RapierBackend::default()
+    }
+    .build(&hanging_pair(), physics)
+    .unwrap();
     w.reset();
     w
 }

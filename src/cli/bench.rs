@@ -2,7 +2,9 @@
 //! `mujoco-testspeed` (Debian's libmujoco-samples) on the same MJCF, run side by side.
 //!
 //! `ratio` = testspeed steps/s ÷ modevo steps/s, i.e. modevo's time per step relative to
-//! MuJoCo's C loop (1.0 = as fast, 1.05 = 5% slower).
+//! MuJoCo's C loop (1.0 = as fast, 1.05 = 5% slower). `rapier_speed_ratio` = MuJoCo's
+//! wall time ÷ Rapier's for evaluating the same few robots on one thread, i.e. Rapier's
+//! speed relative to MuJoCo's (0.2 = five times slower); `--no-rapier` skips it.
 
 use super::Outcome;
 use crate::mujoco::{Data, Model};
@@ -42,6 +44,9 @@ pub(crate) struct BenchArgs {
     /// project a 400-generation run (takes minutes).
     #[arg(long)]
     run: bool,
+    /// Skip the Rapier comparison (`rapier_speed_ratio`).
+    #[arg(long)]
+    no_rapier: bool,
 }
 
 #[derive(Serialize)]
@@ -55,6 +60,11 @@ struct Report {
     eval: Option<super::bench_eval::EvalBench>,
     #[serde(skip_serializing_if = "Option::is_none")]
     paper_generation: Option<super::bench_eval::GenerationBench>,
+    /// Rapier's evaluation speed ÷ MuJoCo's on the same robots (0.2: five times slower).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rapier_speed_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rapier: Option<super::bench_eval::RapierBench>,
 }
 
 /// Steps `data` `steps` times with the pre-drawn control sequence `ctrl` (nu per step) and
@@ -70,6 +80,16 @@ pub(crate) fn stepping_loop(data: &mut Data, ctrl: &[f64], steps: u64) -> Result
         data.step()?;
     }
     Ok(steps as f64 / start.elapsed().as_secs_f64())
+}
+
+#[cfg(feature = "rapier")]
+fn rapier_bench(repeats: u32) -> Result<Option<super::bench_eval::RapierBench>> {
+    super::bench_eval::rapier_bench(repeats).map(Some)
+}
+
+#[cfg(not(feature = "rapier"))]
+fn rapier_bench(_repeats: u32) -> Result<Option<super::bench_eval::RapierBench>> {
+    Ok(None)
 }
 
 fn testspeed(model: &Path, steps: u64, noise: f64) -> Result<f64> {
@@ -112,7 +132,14 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
         best_m = best_m.max(stepping_loop(&mut data, &ctrl, a.steps)?);
         best_t = best_t.max(testspeed(&path, a.steps, a.ctrl_noise)?);
     }
+    let rapier = if a.stepping_only || a.no_rapier {
+        None
+    } else {
+        rapier_bench(a.repeats)?
+    };
     let r = Report {
+        rapier_speed_ratio: rapier.as_ref().map(|b| b.mujoco_s / b.rapier_s),
+        rapier,
         model: path.display().to_string(),
         steps: a.steps,
         modevo_steps_per_s: best_m.round(),
@@ -150,6 +177,12 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
             println!(
                 "{} robots: {:.2} s on 1 thread, {:.2} s on 2 threads: parallel_speedup {:.2}",
                 e.robots, e.one_thread_s, e.two_threads_s, e.parallel_speedup
+            );
+        }
+        if let (Some(b), Some(ratio)) = (&r.rapier, r.rapier_speed_ratio) {
+            println!(
+                "{} robots ({:?} modules) in MuJoCo {:.2} s, in Rapier {:.2} s: rapier_speed_ratio {:.3}",
+                b.robots, b.modules, b.mujoco_s, b.rapier_s, ratio
             );
         }
         if let Some(g) = &r.paper_generation {

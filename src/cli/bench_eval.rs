@@ -163,3 +163,43 @@ pub(crate) fn generation_bench() -> Result<GenerationBench> {
         projected_run_h: generation_s * (c.experiment.generations + 1) as f64 / 3600.0,
     })
 }
+
+/// Rapier's evaluation speed relative to MuJoCo's on the same robots.
+#[derive(Serialize)]
+#[cfg_attr(not(feature = "rapier"), allow(dead_code))]
+pub(crate) struct RapierBench {
+    pub robots: usize,
+    pub modules: Vec<usize>,
+    /// Protocol used for both engines (shortened: the ratio does not depend on it).
+    pub settle_time: f64,
+    pub duration: f64,
+    pub mujoco_s: f64,
+    pub rapier_s: f64,
+}
+
+/// Evaluates a few robots in both engines on one thread, best of `repeats` each.
+#[cfg(feature = "rapier")]
+pub(crate) fn rapier_bench(repeats: u32) -> Result<RapierBench> {
+    use crate::sim::rapier::RapierBackend;
+    let mut p = Protocol::default();
+    p.eval.settle_time = 0.5;
+    p.eval.duration = 1.0;
+    let batch = robots(4, None);
+    let one = pool(1)?;
+    let mujoco_s = best_of(repeats, || {
+        one.install(|| evaluate(&MujocoBackend, &batch, &p));
+        Ok(())
+    })?;
+    let rapier_s = best_of(repeats, || {
+        one.install(|| evaluate(&RapierBackend::default(), &batch, &p));
+        Ok(())
+    })?;
+    Ok(RapierBench {
+        robots: batch.len(),
+        modules: batch.iter().map(|r| r.body.modules.len()).collect(),
+        settle_time: p.eval.settle_time,
+        duration: p.eval.duration,
+        mujoco_s,
+        rapier_s,
+    })
+}

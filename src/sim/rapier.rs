@@ -30,14 +30,43 @@ use rapier3d_f64::na::Unit;
 use rapier3d_f64::prelude::*;
 use std::sync::Arc;
 
-/// Rapier's tolerances are scaled to this length (m): the size of a module.
-const LENGTH_UNIT: f64 = 0.1;
-
 /// Builds Rapier worlds.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RapierBackend {
     /// Weld the root module to the world (for test rigs such as a pendulum).
     pub fixed_root: bool,
+    /// Rapier's numerical settings (the defaults are modevo's choices, module doc).
+    pub settings: RapierSettings,
+}
+
+/// Rapier's own numerical knobs, for studying how much results depend on them
+/// (docs/crossval.md); not a config-file section.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RapierSettings {
+    /// Length that Rapier's tolerances are scaled to (m): the size of a module.
+    pub length_unit: f64,
+    /// Reuse contact points while a pair moves less than 0.05 `length_unit`.
+    pub contact_recycling: bool,
+    /// Per-point Coulomb friction instead of the simplified model (one friction row per
+    /// manifold plus a "twist" row that resists spinning about the contact normal).
+    pub coulomb_friction: bool,
+    /// Solver iterations (substeps) per step.
+    pub solver_iterations: usize,
+    /// Natural frequency of contacts with the floor (Hz): their stiffness.
+    pub floor_contact_hz: f64,
+}
+
+impl Default for RapierSettings {
+    fn default() -> Self {
+        let d = IntegrationParameters::default();
+        RapierSettings {
+            length_unit: 0.1,
+            contact_recycling: false,
+            coulomb_friction: false,
+            solver_iterations: d.num_solver_iterations,
+            floor_contact_hz: d.static_contact_softness.natural_frequency,
+        }
+    }
 }
 
 /// One hinge: the bodies it joins and where its DOF sits in the multibody.
@@ -115,14 +144,20 @@ fn rapier_err(what: impl Into<String>) -> SimError {
 }
 
 impl RapierBackend {
-    fn params(physics: &PhysicsConfig) -> IntegrationParameters {
+    fn params(&self, physics: &PhysicsConfig) -> IntegrationParameters {
+        let s = &self.settings;
         let mut p = IntegrationParameters {
             dt: physics.timestep,
-            length_unit: LENGTH_UNIT,
-            contact_recycling: false,
+            length_unit: s.length_unit,
+            contact_recycling: s.contact_recycling,
+            num_solver_iterations: s.solver_iterations.max(1),
             max_ccd_substeps: 0,
             ..IntegrationParameters::default()
         };
+        if s.coulomb_friction {
+            p.friction_model = FrictionModel::Coulomb;
+        }
+        p.static_contact_softness.natural_frequency = s.floor_contact_hz;
         p.min_ccd_dt = p.dt / 100.0;
         p
     }
@@ -246,7 +281,7 @@ impl Backend for RapierBackend {
         let masses: Vec<f64> = handles.iter().map(|&h| bodies[h].mass()).collect();
         let total_mass = masses.iter().sum();
         let layout = Layout {
-            params: Self::params(physics),
+            params: self.params(physics),
             gravity: Vector::new(0.0, 0.0, -physics.gravity),
             bodies: handles,
             colliders: collider_handles,

@@ -5,6 +5,9 @@
 //!
 //! cargo run --release --example engine_factors -- ROBOTS.json [CONFIG.toml] [MAX_ROBOTS]
 
+// Tables of (label, change) pairs read best inline.
+#![allow(clippy::type_complexity)]
+
 use modevo::config::Config;
 use modevo::crossval::{median, spearman};
 use modevo::eval::{evaluate, Protocol, Robot};

@@ -329,3 +329,46 @@ fn damage_profile_json() {
         "melted",
     );
 }
+
+#[test]
+fn report_with_damage_profiles_the_extreme_robots() {
+    let t = tempfile::tempdir().unwrap();
+    let cfg = t.path().join("tiny.toml");
+    std::fs::write(&cfg, TINY.replace("runs = 2", "runs = 1")).unwrap();
+    let out = t.path().join("exp");
+    let o = modevo(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let rep = t.path().join("rep");
+    let o = modevo(&[
+        "report",
+        out.to_str().unwrap(),
+        "--out",
+        rep.to_str().unwrap(),
+        "--damage",
+    ]);
+    let (so, se) = text(&o);
+    assert!(o.status.success(), "{so}{se}");
+    for name in ["fastest", "most_resilient"] {
+        let p = rep.join("robots").join(name).join("damage.json");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+        let modes: Vec<&str> = v["summary"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["mode"].as_str().unwrap())
+            .collect();
+        assert_eq!(
+            modes,
+            ["passive", "locked", "weak", "limb_loss", "sensor_loss"],
+            "{name}"
+        );
+    }
+}

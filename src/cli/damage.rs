@@ -3,13 +3,13 @@
 
 use super::Outcome;
 use crate::config::Config;
-use crate::eval::{evaluate, Evaluation, FailureMode, Robot};
+use crate::eval::damage::{profile, Profile};
+use crate::eval::{evaluate, FailureMode, Robot};
 use crate::genome::Genome;
 use crate::phenotype::develop;
 use crate::sim::mujoco::MujocoBackend;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -30,93 +30,6 @@ pub(crate) struct DamageArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-}
-
-/// One damaged run, seen from the intact one.
-#[derive(Serialize, Clone, Debug)]
-pub(crate) struct ProfileRow {
-    pub mode: FailureMode,
-    pub joints: Vec<usize>,
-    pub rem: f64,
-    pub progress: f64,
-    /// Angle between the intact heading and the damaged displacement (degrees).
-    pub heading_change_deg: f64,
-}
-
-/// Per-mode summary.
-#[derive(Serialize, Clone, Debug)]
-pub(crate) struct ModeSummary {
-    pub mode: FailureMode,
-    pub runs: usize,
-    pub worst_rem: f64,
-    pub median_rem: f64,
-    /// Fraction of damaged runs that still progress forward at ≥ 50% of the intact distance.
-    pub keeps_half: f64,
-}
-
-#[derive(Serialize)]
-struct Profile {
-    dis: f64,
-    stable: bool,
-    rows: Vec<ProfileRow>,
-    summary: Vec<ModeSummary>,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => v[n / 2],
-        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
-    }
-}
-
-/// The profile of an evaluation under several modes.
-pub(crate) fn profile(
-    e: &Evaluation,
-    modes: &[FailureMode],
-) -> (Vec<ProfileRow>, Vec<ModeSummary>) {
-    let rows: Vec<ProfileRow> = e
-        .failures
-        .iter()
-        .map(|f| {
-            let dx = [f.final_xy[0] - e.start[0], f.final_xy[1] - e.start[1]];
-            let len = (dx[0] * dx[0] + dx[1] * dx[1]).sqrt();
-            let cos = if len > 1e-9 {
-                (dx[0] * e.direction[0] + dx[1] * e.direction[1]) / len
-            } else {
-                0.0
-            };
-            ProfileRow {
-                mode: f.mode,
-                joints: f.joints.clone(),
-                rem: f.rem,
-                progress: f.progress,
-                heading_change_deg: cos.clamp(-1.0, 1.0).acos().to_degrees(),
-            }
-        })
-        .collect();
-    let summary = modes
-        .iter()
-        .map(|&m| {
-            let r: Vec<&ProfileRow> = rows.iter().filter(|r| r.mode == m).collect();
-            ModeSummary {
-                mode: m,
-                runs: r.len(),
-                worst_rem: r.iter().map(|r| r.rem).fold(f64::NAN, f64::max),
-                median_rem: median(r.iter().map(|r| r.rem).collect()),
-                keeps_half: if r.is_empty() {
-                    f64::NAN
-                } else {
-                    r.iter()
-                        .filter(|r| e.dis > 0.0 && r.progress >= 0.5 * e.dis)
-                        .count() as f64
-                        / r.len() as f64
-                },
-            }
-        })
-        .collect();
-    (rows, summary)
 }
 
 pub(crate) fn run(a: DamageArgs) -> Result<Outcome> {

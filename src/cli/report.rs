@@ -4,7 +4,7 @@
 use super::Outcome;
 use crate::config::Config;
 use crate::genome::Genome;
-use crate::report::{replay, write_report};
+use crate::report::{replay, write_report_with};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::Write;
@@ -18,6 +18,10 @@ pub(crate) struct ReportArgs {
     /// Report folder (default: RUN_DIR/report for one folder, ./report for several).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also profile the fastest and the most resilient robot under every damage mode
+    /// (docs/damage.md): `robots/<name>/damage.json`; takes minutes.
+    #[arg(long)]
+    damage: bool,
 }
 
 #[derive(Args, Debug)]
@@ -46,7 +50,7 @@ pub(crate) fn report(a: ReportArgs) -> Result<Outcome> {
         (None, [one]) => one.join("report"),
         (None, _) => PathBuf::from("report"),
     };
-    let r = write_report(&a.dirs, &out)?;
+    let r = write_report_with(&a.dirs, &out, a.damage)?;
     let mut o = std::io::stdout().lock();
     writeln!(o, "report of {} run(s) in {}:", r.runs.len(), out.display())?;
     for f in &r.files {

@@ -118,6 +118,41 @@ pub fn picks(runs: &[RunData]) -> Vec<Pick<'_>> {
 /// `robot.xml`, `controller.json` and `genome.json` (exported with its run's config), that
 /// `config.toml`, and `pick.json` (which run, which front robot, its objectives). Returns
 /// the files written.
+/// The resilience profile of each picked robot under every damage mode (its run's config
+/// otherwise), written as `robots/<name>/damage.json`.
+pub fn damage_profiles(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, ReportError> {
+    use crate::eval::{damage, evaluate, FailureMode, Robot};
+    let mut files = Vec::new();
+    for p in picks {
+        let mut c = p.run.config.clone();
+        c.evaluation.failure_modes = FailureMode::ALL.to_vec();
+        let body = crate::phenotype::develop(&p.robot.genome, &c.develop());
+        let robot = Robot {
+            genome: p.robot.genome.clone(),
+            body,
+        };
+        let e = evaluate(
+            &crate::sim::mujoco::MujocoBackend,
+            std::slice::from_ref(&robot),
+            &c.protocol(),
+        )
+        .remove(0);
+        let (rows, summary) = damage::profile(&e, &FailureMode::ALL);
+        let profile = damage::Profile {
+            dis: e.dis,
+            stable: e.stable,
+            rows,
+            summary,
+        };
+        let text = serde_json::to_string_pretty(&profile).expect("profile serialises");
+        files.push(write(
+            &out.join("robots").join(p.name).join("damage.json"),
+            &text,
+        )?);
+    }
+    Ok(files)
+}
+
 pub fn renders(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, ReportError> {
     let mut files = Vec::new();
     for p in picks {
@@ -180,6 +215,16 @@ pub fn renders(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, ReportErr
 /// Reads the run folders named by `inputs` (run folders or experiment folders) and writes
 /// the report into `out` (created if needed). docs/report.md describes every file.
 pub fn write_report(inputs: &[PathBuf], out: &Path) -> Result<Report, ReportError> {
+    write_report_with(inputs, out, false)
+}
+
+/// As [`write_report`]; with `damage`, the picked robots also get a resilience profile
+/// under every damage mode (`robots/<name>/damage.json`).
+pub fn write_report_with(
+    inputs: &[PathBuf],
+    out: &Path,
+    damage: bool,
+) -> Result<Report, ReportError> {
     let dirs = run_folders(inputs)?;
     let runs = load_runs(&dirs)?;
     plot::ensure_font()?;
@@ -212,7 +257,10 @@ pub fn write_report(inputs: &[PathBuf], out: &Path) -> Result<Report, ReportErro
         &summary::summary_csv(&rows, &pooled),
     )?);
     let picked = picks(&runs);
-    let robot_files = renders(out, &picked)?;
+    let mut robot_files = renders(out, &picked)?;
+    if damage {
+        robot_files.extend(damage_profiles(out, &picked)?);
+    }
     files.push(write(
         &out.join("summary.md"),
         &summary_md(&runs, &rows, &pooled, &picked, out),

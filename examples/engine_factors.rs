@@ -16,6 +16,12 @@ use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierSettings};
 use modevo::sim::{Backend, SimError};
 
+/// A named change of the physics config (both engines), of Rapier's settings, or of the
+/// MJCF MuJoCo gets.
+type PhysicsChange = (&'static str, fn(&mut PhysicsConfig));
+type RapierChange = (&'static str, fn(&mut RapierSettings));
+type MjcfChange = (&'static str, fn(String) -> String);
+
 /// MuJoCo with an edit of the emitted MJCF (e.g. another contact model).
 struct EditedMujoco(fn(String) -> String);
 
@@ -84,7 +90,7 @@ fn main() {
     );
     row("baseline", &mj0, &ra0);
     // Changes to both engines through the physics config.
-    let both: [(&str, fn(&mut PhysicsConfig)); 3] = [
+    let both: [PhysicsChange; 3] = [
         ("both: no joint dry friction", |p| p.joint_friction = 0.0),
         ("both: no joint damping", |p| p.joint_damping = 0.0),
         ("both: surface friction 1.0", |p| p.friction = 1.0),
@@ -99,7 +105,7 @@ fn main() {
         );
     }
     // One engine's own contact and solver model.
-    let rapier: [(&str, fn(&mut RapierSettings)); 4] = [
+    let rapier: [RapierChange; 4] = [
         ("rapier: Coulomb friction (no twist)", |s| {
             s.coulomb_friction = true
         }),
@@ -114,7 +120,7 @@ fn main() {
     for (name, f) in rapier {
         row(name, &mj0, &dis(&with(f), &robots, &base));
     }
-    let mujoco: [(&str, fn(String) -> String); 3] = [
+    let mujoco: [MjcfChange; 3] = [
         ("mujoco: elliptic friction cone", |x| {
             x.replace("<option ", "<option cone=\"elliptic\" ")
         }),

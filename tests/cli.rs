@@ -74,7 +74,12 @@ fn bench_json_has_the_documented_keys() {
     let (out, err) = text(&o);
     assert!(o.status.success(), "{out}{err}");
     let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");
-    for k in ["modevo_steps_per_s", "testspeed_steps_per_s", "ratio"] {
+    for k in [
+        "modevo_steps_per_s",
+        "testspeed_steps_per_s",
+        "ratio",
+        "rapier_speed_ratio",
+    ] {
         let x = v[k]
             .as_f64()
             .unwrap_or_else(|| panic!("missing {k}: {out}"));

@@ -195,7 +195,35 @@ fn rapier_sliding_box_stops_after_v2_over_2_mu_g() {
         .build(&lone_cube(), &PhysicsConfig::default())
         .unwrap();
     let err = stopping_distance(w, |w| {
-        w.set_lone_body_velocity(0, [SLIDE_SPEED, 0.0, 0.0], [0.0; 3]);
+        w.set_root_velocity([SLIDE_SPEED, 0.0, 0.0], [0.0; 3]);
+    });
+    assert!(err < 0.05);
+}
+
+/// Two cubes joined by a vertical hinge: a robot's contacts (a multibody's) go through
+/// another friction path in Rapier than a lone body's.
+fn sliding_pair() -> Phenotype {
+    common::snake(2, Vector3::z(), 0.0, &[], 0.0, 0.0).1
+}
+
+#[test]
+fn mujoco_sliding_robot_stops_after_v2_over_2_mu_g() {
+    let w = MujocoBackend
+        .build(&sliding_pair(), &PhysicsConfig::default())
+        .unwrap();
+    let err = stopping_distance(w, |w| {
+        w.data_mut().qvel_mut()[0] = SLIDE_SPEED;
+    });
+    assert!(err < 0.05);
+}
+
+#[test]
+fn rapier_sliding_robot_stops_after_v2_over_2_mu_g() {
+    let w = RapierBackend::default()
+        .build(&sliding_pair(), &PhysicsConfig::default())
+        .unwrap();
+    let err = stopping_distance(w, |w| {
+        w.set_root_velocity([SLIDE_SPEED, 0.0, 0.0], [0.0; 3]);
     });
     assert!(err < 0.05);
 }

@@ -14,9 +14,11 @@
 //!   child and parent (they project to exactly τ on the hinge DOF);
 //! * sleeping, CCD and contact recycling are off (recycling reuses contact points while a
 //!   pair moves less than a tolerance), and `length_unit` is the module scale (0.1 m) so
-//!   Rapier's tolerances fit 5–10 cm boxes. Friction stays Rapier's default "simplified"
-//!   model: its per-point "Coulomb" model brakes a sliding box at only 0.94 μg, the
-//!   simplified one at μg (tests/physics.rs).
+//!   Rapier's tolerances fit 5–10 cm boxes. A multibody's contacts always get per-point
+//!   friction without a twist row (Rapier's generic contact path); a lone body (a robot
+//!   without joints) gets Rapier's default "simplified" model. Both brake a sliding box
+//!   at μg (tests/physics.rs), Rapier's per-point "Coulomb" model for lone bodies only at
+//!   0.94 μg.
 //!
 //! A world is single-threaded (rapier's `parallel` feature stays off) and its whole state
 //! is cloned for a snapshot, so results are bit-identical for any thread count.
@@ -48,7 +50,8 @@ pub struct RapierSettings {
     /// Reuse contact points while a pair moves less than 0.05 `length_unit`.
     pub contact_recycling: bool,
     /// Per-point Coulomb friction instead of the simplified model (one friction row per
-    /// manifold plus a "twist" row that resists spinning about the contact normal).
+    /// manifold plus a "twist" row that resists spinning about the contact normal). Only
+    /// bodies outside a multibody see it: a multibody's contacts are always per point.
     pub coulomb_friction: bool,
     /// Solver iterations (substeps) per step.
     pub solver_iterations: usize,
@@ -335,15 +338,28 @@ impl RapierWorld {
         }
     }
 
-    /// Sets the velocity of a module that is not part of a multibody (a lone box), world
-    /// frame (m/s, rad/s).
-    pub fn set_lone_body_velocity(&mut self, m: usize, linvel: [f64; 3], angvel: [f64; 3]) {
-        if self.layout.multibody.is_some() {
+    /// Sets the root module's velocity, world frame (m/s, rad/s); for a multibody the
+    /// joints keep their speeds, so the whole robot moves along.
+    pub fn set_root_velocity(&mut self, linvel: [f64; 3], angvel: [f64; 3]) {
+        if !self.state.bodies[self.layout.bodies[0]].is_dynamic() {
             return;
         }
-        if let Some(rb) = self.state.bodies.get_mut(self.layout.bodies[m]) {
-            rb.set_linvel(Vector::from_array(linvel), true);
-            rb.set_angvel(Vector::from_array(angvel), true);
+        match self.layout.multibody {
+            Some(i) => {
+                if let Some(mb) = self.state.multibody_joints.get_multibody_mut(i) {
+                    let mut v = mb.generalized_velocity_mut();
+                    for k in 0..3 {
+                        v[k] = linvel[k];
+                        v[3 + k] = angvel[k];
+                    }
+                }
+            }
+            None => {
+                if let Some(rb) = self.state.bodies.get_mut(self.layout.bodies[0]) {
+                    rb.set_linvel(Vector::from_array(linvel), true);
+                    rb.set_angvel(Vector::from_array(angvel), true);
+                }
+            }
         }
     }
 

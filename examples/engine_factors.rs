@@ -106,7 +106,7 @@ fn main() {
     }
     // One engine's own contact and solver model.
     let rapier: [RapierChange; 4] = [
-        ("rapier: Coulomb friction (no twist)", |s| {
+        ("rapier: Coulomb model (multibody: no-op)", |s| {
             s.coulomb_friction = true
         }),
         ("rapier: floor contacts 15 Hz (softer)", |s| {

@@ -604,3 +604,42 @@ fn both_engines_build_the_same_rigid_bodies() {
         assert!(relative_error(*y, *x) < 1e-6, "{a:?} vs {b:?}");
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Joint dry friction: a motor torque below the friction threshold moves nothing.
+
+/// Angle (rad) a frictional hinge reaches in 1 s under a constant torque of half its dry
+/// friction, without gravity or damping.
+fn creep<W: World>(mut w: W) -> f64 {
+    for _ in 0..500 {
+        w.set_torques(&[0.1]);
+        w.step().unwrap();
+    }
+    joint_angle(&w)
+}
+
+fn sticky() -> PhysicsConfig {
+    PhysicsConfig {
+        gravity: 0.0,
+        joint_damping: 0.0,
+        joint_friction: 0.2,
+        ..PhysicsConfig::default()
+    }
+}
+
+#[test]
+fn rapier_dry_friction_holds_a_joint_below_the_threshold() {
+    let a = creep(rapier_rig(&sticky()));
+    eprintln!("rapier: 0.1 N·m against 0.2 N·m of dry friction: {a:.2e} rad in 1 s");
+    assert!(a.abs() < 1e-6, "{a}");
+}
+
+#[test]
+fn mujoco_dry_friction_lets_a_joint_creep_below_the_threshold() {
+    // MuJoCo's frictionloss is a soft constraint: a sub-threshold torque still turns the
+    // joint, slowly. Physically it should not move; this documents the difference
+    // (docs/crossval.md) rather than asserting the physics.
+    let a = creep(mujoco_rig(&sticky()));
+    eprintln!("mujoco: 0.1 N·m against 0.2 N·m of dry friction: {a:.2e} rad in 1 s");
+    assert!(a > 1e-3, "{a}");
+}

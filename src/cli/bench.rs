@@ -132,7 +132,7 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
         best_m = best_m.max(stepping_loop(&mut data, &ctrl, a.steps)?);
         best_t = best_t.max(testspeed(&path, a.steps, a.ctrl_noise)?);
     }
-    let rapier = if a.stepping_only || a.no_rapier {
+    let rapier = if a.no_rapier {
         None
     } else {
         rapier_bench(a.repeats)?

@@ -191,7 +191,8 @@ pub struct Profile {
     pub summary: Vec<ModeSummary>,
 }
 
-fn median_of(mut v: Vec<f64>) -> f64 {
+/// Median (mean of the middle two for an even count); NaN for no values.
+pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     match v.len() {
         0 => f64::NAN,
@@ -230,7 +231,7 @@ pub fn profile(e: &Evaluation, modes: &[FailureMode]) -> (Vec<ProfileRow>, Vec<M
                 mode: m,
                 runs: r.len(),
                 worst_rem: r.iter().map(|r| r.rem).fold(f64::NAN, f64::max),
-                median_rem: median_of(r.iter().map(|r| r.rem).collect()),
+                median_rem: median(r.iter().map(|r| r.rem).collect()),
                 keeps_half: if r.is_empty() {
                     f64::NAN
                 } else {

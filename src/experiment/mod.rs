@@ -161,19 +161,6 @@ pub fn run_folder_name(index: usize) -> String {
     format!("run_{index:03}")
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 /// Indices of the first front, ascending.
 fn first_front(pop: &[Individual]) -> Vec<usize> {
     let pts: Vec<[f64; 2]> = pop.iter().map(Individual::objectives).collect();
@@ -219,8 +206,8 @@ fn summarise(
         best_rem: r.evaluation.rem,
         best_rem_dis: r.evaluation.dis,
         best_rem_worst_progress: r.worst_progress(),
-        median_dis: median(pop.iter().map(|i| i.evaluation.dis).collect()),
-        median_rem: median(pop.iter().map(|i| i.evaluation.rem).collect()),
+        median_dis: crate::eval::damage::median(pop.iter().map(|i| i.evaluation.dis).collect()),
+        median_rem: crate::eval::damage::median(pop.iter().map(|i| i.evaluation.rem).collect()),
         wall_time_s: wall,
     }
 }

@@ -229,3 +229,35 @@ fn a_folder_that_is_not_a_run_is_refused() {
     let err = Run::create(&tiny(), 0, &dir).err().unwrap().to_string();
     assert!(err.contains("already holds a run"), "{err}");
 }
+
+#[test]
+fn a_finished_run_extended_equals_a_longer_run() {
+    let t = tempfile::tempdir().unwrap();
+    let reference = t.path().join("reference");
+    full_run(&tiny(), &reference); // 3 generations
+
+    let mut short = tiny();
+    short.experiment.generations = 1;
+    let dir = t.path().join("extended");
+    full_run(&short, &dir);
+    let (mut run, _) = Run::open(&dir).unwrap();
+    assert!(run.is_finished());
+    let err = run.set_generations(0).unwrap_err().to_string();
+    assert!(err.contains("below the 1 generations already done"), "{err}");
+    run.set_generations(3).unwrap();
+    drop(run);
+    // The new target is recorded in the folder, so a plain resume continues to it.
+    let (mut run, _) = Run::open(&dir).unwrap();
+    assert!(!run.is_finished());
+    assert_eq!(
+        run.advance(&AtomicBool::new(false), |_| {}).unwrap(),
+        RunStatus::Finished
+    );
+    assert_eq!(results(&reference), results(&dir));
+    // No robot exports left over from the shorter run's front.
+    let fronts = std::fs::read_dir(dir.join("robots")).unwrap().count();
+    let front: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("final_front.json")).unwrap())
+            .unwrap();
+    assert_eq!(fronts, front.len());
+}

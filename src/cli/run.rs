@@ -48,6 +48,11 @@ pub(crate) struct ResumeArgs {
     /// Worker threads (overrides experiment.threads; 0 = one per core).
     #[arg(long)]
     threads: Option<usize>,
+    /// New total number of offspring generations: extends finished runs (or ends unfinished
+    /// ones earlier); recorded in each run's config.toml. Results are the same as a run
+    /// started with this many generations.
+    #[arg(long)]
+    generations: Option<usize>,
     #[command(flatten)]
     output: OutputArgs,
 }
@@ -296,6 +301,9 @@ pub(crate) fn resume(a: ResumeArgs) -> Result<Outcome> {
         let (mut run, warning) = Run::open(&dir)?;
         if let Some(w) = warning {
             eprintln!("warning: {w}");
+        }
+        if let Some(g) = a.generations {
+            run.set_generations(g)?;
         }
         if let Some(t) = a.threads {
             run.config.experiment.threads = t;

@@ -363,6 +363,25 @@ impl Run {
         ))
     }
 
+    /// Sets the run's last generation to `generations` (to extend a finished run, or to end
+    /// an unfinished one earlier) and records it in the run's `config.toml`. The number of
+    /// generations only decides when a run stops, so a run of 15 generations extended to 25
+    /// is bit-identical to a run of 25. Refuses a target below the generation already done.
+    pub fn set_generations(&mut self, generations: usize) -> Result<(), RunError> {
+        let done = self.checkpoint.generation;
+        if generations < done {
+            return Err(RunError::BadRunFolder {
+                path: self.dir.clone(),
+                reason: format!(
+                    "--generations {generations} is below the {done} generations already done"
+                ),
+            });
+        }
+        self.config.experiment.generations = generations;
+        let p = self.dir.join("config.toml");
+        files::write_atomic(&p, self.config.to_toml().as_bytes()).map_err(io_err(&p))
+    }
+
     /// True once every generation is done.
     pub fn is_finished(&self) -> bool {
         self.checkpoint.generation >= self.config.experiment.generations
@@ -486,6 +505,22 @@ impl Run {
                 &format!("front_{k:02}"),
             )
             .map_err(io_err(&d))?;
+        }
+        // A run extended after it finished may have a smaller front than before: drop the
+        // exports of robots that are no longer on it.
+        if let Ok(entries) = std::fs::read_dir(&robots) {
+            for e in entries.flatten() {
+                let name = e.file_name();
+                let stale = name
+                    .to_str()
+                    .and_then(|n| n.strip_prefix("front_"))
+                    .and_then(|k| k.parse::<usize>().ok())
+                    .is_some_and(|k| k >= front.len());
+                if stale {
+                    let p = e.path();
+                    std::fs::remove_dir_all(&p).map_err(io_err(&p))?;
+                }
+            }
         }
         Ok(())
     }

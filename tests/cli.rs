@@ -1,33 +1,8 @@
 //! The `modevo` binary as a user runs it: exit codes and messages.
 
-use std::process::{Command, Output};
+mod common;
 
-fn modevo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_modevo"))
-        .args(args)
-        .output()
-        .expect("run modevo")
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into(),
-        String::from_utf8_lossy(&o.stderr).into(),
-    )
-}
-
-fn assert_clean_failure(o: &Output, needle: &str) {
-    let (out, err) = text(o);
-    assert_eq!(o.status.code(), Some(1), "stdout: {out}\nstderr: {err}");
-    assert!(
-        err.contains(needle),
-        "stderr should mention {needle:?}: {err}"
-    );
-    assert!(
-        !err.contains("panicked") && !err.contains("backtrace"),
-        "{err}"
-    );
-}
+use common::cli::{assert_clean_failure, modevo, text};
 
 #[test]
 fn sim_steps_the_bench_snake() {
@@ -148,6 +123,16 @@ fn run_then_resume_from_the_command_line() {
     // Resuming a finished run is a no-op that succeeds.
     let o = modevo(&["resume", out.join("run_000").to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{:?}", text(&o));
+    // --generations extends a finished run; a target below what is done is refused.
+    let r0 = out.join("run_000");
+    let o = modevo(&["resume", r0.to_str().unwrap(), "--generations", "2", "-q"]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let rows = std::fs::read_to_string(r0.join("generations.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 1 + 3, "header + generations 0..=2");
+    let o = modevo(&["resume", r0.to_str().unwrap(), "--generations", "1", "-q"]);
+    let (_, se) = text(&o);
+    assert!(!o.status.success());
+    assert!(se.contains("below the 2 generations already done"), "{se}");
     // --run-index runs exactly one run; out of range is an error.
     let one = t.path().join("one");
     let o = modevo(&[

@@ -111,6 +111,8 @@ fn crossval_of_genome_files_writes_table_summary_and_plots() {
     for png in ["dis_scatter.png", "rem_scatter.png"] {
         let bytes = std::fs::read(out.join(png)).unwrap();
         assert!(bytes.starts_with(b"\x89PNG"), "{png}");
+        let svg = std::fs::read_to_string(out.join(png).with_extension("svg")).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("Rapier"), "{png}");
     }
 }
 

@@ -243,7 +243,10 @@ fn a_finished_run_extended_equals_a_longer_run() {
     let (mut run, _) = Run::open(&dir).unwrap();
     assert!(run.is_finished());
     let err = run.set_generations(0).unwrap_err().to_string();
-    assert!(err.contains("below the 1 generations already done"), "{err}");
+    assert!(
+        err.contains("below the 1 generations already done"),
+        "{err}"
+    );
     run.set_generations(3).unwrap();
     drop(run);
     // The new target is recorded in the folder, so a plain resume continues to it.

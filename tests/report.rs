@@ -7,34 +7,11 @@ use modevo::experiment::{Individual, RunInfo, CSV_HEADER};
 use modevo::genome::examples::snake_genome;
 use modevo::report::{band, bands_per_generation};
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn modevo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_modevo"))
-        .args(args)
-        .output()
-        .expect("run modevo")
-}
+mod common;
 
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into(),
-        String::from_utf8_lossy(&o.stderr).into(),
-    )
-}
-
-fn assert_clean_failure(o: &Output, needle: &str) {
-    let (out, err) = text(o);
-    assert_eq!(o.status.code(), Some(1), "stdout: {out}\nstderr: {err}");
-    assert!(
-        err.contains(needle),
-        "stderr should mention {needle:?}: {err}"
-    );
-    assert!(
-        !err.contains("panicked") && !err.contains("backtrace"),
-        "{err}"
-    );
-}
+use common::cli::{assert_clean_failure, modevo, text};
 
 const TINY: &str = r#"
 [experiment]

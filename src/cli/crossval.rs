@@ -152,13 +152,13 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
         &rows,
         plot::Quantity::Dis,
         "Intact distance: Rapier vs MuJoCo",
-        &out.join("dis_scatter.png"),
+        &out.join("dis_scatter"),
     )?;
     plot::scatter(
         &rows,
         plot::Quantity::Rem,
         "Worst remaining distance: Rapier vs MuJoCo",
-        &out.join("rem_scatter.png"),
+        &out.join("rem_scatter"),
     )?;
     if a.json {
         println!("{}", serde_json::to_string(&summary)?);
@@ -167,7 +167,7 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
             println!("{l}");
         }
         println!(
-            "wrote {}/crossval.csv, crossval.json, crossval.md, dis_scatter.png, rem_scatter.png",
+            "wrote {}/crossval.csv, crossval.json, crossval.md, dis_scatter.png/.svg, rem_scatter.png/.svg",
             out.display()
         );
     }

@@ -1,6 +1,8 @@
 //! Hand-built robots shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod cli;
+
 use modevo::genome::{
     Face, Genome, JointAxis, JointGene, Mlp, Node, SensorChannel, GENOME_FORMAT_VERSION,
 };

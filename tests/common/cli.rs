@@ -1,0 +1,33 @@
+//! Running the `modevo` binary from integration tests.
+
+use std::process::{Command, Output};
+
+/// Runs the built `modevo` binary with `args`.
+pub fn modevo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .args(args)
+        .output()
+        .expect("run modevo")
+}
+
+/// stdout and stderr as text.
+pub fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into(),
+        String::from_utf8_lossy(&o.stderr).into(),
+    )
+}
+
+/// Exit code 1, `needle` in stderr, and no panic or backtrace.
+pub fn assert_clean_failure(o: &Output, needle: &str) {
+    let (out, err) = text(o);
+    assert_eq!(o.status.code(), Some(1), "stdout: {out}\nstderr: {err}");
+    assert!(
+        err.contains(needle),
+        "stderr should mention {needle:?}: {err}"
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("backtrace"),
+        "{err}"
+    );
+}

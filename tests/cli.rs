@@ -112,6 +112,42 @@ fn run_then_resume_from_the_command_line() {
             "{r} incomplete"
         );
     }
+    // scripts/reproduction_stats.py (docs/reproduction.md) reads the same folders: its
+    // count of distinct stable front robots matches, and --falls classifies each one.
+    let mut distinct = 0;
+    for r in ["run_000", "run_001"] {
+        let front: Vec<serde_json::Value> = serde_json::from_str(
+            &std::fs::read_to_string(out.join(r).join("final_front.json")).unwrap(),
+        )
+        .unwrap();
+        let mut seen = std::collections::HashSet::new();
+        for i in &front {
+            let e = &i["evaluation"];
+            let key = (e["dis"].to_string(), e["rem"].to_string());
+            if e["stable"].as_bool().unwrap() && seen.insert(key) {
+                distinct += 1;
+            }
+        }
+    }
+    let stats = std::process::Command::new("python3")
+        .arg("scripts/reproduction_stats.py")
+        .arg(&out)
+        .args(["--falls", env!("CARGO_BIN_EXE_modevo")])
+        .output()
+        .expect("python3 runs");
+    let (so, se) = text(&stats);
+    assert!(stats.status.success(), "{so}{se}");
+    assert!(
+        so.contains(&format!(
+            "distinct stable front robots, all runs: {distinct}\n"
+        )),
+        "{so}"
+    );
+    assert!(
+        so.contains("| run_000 |") && so.contains("| run_001 |"),
+        "{so}"
+    );
+    assert!(so.contains(&format!(" of {distinct}\n")), "{so}");
     // Two runs of one experiment get different seeds.
     let seed = |r: &str| {
         let v: serde_json::Value =

@@ -268,6 +268,7 @@ fn report_on_synthetic_runs_writes_every_file() {
         (col(r1, "generation"), col(r1, "front_size")),
         ("1".into(), "2".into())
     );
+    assert_eq!(col(r1, "front_distinct"), "2");
     // Pooled: 0.25 (0.4), 0.30 (-0.2), 0.40 (0.6), 0.20 (0.1) → 3 of 4 kept, median 0.25.
     let all = &summary[3];
     assert_eq!(col(all, "run"), "all");

@@ -251,7 +251,7 @@ pub fn write_report_with(
     files.push(write(&out.join("bands.csv"), &figures::bands_csv(&cols))?);
     files.push(write(&out.join("fronts.csv"), &figures::fronts_csv(&runs))?);
     let rows: Vec<RunSummary> = runs.iter().map(RunSummary::of).collect();
-    let pooled = PaperCheck::of(runs.iter().flat_map(|r| r.front.iter()));
+    let pooled = PaperCheck::of(runs.iter().flat_map(|r| summary::distinct(&r.front)));
     files.push(write(
         &out.join("summary.csv"),
         &summary::summary_csv(&rows, &pooled),

@@ -30,7 +30,20 @@ impl From<&FrontRobot> for RobotRow {
     }
 }
 
-/// The paper's reading checked on front robots with dis in [`MID_RANGE`].
+/// The stable robots of a front with clones counted once (the first kept): front members
+/// with the same dis and rem, bit for bit, are copies of one robot — an unchanged offspring,
+/// or a variant whose change is not expressed — and a converged front can hold 80 copies
+/// of a few robots.
+pub fn distinct(front: &[FrontRobot]) -> Vec<&FrontRobot> {
+    let mut seen = std::collections::HashSet::new();
+    front
+        .iter()
+        .filter(|r| r.stable && seen.insert((r.dis.to_bits(), r.rem.to_bits())))
+        .collect()
+}
+
+/// The paper's reading checked on front robots with dis in [`MID_RANGE`] (pass
+/// [`distinct`] robots, so that clones do not count several times).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct PaperCheck {
     /// Front robots with 0.20 ≤ dis ≤ 0.40 m.
@@ -74,6 +87,8 @@ pub struct RunSummary {
     pub hypervolume: f64,
     /// Stable robots in the last first front.
     pub front_size: usize,
+    /// Of those, distinct robots (clones counted once, [`distinct`]).
+    pub front_distinct: usize,
     /// The front's fastest robot (max dis).
     pub fastest: Option<RobotRow>,
     /// The front's most resilient robot (min rem).
@@ -107,16 +122,17 @@ impl RunSummary {
             evaluations: last.evaluations,
             hypervolume: last.hypervolume,
             front_size: run.front.iter().filter(|r| r.stable).count(),
+            front_distinct: distinct(&run.front).len(),
             fastest: fastest.map(RobotRow::from),
             most_resilient: resilient.map(RobotRow::from),
-            check: PaperCheck::of(&run.front),
+            check: PaperCheck::of(distinct(&run.front)),
         }
     }
 }
 
 /// Header of `summary.csv`.
 pub const SUMMARY_CSV_HEADER: &str =
-    "run,experiment,seed,generation,evaluations,hypervolume,front_size,\
+    "run,experiment,seed,generation,evaluations,hypervolume,front_size,front_distinct,\
 fastest_index,fastest_dis,fastest_rem,fastest_worst_progress,\
 resilient_index,resilient_dis,resilient_rem,resilient_worst_progress,\
 mid_n,mid_kept_direction,mid_fraction_kept,mid_median_ratio";
@@ -138,7 +154,7 @@ pub fn summary_csv(rows: &[RunSummary], pooled: &PaperCheck) -> String {
     let mut s = format!("{SUMMARY_CSV_HEADER}\n");
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             csv_field(&r.run),
             csv_field(&r.experiment),
             r.seed,
@@ -146,6 +162,7 @@ pub fn summary_csv(rows: &[RunSummary], pooled: &PaperCheck) -> String {
             r.evaluations,
             r.hypervolume,
             r.front_size,
+            r.front_distinct,
             robot_csv(&r.fastest),
             robot_csv(&r.most_resilient),
             r.check.n,
@@ -155,7 +172,7 @@ pub fn summary_csv(rows: &[RunSummary], pooled: &PaperCheck) -> String {
         ));
     }
     s.push_str(&format!(
-        "all,,,,,,,,,,,,,,,{},{},{},{}\n",
+        "all,,,,,,,,,,,,,,,,{},{},{},{}\n",
         pooled.n,
         pooled.kept_direction,
         opt(pooled.fraction_kept()),
@@ -185,7 +202,7 @@ fn pct(c: &PaperCheck) -> String {
 /// The Markdown table of the runs (one row per run and a pooled row).
 pub fn summary_table_md(rows: &[RunSummary], pooled: &PaperCheck) -> String {
     let mut s = String::from(
-        "| run | gen. | HV | front | fastest: dis (m) | its rem (m) | its worst progress (m) \
+        "| run | gen. | HV | front (distinct) | fastest: dis (m) | its rem (m) | its worst progress (m) \
          | most resilient: rem (m) | its dis (m) | its worst progress (m) \
          | dis 0.2–0.4 m: kept direction | median progress / dis |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
@@ -202,11 +219,12 @@ pub fn summary_table_md(rows: &[RunSummary], pooled: &PaperCheck) -> String {
         };
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {:.4} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {:.4} | {} ({}) | {} | {} | {} | {} |\n",
             r.run.replace('|', "\\|"),
             r.generation,
             r.hypervolume,
             r.front_size,
+            r.front_distinct,
             robot(&r.fastest, |r| r.dis, |r| r.rem),
             robot(&r.most_resilient, |r| r.rem, |r| r.dis),
             pct(&r.check),
@@ -217,8 +235,9 @@ pub fn summary_table_md(rows: &[RunSummary], pooled: &PaperCheck) -> String {
         ));
     }
     s.push_str(&format!(
-        "| **all runs** | | | {} | | | | | | | {} | {} |\n",
+        "| **all runs** | | | {} ({}) | | | | | | | {} | {} |\n",
         rows.iter().map(|r| r.front_size).sum::<usize>(),
+        rows.iter().map(|r| r.front_distinct).sum::<usize>(),
         pct(pooled),
         pooled
             .median_ratio
@@ -232,7 +251,7 @@ pub fn summary_table_md(rows: &[RunSummary], pooled: &PaperCheck) -> String {
 pub fn paper_reading(pooled: &PaperCheck) -> String {
     match (pooled.fraction_kept(), pooled.median_ratio) {
         (Some(f), Some(r)) => format!(
-            "On these runs, {} front robot{} travel 0.20–0.40 m intact; {} of them ({:.0} %) keep \
+            "On these runs, {} distinct front robot{} travel 0.20–0.40 m intact; {} of them ({:.0} %) keep \
              moving forward along their intact direction under every single-joint failure \
              (worst-failure progress > 0), and the median ratio worst-failure progress / dis is \
              {:.2} (the paper: about 0.5, \"almost half the distance\").",
@@ -278,6 +297,29 @@ mod tests {
         assert!((c.median_ratio.unwrap() - 0.5).abs() < 1e-12);
         assert!((c.fraction_kept().unwrap() - 2.0 / 3.0).abs() < 1e-12);
         assert_eq!(PaperCheck::of(&front[..1]).fraction_kept(), None);
+    }
+
+    #[test]
+    fn clones_count_once() {
+        let mut front = vec![
+            robot(0, 0.30, 0.8, 0.10),
+            robot(1, 0.30, 0.8, 0.10), // a clone of 0
+            robot(2, 0.30, 0.7, -0.05),
+            robot(3, 0.25, 0.8, 0.10), // same rem, other dis: another robot
+        ];
+        front.push(FrontRobot {
+            stable: false,
+            ..robot(4, 0.35, 0.9, 0.1)
+        });
+        let d: Vec<usize> = distinct(&front).iter().map(|r| r.index).collect();
+        assert_eq!(d, [0, 2, 3]);
+        let c = PaperCheck::of(distinct(&front));
+        assert_eq!((c.n, c.kept_direction), (3, 2));
+        assert_eq!(
+            PaperCheck::of(&front).n,
+            4,
+            "without distinct the clone counts twice"
+        );
     }
 
     #[test]

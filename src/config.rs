@@ -209,6 +209,14 @@ impl Config {
                 return Err(bad(k, format!("must be a positive number, got {x}")));
             }
         }
+        if let Some(x) = v.max_com_drop {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(bad(
+                    "evaluation.max_com_drop",
+                    format!("must be a positive number of metres, got {x}"),
+                ));
+            }
+        }
         let d = &self.development;
         if d.max_modules == 0 {
             return Err(bad("development.max_modules", "must be at least 1".into()));

@@ -398,3 +398,55 @@ fn report_with_damage_profiles_the_extreme_robots() {
         );
     }
 }
+
+/// `evaluation.max_com_drop` (opt-in, docs/reproduction.md): a 19-module chain from the
+/// reproduction that stands through the passive settle and then falls over scores ~1 m
+/// under the paper's protocol and is refused with the guard; a walker is not touched.
+#[test]
+fn the_toppling_guard_catches_a_falling_tower_and_spares_a_walker() {
+    let t = tempfile::tempdir().unwrap();
+    let guard = t.path().join("guard.toml");
+    std::fs::write(&guard, "[evaluation]\nmax_com_drop = 0.05\n").unwrap();
+    let eval = |genome: &str, config: Option<&std::path::Path>| {
+        let mut args = vec!["eval", genome, "--json"];
+        if let Some(c) = config {
+            args.extend(["--config", c.to_str().unwrap()]);
+        }
+        let o = modevo(&args);
+        let (so, se) = text(&o);
+        let v: serde_json::Value =
+            serde_json::from_str(&so).unwrap_or_else(|e| panic!("{e}: {so}{se}"));
+        (o.status.code(), v)
+    };
+    let tower = "tests/golden/tower_genome.json";
+    let (code, plain) = eval(tower, None);
+    assert_eq!(code, Some(0));
+    assert!(plain["dis"].as_f64().unwrap() > 0.9, "{plain}");
+    assert!(
+        plain["rem"].as_f64().unwrap() < 0.1,
+        "resilient on paper: {plain}"
+    );
+    let (code, guarded) = eval(tower, Some(&guard));
+    assert_eq!(code, Some(2), "an invalid robot is a reported problem");
+    assert_eq!(guarded["stable"], false);
+    assert_eq!(guarded["dis"].as_f64(), Some(0.0));
+    let note = guarded["note"].as_str().unwrap();
+    assert!(
+        note.contains("toppled") && note.contains("max_com_drop"),
+        "{note}"
+    );
+
+    let walker = "tests/golden/walker_genome.json";
+    let (_, plain) = eval(walker, None);
+    let (code, guarded) = eval(walker, Some(&guard));
+    assert_eq!(code, Some(0));
+    for k in ["dis", "rem", "failures", "stable"] {
+        assert_eq!(plain[k], guarded[k], "{k}");
+    }
+    // The guard's value is checked like every other key.
+    std::fs::write(&guard, "[evaluation]\nmax_com_drop = -1\n").unwrap();
+    assert_clean_failure(
+        &modevo(&["eval", walker, "--config", guard.to_str().unwrap()]),
+        "evaluation.max_com_drop",
+    );
+}

@@ -50,6 +50,13 @@ pub struct EvalConfig {
     pub pairs_sample: usize,
     /// Seed of that sample (mixed with the joint count).
     pub pairs_seed: u64,
+    /// Opt-in guard against toppling (not in the paper): a robot whose centre of mass ends
+    /// the intact run more than this many metres lower than it started counts as invalid
+    /// (`stable = false`, a note saying so), like a blow-up. Tall chains that stand through
+    /// the passive settle and then fall over otherwise score as resilient walkers
+    /// (docs/reproduction.md). `None` (absent): no guard, the paper's protocol.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_com_drop: Option<f64>,
 }
 
 impl Default for EvalConfig {
@@ -66,6 +73,7 @@ impl Default for EvalConfig {
             pairs_max_joints: 8,
             pairs_sample: 28,
             pairs_seed: 0,
+            max_com_drop: None,
         }
     }
 }
@@ -469,6 +477,7 @@ pub fn evaluate_with<B: Backend>(
             }
             let xy = |r: &RunOutcome| [r.final_com[0], r.final_com[1]];
             let f = xy(&runs[0].1);
+            let drop = s.start[2] - runs[0].1.final_com[2];
             let ends: Vec<[f64; 2]> = runs[1..].iter().map(|(_, r)| xy(r)).collect();
             let mut o = objectives(i, f, &ends, &params);
             for (fo, (kind, _)) in o.failures.iter_mut().zip(&runs[1..]) {
@@ -482,6 +491,16 @@ pub fn evaluate_with<B: Backend>(
             let note = runs.iter().find_map(|(_, r)| r.note.clone());
             let wall = runs.iter().map(|(_, r)| r.seconds).sum();
             let trajectories = runs.into_iter().filter_map(|(_, r)| r.trajectory).collect();
+            let toppled = p.eval.max_com_drop.filter(|&d| stable && drop > d);
+            if let Some(d) = toppled {
+                let mut e = worst(format!(
+                    "toppled: the centre of mass dropped {drop:.3} m in the intact run \
+                     (evaluation.max_com_drop = {d} m)"
+                ));
+                e.start = i;
+                e.wall_time_s = wall;
+                return (e, trajectories);
+            }
             if !stable {
                 // Positions after a blow-up mean nothing (and may be NaN): worst values only.
                 let mut e = worst(note.unwrap_or_default());

@@ -264,3 +264,26 @@ fn a_finished_run_extended_equals_a_longer_run() {
             .unwrap();
     assert_eq!(fronts, front.len());
 }
+
+#[test]
+fn every_shipped_config_loads_and_the_guard_config_is_the_paper_plus_the_guard() {
+    let mut names = Vec::new();
+    for e in std::fs::read_dir("configs").unwrap().flatten() {
+        let p = e.path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            Config::load(&p).unwrap_or_else(|err| panic!("{}: {err}", p.display()));
+            names.push(p);
+        }
+    }
+    assert!(names.len() >= 3, "{names:?}");
+    let paper = Config::load(Path::new("configs/paper.toml")).unwrap();
+    let mut guard = Config::load(Path::new("configs/paper_guard.toml")).unwrap();
+    assert_eq!(
+        paper.evaluation.max_com_drop, None,
+        "the paper's protocol has no guard"
+    );
+    assert_eq!(guard.evaluation.max_com_drop, Some(0.05));
+    guard.evaluation.max_com_drop = None;
+    guard.experiment.name = paper.experiment.name.clone();
+    assert_eq!(guard.to_toml(), paper.to_toml());
+}

@@ -135,7 +135,8 @@ pub struct Evaluation {
     pub direction: [f64; 2],
     pub target: [f64; 2],
     pub failures: Vec<FailureOutcome>,
-    /// False when any run blew up; dis and rem are then the worst values.
+    /// False when any run blew up, or when the opt-in `max_com_drop` guard caught a fall;
+    /// dis and rem are then the worst values and `note` says why.
     pub stable: bool,
     /// Why the robot is unstable or could not be simulated, if so.
     pub note: Option<String>,
@@ -477,7 +478,7 @@ pub fn evaluate_with<B: Backend>(
             }
             let xy = |r: &RunOutcome| [r.final_com[0], r.final_com[1]];
             let f = xy(&runs[0].1);
-            let drop = s.start[2] - runs[0].1.final_com[2];
+            let intact_z = runs[0].1.final_com[2];
             let ends: Vec<[f64; 2]> = runs[1..].iter().map(|(_, r)| xy(r)).collect();
             let mut o = objectives(i, f, &ends, &params);
             for (fo, (kind, _)) in o.failures.iter_mut().zip(&runs[1..]) {
@@ -491,19 +492,21 @@ pub fn evaluate_with<B: Backend>(
             let note = runs.iter().find_map(|(_, r)| r.note.clone());
             let wall = runs.iter().map(|(_, r)| r.seconds).sum();
             let trajectories = runs.into_iter().filter_map(|(_, r)| r.trajectory).collect();
-            let toppled = p.eval.max_com_drop.filter(|&d| stable && drop > d);
-            if let Some(d) = toppled {
-                let mut e = worst(format!(
-                    "toppled: the centre of mass dropped {drop:.3} m in the intact run \
-                     (evaluation.max_com_drop = {d} m)"
-                ));
-                e.start = i;
-                e.wall_time_s = wall;
-                return (e, trajectories);
-            }
-            if !stable {
+            let invalid = if !stable {
                 // Positions after a blow-up mean nothing (and may be NaN): worst values only.
-                let mut e = worst(note.unwrap_or_default());
+                Some(note.clone().unwrap_or_default())
+            } else {
+                // The opt-in toppling guard: a fall is not locomotion.
+                let drop = s.start[2] - intact_z;
+                p.eval.max_com_drop.filter(|&d| drop > d).map(|d| {
+                    format!(
+                        "toppled: the centre of mass dropped {drop:.3} m in the intact run \
+                         (evaluation.max_com_drop = {d} m)"
+                    )
+                })
+            };
+            if let Some(why) = invalid {
+                let mut e = worst(why);
                 e.start = i;
                 e.wall_time_s = wall;
                 return (e, trajectories);

@@ -53,6 +53,16 @@ pub struct ExperimentConfig {
     pub threads: usize,
     /// Run the runs side by side on the thread pool instead of one after another.
     pub parallel_runs: bool,
+    /// Exact racing of offspring (docs/decisions.md, "Racing"): stop simulating an
+    /// offspring as soon as μ complete individuals dominate the best point it can still
+    /// reach, and reuse the evaluation of an identical robot (same body, same expressed
+    /// controllers). The run's files are bit-identical with it off; only the count of
+    /// simulated runs differs.
+    pub racing: bool,
+    /// Replace offspring whose robot is identical to a parent's or to an earlier
+    /// offspring's by fresh variation before evaluation (pymoo's duplicate elimination;
+    /// off in the paper's protocol).
+    pub eliminate_duplicates: bool,
 }
 
 impl Default for ExperimentConfig {
@@ -68,6 +78,8 @@ impl Default for ExperimentConfig {
             graft_fraction: 0.5,
             threads: 0,
             parallel_runs: false,
+            racing: true,
+            eliminate_duplicates: false,
         }
     }
 }

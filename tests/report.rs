@@ -60,6 +60,7 @@ fn individual(dis: f64, worst: f64) -> Individual {
             stable: true,
             note: None,
             wall_time_s: 0.0,
+            complete: true,
         },
     }
 }

@@ -6,10 +6,12 @@
 
 pub mod damage;
 pub mod objectives;
+pub mod race;
 
 pub use damage::{Damage, Failure, FailureMode, FailureSet};
 
 pub use objectives::{objectives, FailureOutcome, ObjectiveParams, Objectives};
+pub use race::{evaluate_raced, RaceStatus, Raced};
 
 use crate::control::{ControlConfig, Controller, ModuleReading, MotorLimits};
 use crate::genome::Genome;
@@ -122,6 +124,71 @@ pub struct Robot {
     pub body: Phenotype,
 }
 
+impl Robot {
+    /// Develops `genome` into its robot.
+    pub fn develop(genome: &Genome, dev: &crate::phenotype::DevelopConfig) -> Robot {
+        Robot {
+            genome: genome.clone(),
+            body: crate::phenotype::develop(genome, dev),
+        }
+    }
+
+    /// What the simulation of this robot depends on, and nothing else: the developed body
+    /// (every module's pose, size, mass and tree links, every joint) and the controllers it
+    /// expresses (each module's MLP and sensor slots, the global MLP, the frequency range),
+    /// floats by their bits. Two robots with equal keys have equal evaluations under any
+    /// protocol; genome parts that develop into nothing (unreachable nodes, edges pruned
+    /// or beyond the recursion limits) do not enter it.
+    pub fn sim_key(&self) -> SimKey {
+        let mut k = Vec::with_capacity(64 * self.body.modules.len());
+        let vec3 = |k: &mut Vec<u64>, v: &nalgebra::Vector3<f64>| {
+            k.extend(v.iter().map(|x| x.to_bits()));
+        };
+        let opt = |o: Option<usize>| o.map_or(u64::MAX, |x| x as u64);
+        k.push(self.body.modules.len() as u64);
+        for m in &self.body.modules {
+            k.push(opt(m.parent));
+            k.push(m.children.len() as u64);
+            k.extend(m.children.iter().map(|&c| c as u64));
+            vec3(&mut k, &m.position);
+            k.extend(m.rotation.coords.iter().map(|x| x.to_bits()));
+            vec3(&mut k, &m.half_size);
+            k.push(m.mass.to_bits());
+            k.push(opt(m.joint));
+            k.push(m.depth as u64);
+            k.push(u64::from(m.reflected));
+            let node = &self.genome.nodes[m.node];
+            k.extend(node.sensors.iter().map(|&c| c as u64));
+            mlp_key(&mut k, &node.controller);
+        }
+        k.push(self.body.joints.len() as u64);
+        for j in &self.body.joints {
+            k.push(j.parent as u64);
+            k.push(j.child as u64);
+            vec3(&mut k, &j.anchor);
+            vec3(&mut k, &j.axis);
+            k.push(j.range.to_bits());
+        }
+        mlp_key(&mut k, &self.genome.global);
+        k.extend(self.genome.freq_range.iter().map(|x| x.to_bits()));
+        SimKey(k)
+    }
+}
+
+fn mlp_key(k: &mut Vec<u64>, mlp: &crate::genome::Mlp) {
+    k.push(mlp.layers.len() as u64);
+    for l in &mlp.layers {
+        k.push(l.inputs as u64);
+        k.push(l.outputs as u64);
+        k.extend(l.weights.iter().chain(&l.biases).map(|x| x.to_bits()));
+    }
+}
+
+/// A canonical form of what a robot's simulation sees ([`Robot::sim_key`]): the key of
+/// phenotype-level reuse and of duplicate elimination.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct SimKey(Vec<u64>);
+
 /// The result of evaluating one robot.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
@@ -142,6 +209,20 @@ pub struct Evaluation {
     pub note: Option<String>,
     /// Summed wall time of this robot's runs (s): informational, never compared.
     pub wall_time_s: f64,
+    /// False for an offspring whose evaluation racing stopped early (docs/decisions.md,
+    /// "Racing"): `dis` is exact, `rem` only a lower bound, `failures` the runs done. Such
+    /// an evaluation never survives selection, so it never reaches a file, a front or an
+    /// export; complete evaluations omit the field.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub complete: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 /// Centre-of-mass samples (t, x, y, z) of one run.
@@ -405,6 +486,7 @@ fn worst(note: String) -> Evaluation {
         stable: false,
         note: Some(note),
         wall_time_s: 0.0,
+        complete: true,
     }
 }
 
@@ -416,6 +498,16 @@ pub fn evaluate_with<B: Backend>(
     p: &Protocol,
     record: bool,
 ) -> Vec<(Evaluation, Vec<Trajectory>)> {
+    evaluate_runs(backend, robots, p, record).0
+}
+
+/// [`evaluate_with`], and how many intact and failure runs it simulated.
+fn evaluate_runs<B: Backend>(
+    backend: &B,
+    robots: &[Robot],
+    p: &Protocol,
+    record: bool,
+) -> (Vec<(Evaluation, Vec<Trajectory>)>, usize) {
     // Phase 1: drop and settle every robot.
     let settled: Vec<Result<Settled<B::World>, String>> = robots
         .par_iter()
@@ -443,95 +535,135 @@ pub fn evaluate_with<B: Backend>(
             run_task(backend, s, &robots[*i], p, kind, record)
         })
         .collect();
+    let runs = tasks.len();
     // Gather in task order.
     let mut per_robot: Vec<Vec<(RunKind, RunOutcome)>> =
         robots.iter().map(|_| Vec::new()).collect();
     for ((i, kind), o) in tasks.into_iter().zip(outcomes) {
         per_robot[i].push((kind, o));
     }
-    let params = p.eval.objective_params();
-    settled
+    let evaluations = settled
         .into_iter()
         .zip(per_robot)
-        .map(|(s, runs)| {
-            let s = match s {
-                Ok(s) => s,
-                Err(note) => return (worst(note), vec![]),
-            };
-            let i = [s.start[0], s.start[1]];
-            if runs.is_empty() {
-                // No joint: the robot cannot move (DESIGN §5.6).
-                let o = objectives(i, i, &[], &params);
-                let e = Evaluation {
-                    dis: 0.0,
-                    rem: o.rem,
-                    start: i,
-                    intact_final: i,
-                    direction: o.direction,
-                    target: o.target,
-                    failures: vec![],
-                    stable: true,
-                    note: None,
-                    wall_time_s: 0.0,
-                };
-                return (e, vec![]);
-            }
-            let xy = |r: &RunOutcome| [r.final_com[0], r.final_com[1]];
-            let f = xy(&runs[0].1);
-            let intact_z = runs[0].1.final_com[2];
-            let ends: Vec<[f64; 2]> = runs[1..].iter().map(|(_, r)| xy(r)).collect();
-            let mut o = objectives(i, f, &ends, &params);
-            for (fo, (kind, _)) in o.failures.iter_mut().zip(&runs[1..]) {
-                if let RunKind::Damaged(failure) = kind {
-                    fo.joint = failure.joints[0];
-                    fo.mode = failure.mode;
-                    fo.joints = failure.joints.clone();
-                }
-            }
-            let stable = runs.iter().all(|(_, r)| r.stable);
-            let note = runs.iter().find_map(|(_, r)| r.note.clone());
-            let wall = runs.iter().map(|(_, r)| r.seconds).sum();
-            let trajectories = runs.into_iter().filter_map(|(_, r)| r.trajectory).collect();
-            let invalid = if !stable {
-                // Positions after a blow-up mean nothing (and may be NaN): worst values only.
-                Some(note.clone().unwrap_or_default())
-            } else {
-                // The opt-in toppling guard: a fall is not locomotion.
-                let drop = s.start[2] - intact_z;
-                p.eval.max_com_drop.filter(|&d| drop > d).map(|d| {
-                    format!(
-                        "toppled: the centre of mass dropped {drop:.3} m in the intact run \
-                         (evaluation.max_com_drop = {d} m)"
-                    )
-                })
-            };
-            if let Some(why) = invalid {
-                let mut e = worst(why);
-                e.start = i;
-                e.wall_time_s = wall;
-                return (e, trajectories);
-            }
-            let e = Evaluation {
-                dis: o.dis,
-                rem: o.rem,
-                start: i,
-                intact_final: f,
-                direction: o.direction,
-                target: o.target,
-                failures: o.failures,
-                stable,
-                note,
-                wall_time_s: wall,
-            };
-            (e, trajectories)
+        .map(|(s, runs)| match s {
+            Ok(s) => finish(&s, runs, p),
+            Err(note) => (worst(note), vec![]),
         })
-        .collect()
+        .collect();
+    (evaluations, runs)
+}
+
+/// The evaluation of a settled robot from all its runs (intact first, then every failure
+/// of the configured set in its order), with the runs' trajectories when they were kept.
+fn finish<W: World>(
+    s: &Settled<W>,
+    runs: Vec<(RunKind, RunOutcome)>,
+    p: &Protocol,
+) -> (Evaluation, Vec<Trajectory>) {
+    let params = p.eval.objective_params();
+    let i = [s.start[0], s.start[1]];
+    if runs.is_empty() {
+        // No joint: the robot cannot move (DESIGN §5.6).
+        let o = objectives(i, i, &[], &params);
+        let e = Evaluation {
+            dis: 0.0,
+            rem: o.rem,
+            start: i,
+            intact_final: i,
+            direction: o.direction,
+            target: o.target,
+            failures: vec![],
+            stable: true,
+            note: None,
+            wall_time_s: 0.0,
+            complete: true,
+        };
+        return (e, vec![]);
+    }
+    let xy = |r: &RunOutcome| [r.final_com[0], r.final_com[1]];
+    let f = xy(&runs[0].1);
+    let ends: Vec<[f64; 2]> = runs[1..].iter().map(|(_, r)| xy(r)).collect();
+    let mut o = objectives(i, f, &ends, &params);
+    for (fo, (kind, _)) in o.failures.iter_mut().zip(&runs[1..]) {
+        if let RunKind::Damaged(failure) = kind {
+            fo.joint = failure.joints[0];
+            fo.mode = failure.mode;
+            fo.joints = failure.joints.clone();
+        }
+    }
+    let stable = runs.iter().all(|(_, r)| r.stable);
+    let note = runs.iter().find_map(|(_, r)| r.note.clone());
+    let wall = runs.iter().map(|(_, r)| r.seconds).sum();
+    let invalid = if !stable {
+        // Positions after a blow-up mean nothing (and may be NaN): worst values only.
+        Some(note.clone().unwrap_or_default())
+    } else {
+        toppled(s, &runs[0].1, p)
+    };
+    let trajectories = runs.into_iter().filter_map(|(_, r)| r.trajectory).collect();
+    if let Some(why) = invalid {
+        let mut e = worst(why);
+        e.start = i;
+        e.wall_time_s = wall;
+        return (e, trajectories);
+    }
+    let e = Evaluation {
+        dis: o.dis,
+        rem: o.rem,
+        start: i,
+        intact_final: f,
+        direction: o.direction,
+        target: o.target,
+        failures: o.failures,
+        stable,
+        note,
+        wall_time_s: wall,
+        complete: true,
+    };
+    (e, trajectories)
+}
+
+/// The opt-in toppling guard: a fall is not locomotion. `Some(why)` when the intact run's
+/// centre of mass ended more than `evaluation.max_com_drop` below the settled start.
+fn toppled<W: World>(s: &Settled<W>, intact: &RunOutcome, p: &Protocol) -> Option<String> {
+    let drop = s.start[2] - intact.final_com[2];
+    p.eval.max_com_drop.filter(|&d| drop > d).map(|d| {
+        format!(
+            "toppled: the centre of mass dropped {drop:.3} m in the intact run \
+             (evaluation.max_com_drop = {d} m)"
+        )
+    })
+}
+
+/// How many intact and failure runs the protocol simulates for `robot`, whose evaluation
+/// is `e`: none without joints or when it could not be settled (then `e` is invalid and
+/// its note is the settle's, not a run's), else one intact run and one per failure.
+pub fn runs_of(robot: &Robot, e: &Evaluation, p: &Protocol) -> usize {
+    let joints = robot.body.joints.len();
+    let run_note = |n: &str| {
+        ["Intact", "Damaged", "toppled"]
+            .iter()
+            .any(|k| n.starts_with(k))
+    };
+    let settle_failed = !e.stable && !e.note.as_deref().is_some_and(run_note);
+    if joints == 0 || settle_failed {
+        0
+    } else {
+        1 + p.eval.failure_set().failures(joints).len()
+    }
 }
 
 /// Evaluates robots in parallel (see [`evaluate_with`]), without trajectories.
 pub fn evaluate<B: Backend>(backend: &B, robots: &[Robot], p: &Protocol) -> Vec<Evaluation> {
-    evaluate_with(backend, robots, p, false)
-        .into_iter()
-        .map(|(e, _)| e)
-        .collect()
+    evaluate_counted(backend, robots, p).0
+}
+
+/// [`evaluate`], and how many intact and failure runs it simulated.
+pub fn evaluate_counted<B: Backend>(
+    backend: &B,
+    robots: &[Robot],
+    p: &Protocol,
+) -> (Vec<Evaluation>, usize) {
+    let (results, runs) = evaluate_runs(backend, robots, p, false);
+    (results.into_iter().map(|(e, _)| e).collect(), runs)
 }

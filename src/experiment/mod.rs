@@ -8,17 +8,20 @@
 //! `final_front.json` and `robots/front_NN/{robot.xml,controller.json,genome.json}`.
 
 pub mod files;
+mod racing;
 mod variation;
+
+pub use racing::{evaluate_offspring, stoppable, EvalStats};
 
 pub use variation::RobotVariation;
 
 use crate::config::{Config, ConfigError};
-use crate::eval::{evaluate, Evaluation, Robot};
+use crate::eval::{Evaluation, Robot};
 use crate::export::export_robot;
 use crate::genome::Genome;
-use crate::moo::{hypervolume_2d, make_offspring, survive, RankCrowding, Sense};
-use crate::phenotype::develop;
-use crate::sim::mujoco::MujocoBackend;
+use crate::moo::{
+    hypervolume_2d, make_offspring, replace_duplicates, survive, RankCrowding, Sense,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -117,16 +120,25 @@ pub struct GenerationSummary {
     pub median_dis: f64,
     pub median_rem: f64,
     pub wall_time_s: f64,
+    /// Intact and failure runs simulated in this generation (`None`: a row written before
+    /// the count was recorded).
+    pub runs_simulated: Option<u64>,
+    /// Runs that racing and phenotype reuse saved (0 with `racing = false`).
+    pub runs_skipped: Option<u64>,
 }
 
-/// Header of `generations.csv`; `wall_time_s` is the only column that varies between
-/// identical runs.
-pub const CSV_HEADER: &str = "generation,evaluations,hypervolume,front_size,best_dis,best_dis_worst_progress,best_dis_rem,best_rem,best_rem_dis,best_rem_worst_progress,median_dis,median_rem,wall_time_s";
+/// Header of `generations.csv`. The last three columns — the wall time and the cost in
+/// simulated runs — are the only ones that vary between runs with the same results
+/// (another machine, `racing` on or off).
+pub const CSV_HEADER: &str = "generation,evaluations,hypervolume,front_size,best_dis,best_dis_worst_progress,best_dis_rem,best_rem,best_rem_dis,best_rem_worst_progress,median_dis,median_rem,wall_time_s,runs_simulated,runs_skipped";
+/// The header before the run counts were added: folders that have it get empty counts for
+/// their earlier rows when resumed.
+pub const CSV_HEADER_V1: &str = "generation,evaluations,hypervolume,front_size,best_dis,best_dis_worst_progress,best_dis_rem,best_rem,best_rem_dis,best_rem_worst_progress,median_dis,median_rem,wall_time_s";
 
 impl GenerationSummary {
     fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{},{}\n",
             self.generation,
             self.evaluations,
             self.hypervolume,
@@ -139,9 +151,16 @@ impl GenerationSummary {
             self.best_rem_worst_progress,
             self.median_dis,
             self.median_rem,
-            self.wall_time_s
+            self.wall_time_s,
+            count(self.runs_simulated),
+            count(self.runs_skipped)
         )
     }
+}
+
+/// A count for the CSV: empty when unknown.
+fn count(c: Option<u64>) -> String {
+    c.map(|c| c.to_string()).unwrap_or_default()
 }
 
 /// Seed of run `index` of an experiment with master seed `seed` (SplitMix64 of both), so
@@ -175,6 +194,7 @@ fn summarise(
     evaluations: u64,
     pop: &[Individual],
     wall: f64,
+    stats: &EvalStats,
 ) -> GenerationSummary {
     let front = first_front(pop);
     let pts: Vec<[f64; 2]> = front.iter().map(|&i| pop[i].objectives()).collect();
@@ -209,6 +229,8 @@ fn summarise(
         median_dis: crate::eval::damage::median(pop.iter().map(|i| i.evaluation.dis).collect()),
         median_rem: crate::eval::damage::median(pop.iter().map(|i| i.evaluation.rem).collect()),
         wall_time_s: wall,
+        runs_simulated: Some(stats.runs_simulated),
+        runs_skipped: Some(stats.runs_skipped),
     }
 }
 
@@ -241,6 +263,30 @@ pub struct Run {
 }
 
 const CHECKPOINT: &str = "checkpoint.json";
+/// Per generation, what evaluation cost and what racing saved (docs/runs.md).
+const COSTS: &str = "costs.jsonl";
+/// Fresh variations tried for an offspring that duplicates a robot, before it is kept.
+const DUPLICATE_TRIES: usize = 16;
+
+/// Gives a `generations.csv` of an earlier version the run-count columns (empty in the
+/// rows it already has), so resumed rows line up with the header.
+fn upgrade_csv_header(path: &Path) -> std::io::Result<()> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e),
+    };
+    let mut lines = text.lines();
+    if lines.next() != Some(CSV_HEADER_V1) {
+        return Ok(());
+    }
+    let mut out = format!("{CSV_HEADER}\n");
+    for l in lines {
+        out.push_str(l);
+        out.push_str(",,\n");
+    }
+    files::write_atomic(path, out.as_bytes())
+}
 const CHECKPOINT_PREV: &str = "checkpoint.prev.json";
 
 impl Run {
@@ -273,6 +319,7 @@ impl Run {
         for (name, header) in [
             ("generations.csv", Some(CSV_HEADER)),
             ("fronts.jsonl", None),
+            (COSTS, None),
         ] {
             let p = dir.join(name);
             let text = header.map(|h| format!("{h}\n")).unwrap_or_default();
@@ -283,7 +330,8 @@ impl Run {
         let genomes: Vec<Genome> = (0..config.experiment.population)
             .map(|_| Genome::random(&mut rng, &config.genome))
             .collect();
-        let (population, _) = evaluate_genomes(config, genomes, &[]);
+        // The initial population survives whole: nobody can be stopped.
+        let (population, stats) = racing::evaluate_offspring(config, genomes, &[], usize::MAX);
         let mut run = Run {
             dir: dir.to_owned(),
             config: config.clone(),
@@ -296,7 +344,7 @@ impl Run {
                 population,
             },
         };
-        run.record_generation(t.elapsed().as_secs_f64())?;
+        run.record_generation(t.elapsed().as_secs_f64(), &stats)?;
         Ok(run)
     }
 
@@ -352,6 +400,9 @@ impl Run {
                 .is_some_and(|x| x <= g)
         };
         files::filter_lines(&p, 0, keep_json).map_err(io_err(&p))?;
+        let p = dir.join(COSTS);
+        files::filter_lines(&p, 0, keep_json).map_err(io_err(&p))?;
+        upgrade_csv_header(&dir.join("generations.csv")).map_err(io_err(&p))?;
         Ok((
             Run {
                 dir: dir.to_owned(),
@@ -396,8 +447,8 @@ impl Run {
     ) -> Result<RunStatus, RunError> {
         while !self.is_finished() {
             let t = Instant::now();
-            self.step_generation();
-            let summary = self.record_generation(t.elapsed().as_secs_f64())?;
+            let stats = self.step_generation();
+            let summary = self.record_generation(t.elapsed().as_secs_f64(), &stats)?;
             on_generation(&summary);
             if stop.load(Ordering::SeqCst) && !self.is_finished() {
                 return Ok(RunStatus::Interrupted(self.checkpoint.generation));
@@ -408,8 +459,8 @@ impl Run {
     }
 
     /// One NSGA-II generation: offspring by crowded tournament, crossover and mutation,
-    /// evaluation, (μ+λ) survival.
-    fn step_generation(&mut self) {
+    /// evaluation (raced when `racing` is on), (μ+λ) survival.
+    fn step_generation(&mut self) -> EvalStats {
         let cfg = &self.config;
         let e = &cfg.experiment;
         let ck = &mut self.checkpoint;
@@ -420,7 +471,7 @@ impl Run {
             params: &cfg.genome,
             graft_fraction: e.graft_fraction,
         };
-        let kids = make_offspring(
+        let mut kids = make_offspring(
             &variation,
             &parents,
             &rc,
@@ -429,8 +480,22 @@ impl Run {
             e.mutation_rate,
             &mut ck.rng,
         );
-        let (offspring, simulated) = evaluate_genomes(cfg, kids, &ck.population);
-        ck.evaluations += simulated as u64;
+        if e.eliminate_duplicates {
+            let dev = cfg.develop();
+            let key = |g: &Genome| Robot::develop(g, &dev).sim_key();
+            replace_duplicates(
+                &variation,
+                &parents,
+                &rc,
+                &mut kids,
+                key,
+                DUPLICATE_TRIES,
+                &mut ck.rng,
+            );
+        }
+        let (offspring, stats) =
+            racing::evaluate_offspring(cfg, kids, &ck.population, e.population);
+        ck.evaluations += stats.robots as u64;
         let mut merged = std::mem::take(&mut ck.population);
         merged.extend(offspring);
         let pts: Vec<[f64; 2]> = merged.iter().map(Individual::objectives).collect();
@@ -440,14 +505,25 @@ impl Run {
             .into_iter()
             .map(|i| slots[i].take().expect("survivors are distinct"))
             .collect();
+        // Racing stops only offspring that cannot survive (docs/decisions.md, "Racing"):
+        // one that did would be a bug of ours, and must not reach a file.
+        assert!(
+            ck.population.iter().all(|i| i.evaluation.complete),
+            "racing stopped an individual that survived selection"
+        );
         ck.generation += 1;
+        stats
     }
 
     /// Appends the generation's CSV row and front, then checkpoints (in that order, so a
     /// kill in between only leaves rows that resume drops and recomputes).
-    fn record_generation(&mut self, wall: f64) -> Result<GenerationSummary, RunError> {
+    fn record_generation(
+        &mut self,
+        wall: f64,
+        stats: &EvalStats,
+    ) -> Result<GenerationSummary, RunError> {
         let ck = &self.checkpoint;
-        let s = summarise(ck.generation, ck.evaluations, &ck.population, wall);
+        let s = summarise(ck.generation, ck.evaluations, &ck.population, wall, stats);
         let p = self.dir.join("generations.csv");
         files::append(&p, &s.csv_row()).map_err(io_err(&p))?;
         let mut lines = String::new();
@@ -468,6 +544,19 @@ impl Run {
         }
         let p = self.dir.join("fronts.jsonl");
         files::append(&p, &lines).map_err(io_err(&p))?;
+        #[derive(Serialize)]
+        struct CostLine<'a> {
+            generation: usize,
+            #[serde(flatten)]
+            stats: &'a EvalStats,
+        }
+        let line = CostLine {
+            generation: ck.generation,
+            stats,
+        };
+        let p = self.dir.join(COSTS);
+        let line = serde_json::to_string(&line).expect("cost line serialises") + "\n";
+        files::append(&p, &line).map_err(io_err(&p))?;
         self.save_checkpoint()?;
         Ok(s)
     }
@@ -549,49 +638,12 @@ fn load_checkpoint(path: &Path, config: &Config) -> Result<Checkpoint, String> {
         ind.genome
             .validate()
             .map_err(|e| format!("{}: population[{k}].genome: {e}", path.display()))?;
+        if !ind.evaluation.complete {
+            return Err(format!(
+                "{}: population[{k}] has an incomplete (raced) evaluation",
+                path.display()
+            ));
+        }
     }
     Ok(c)
-}
-
-/// Evaluates genomes in MuJoCo, reusing the evaluation of any identical genome in `known`
-/// (evaluation is deterministic, so the result would be the same). Returns the individuals
-/// and how many robots were simulated. Stored evaluations carry no wall time, so run
-/// folders are identical whatever the machine's speed.
-fn evaluate_genomes(
-    config: &Config,
-    genomes: Vec<Genome>,
-    known: &[Individual],
-) -> (Vec<Individual>, usize) {
-    let dev = config.develop();
-    let protocol = config.protocol();
-    let reused: Vec<Option<Evaluation>> = genomes
-        .iter()
-        .map(|g| {
-            known
-                .iter()
-                .find(|i| &i.genome == g)
-                .map(|i| i.evaluation.clone())
-        })
-        .collect();
-    let robots: Vec<Robot> = genomes
-        .iter()
-        .zip(&reused)
-        .filter(|(_, r)| r.is_none())
-        .map(|(g, _)| Robot {
-            genome: g.clone(),
-            body: develop(g, &dev),
-        })
-        .collect();
-    let simulated = robots.len();
-    let mut results = evaluate(&MujocoBackend, &robots, &protocol).into_iter();
-    let individuals = genomes
-        .into_iter()
-        .zip(reused)
-        .map(|(genome, r)| {
-            let mut evaluation = r.unwrap_or_else(|| results.next().expect("one result per robot"));
-            evaluation.wall_time_s = 0.0;
-            Individual { genome, evaluation }
-        })
-        .collect();
-    (individuals, simulated)
 }

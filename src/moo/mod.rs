@@ -28,7 +28,9 @@ pub mod zdt;
 pub use crowding::crowding_distance;
 pub use dominance::{dominates, fast_non_dominated_sort, ranks_from_fronts};
 pub use hypervolume::hypervolume_2d;
-pub use nsga2::{make_offspring, run, Nsga2Config, Population, Problem, Variation};
+pub use nsga2::{
+    make_offspring, replace_duplicates, run, Nsga2Config, Population, Problem, Variation,
+};
 pub use selection::{crowded_compare, crowded_tournament, survive, RankCrowding};
 
 use serde::{Deserialize, Serialize};

@@ -106,6 +106,40 @@ pub fn make_offspring<V: Variation>(
     children
 }
 
+/// Duplicate elimination (pymoo's `eliminate_duplicates`): every child whose `key` equals a
+/// parent's or an earlier child's is replaced by a fresh one — a parent chosen by
+/// [`crowded_tournament`], mutated — until its key is new, at most `tries` times (then the
+/// last try is kept). Returns how many children were replaced.
+pub fn replace_duplicates<V: Variation, K: Eq + std::hash::Hash>(
+    variation: &V,
+    parents: &[V::Genome],
+    rc: &RankCrowding,
+    children: &mut [V::Genome],
+    key: impl Fn(&V::Genome) -> K,
+    tries: usize,
+    rng: &mut impl Rng,
+) -> usize {
+    let mut seen: std::collections::HashSet<K> = parents.iter().map(&key).collect();
+    let mut replaced = 0;
+    for child in children.iter_mut() {
+        let mut k = key(child);
+        if seen.contains(&k) {
+            replaced += 1;
+            for _ in 0..tries {
+                let mut fresh = parents[crowded_tournament(rc, rng)].clone();
+                variation.mutate(&mut fresh, rng);
+                *child = fresh;
+                k = key(child);
+                if !seen.contains(&k) {
+                    break;
+                }
+            }
+        }
+        seen.insert(k);
+    }
+    replaced
+}
+
 /// NSGA-II: a random population, then `generations` rounds of offspring by crowded
 /// tournament and variation, and (μ+λ) survival. Returns the final population (survivors
 /// in ascending index order of the merged parents+offspring list). Deterministic per RNG.

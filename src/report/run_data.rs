@@ -160,7 +160,8 @@ pub fn load_run(dir: &Path) -> Result<RunData, ReportError> {
 }
 
 /// Parses `generations.csv` by its header, so column order does not matter; every column
-/// of [`crate::experiment::CSV_HEADER`] must be there. An empty file has no rows.
+/// of [`crate::experiment::CSV_HEADER_V1`] must be there, the run counts may be missing
+/// (folders from before they were recorded) or empty. An empty file has no rows.
 pub fn parse_generations(text: &str, path: &Path) -> Result<Vec<GenerationSummary>, ReportError> {
     let mut lines = text
         .lines()
@@ -180,8 +181,9 @@ pub fn parse_generations(text: &str, path: &Path) -> Result<Vec<GenerationSummar
             .position(|c| *c == name)
             .ok_or_else(|| bad(1, format!("no `{name}` column in the header")))
     };
-    let names = crate::experiment::CSV_HEADER.split(',');
+    let names = crate::experiment::CSV_HEADER_V1.split(',');
     let at: Vec<usize> = names.map(idx).collect::<Result<_, _>>()?;
+    let optional = ["runs_simulated", "runs_skipped"].map(|c| cols.iter().position(|h| *h == c));
     let mut rows = Vec::new();
     for (n, line) in lines {
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -205,6 +207,17 @@ pub fn parse_generations(text: &str, path: &Path) -> Result<Vec<GenerationSummar
                 )
             })
         };
+        let opt_int = |k: Option<usize>| -> Result<Option<u64>, ReportError> {
+            match k.map(|k| fields[k]) {
+                None | Some("") => Ok(None),
+                Some(s) => s.parse::<u64>().map(Some).map_err(|_| {
+                    bad(
+                        n + 1,
+                        format!("`{}` is not a whole number: {s:?}", cols[k.unwrap_or(0)]),
+                    )
+                }),
+            }
+        };
         rows.push(GenerationSummary {
             generation: int(0)? as usize,
             evaluations: int(1)?,
@@ -219,6 +232,8 @@ pub fn parse_generations(text: &str, path: &Path) -> Result<Vec<GenerationSummar
             median_dis: num(10)?,
             median_rem: num(11)?,
             wall_time_s: num(12)?,
+            runs_simulated: opt_int(optional[0])?,
+            runs_skipped: opt_int(optional[1])?,
         });
     }
     Ok(rows)

@@ -1,0 +1,196 @@
+//! Evaluation of a generation's offspring with exact racing and phenotype-level reuse
+//! (`[experiment] racing`, docs/decisions.md "Racing").
+//!
+//! An offspring that at least μ complete individuals (parents and finished offspring)
+//! dominate cannot survive (μ+λ) selection, and its exact values change neither the
+//! survivors nor their order; so it is stopped as soon as its best reachable point — exact
+//! dis, rem's lower bound — is so dominated. Offspring whose robot is identical to a
+//! parent's or to an earlier offspring's ([`Robot::sim_key`]) take that evaluation.
+
+use super::{Individual, SENSES};
+use crate::config::Config;
+use crate::eval::{
+    evaluate_counted, evaluate_raced, runs_of, Evaluation, RaceStatus, Robot, SimKey,
+};
+use crate::genome::Genome;
+use crate::moo::dominates;
+use crate::sim::mujoco::MujocoBackend;
+use serde::Serialize;
+use std::collections::HashMap;
+
+/// How a generation's offspring were evaluated: the cost, and what racing saved.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct EvalStats {
+    /// Offspring not identical (by genome) to a parent: the `evaluations` count.
+    pub robots: usize,
+    /// Intact and failure runs simulated.
+    pub runs_simulated: u64,
+    /// Runs the same offspring would have cost without racing (runs of robots reused by
+    /// phenotype, of stopped robots, never simulated): `runs_simulated + runs_skipped` is
+    /// the count with `racing = false`.
+    pub runs_skipped: u64,
+    /// Offspring whose evaluation was taken from an identical robot (not by genome).
+    pub reused_phenotype: usize,
+    /// `cut_after[k]`: offspring stopped after k failure runs.
+    pub cut_after: Vec<usize>,
+}
+
+/// Where an offspring's evaluation comes from.
+enum Source {
+    /// A parent with the same genome or the same robot.
+    Known(usize),
+    /// Simulated: index among the raced robots.
+    Raced(usize),
+}
+
+/// Evaluates `genomes` against the `known` individuals (the parents, all complete), with
+/// racing for a (μ+λ) survival that keeps `mu`. `mu = usize::MAX` never stops anyone (the
+/// initial population, which survives whole). Without `config.experiment.racing` this is
+/// the plain protocol with genome-level reuse only.
+pub fn evaluate_offspring(
+    config: &Config,
+    genomes: Vec<Genome>,
+    known: &[Individual],
+    mu: usize,
+) -> (Vec<Individual>, EvalStats) {
+    let dev = config.develop();
+    let protocol = config.protocol();
+    let by_genome: Vec<Option<usize>> = genomes
+        .iter()
+        .map(|g| known.iter().position(|i| &i.genome == g))
+        .collect();
+    let mut stats = EvalStats {
+        robots: by_genome.iter().filter(|k| k.is_none()).count(),
+        ..EvalStats::default()
+    };
+    if !config.experiment.racing {
+        let robots: Vec<Robot> = genomes
+            .iter()
+            .zip(&by_genome)
+            .filter(|(_, k)| k.is_none())
+            .map(|(g, _)| Robot::develop(g, &dev))
+            .collect();
+        let (results, runs) = evaluate_counted(&MujocoBackend, &robots, &protocol);
+        stats.runs_simulated = runs as u64;
+        let mut results = results.into_iter();
+        let individuals = genomes
+            .into_iter()
+            .zip(by_genome)
+            .map(|(genome, k)| {
+                let evaluation = match k {
+                    Some(k) => known[k].evaluation.clone(),
+                    None => results.next().expect("one result per robot"),
+                };
+                individual(genome, evaluation)
+            })
+            .collect();
+        return (individuals, stats);
+    }
+
+    // Phenotype-level reuse: one simulation per distinct robot.
+    let known_keys: HashMap<SimKey, usize> = known
+        .iter()
+        .enumerate()
+        .rev() // the first of equal parents wins
+        .map(|(k, i)| (Robot::develop(&i.genome, &dev).sim_key(), k))
+        .collect();
+    let mut raced: Vec<Robot> = Vec::new();
+    let mut raced_keys: HashMap<SimKey, usize> = HashMap::new();
+    // Copies of each raced robot among the offspring (the robot itself included).
+    let mut copies: Vec<usize> = Vec::new();
+    let sources: Vec<Source> = genomes
+        .iter()
+        .zip(&by_genome)
+        .map(|(g, k)| {
+            if let Some(k) = *k {
+                return Source::Known(k);
+            }
+            let robot = Robot::develop(g, &dev);
+            let key = robot.sim_key();
+            if let Some(&k) = known_keys.get(&key) {
+                stats.reused_phenotype += 1;
+                stats.runs_skipped += runs_of(&robot, &known[k].evaluation, &protocol) as u64;
+                return Source::Known(k);
+            }
+            if let Some(&r) = raced_keys.get(&key) {
+                stats.reused_phenotype += 1;
+                copies[r] += 1;
+                return Source::Raced(r);
+            }
+            raced_keys.insert(key, raced.len());
+            raced.push(robot);
+            copies.push(1);
+            Source::Raced(raced.len() - 1)
+        })
+        .collect();
+
+    // Complete individuals known before the race: the parents and the offspring that
+    // reuse a parent's evaluation.
+    let mut fixed: Vec<[f64; 2]> = known.iter().map(Individual::objectives).collect();
+    fixed.extend(sources.iter().filter_map(|s| match s {
+        Source::Known(k) => Some(known[*k].objectives()),
+        Source::Raced(_) => None,
+    }));
+    let judge = |status: &[RaceStatus]| -> Vec<usize> {
+        let mut complete = fixed.clone();
+        for (s, &n) in status.iter().zip(&copies) {
+            if let RaceStatus::Complete(q) = s {
+                complete.extend(std::iter::repeat_n(*q, n));
+            }
+        }
+        if complete.len() < mu {
+            return vec![];
+        }
+        status
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| match s {
+                RaceStatus::Pending(x) if stoppable(*x, &complete, mu) => Some(i),
+                _ => None,
+            })
+            .collect()
+    };
+    let results = evaluate_raced(&MujocoBackend, &raced, &protocol, judge);
+    for (r, &n) in results.iter().zip(&copies) {
+        stats.runs_simulated += r.runs_simulated as u64;
+        stats.runs_skipped += (r.runs_total - r.runs_simulated + (n - 1) * r.runs_total) as u64;
+        if let Some(k) = r.cut_after {
+            if stats.cut_after.len() <= k {
+                stats.cut_after.resize(k + 1, 0);
+            }
+            stats.cut_after[k] += n;
+        }
+    }
+    let individuals = genomes
+        .into_iter()
+        .zip(sources)
+        .map(|(genome, s)| {
+            let evaluation = match s {
+                Source::Known(k) => known[k].evaluation.clone(),
+                Source::Raced(r) => results[r].evaluation.clone(),
+            };
+            individual(genome, evaluation)
+        })
+        .collect();
+    (individuals, stats)
+}
+
+/// The racing rule: an offspring whose best reachable point `x` (exact dis, rem's lower
+/// bound) at least `mu` of the `complete` individuals' exact points dominate cannot survive
+/// (μ+λ) selection, and its exact values change nothing selection does
+/// (docs/decisions.md, "Racing"). Equal points do not dominate each other.
+pub fn stoppable(x: [f64; 2], complete: &[[f64; 2]], mu: usize) -> bool {
+    complete.len() >= mu
+        && complete
+            .iter()
+            .filter(|q| dominates(&q[..], &x[..], &SENSES))
+            .count()
+            >= mu
+}
+
+/// Stored evaluations carry no wall time, so run folders are identical whatever the
+/// machine's speed.
+fn individual(genome: Genome, mut evaluation: Evaluation) -> Individual {
+    evaluation.wall_time_s = 0.0;
+    Individual { genome, evaluation }
+}

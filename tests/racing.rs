@@ -1,0 +1,383 @@
+//! Exact racing of offspring and phenotype-level reuse (`[experiment] racing`,
+//! docs/decisions.md "Racing"): the run folders are bit-identical with racing on and off,
+//! for any thread count and across kill -9 + resume; only the count of simulated runs
+//! differs.
+
+mod common;
+
+use common::cli::{modevo, text};
+use modevo::config::Config;
+use modevo::eval::{evaluate, evaluate_raced, Evaluation, RaceStatus, Robot};
+use modevo::experiment::{evaluate_offspring, stoppable, Individual, Run, RunStatus, SENSES};
+use modevo::genome::Genome;
+use modevo::moo::survive;
+use modevo::sim::mujoco::MujocoBackend;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+/// Small enough for the test suite, big enough that racing stops robots.
+const SMALL: &str = r#"
+[experiment]
+name = "small"
+seed = 3
+runs = 1
+population = 8
+generations = 5
+[evaluation]
+settle_time = 0.5
+duration = 1.5
+[development]
+max_modules = 6
+"#;
+
+fn config(text: &str, racing: bool) -> Config {
+    let mut c = Config::from_toml(text, "test").unwrap();
+    c.experiment.racing = racing;
+    c
+}
+
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+fn full_run(config: &Config, dir: &Path) {
+    let mut run = Run::create(config, 0, dir).unwrap();
+    assert_eq!(
+        run.advance(&AtomicBool::new(false), |_| {}).unwrap(),
+        RunStatus::Finished
+    );
+}
+
+/// Every result file of a run folder; `generations.csv` without its last three columns
+/// (wall time, runs simulated, runs skipped), which are all that racing may change.
+fn results(dir: &Path) -> Vec<(String, String)> {
+    let csv = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
+    let rows: Vec<String> = csv
+        .lines()
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .map(|f| f[..f.len() - 3].join(","))
+        .collect();
+    let mut out = vec![("generations.csv".to_owned(), rows.join("\n"))];
+    for f in [
+        "fronts.jsonl",
+        "final_population.json",
+        "final_front.json",
+        "checkpoint.json",
+    ] {
+        out.push((f.into(), std::fs::read_to_string(dir.join(f)).unwrap()));
+    }
+    let mut robots: Vec<_> = walk(&dir.join("robots"));
+    robots.sort();
+    for p in robots {
+        let name = p.strip_prefix(dir).unwrap().display().to_string();
+        out.push((name, std::fs::read_to_string(&p).unwrap()));
+    }
+    out
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// (runs_simulated, runs_skipped) of every generation.
+fn costs(dir: &Path) -> Vec<(u64, u64)> {
+    std::fs::read_to_string(dir.join("generations.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let n = f.len();
+            (f[n - 2].parse().unwrap(), f[n - 1].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn racing_on_and_off_give_identical_run_folders_for_1_and_2_threads() {
+    let t = tempfile::tempdir().unwrap();
+    let (off, on1, on2) = (
+        t.path().join("off"),
+        t.path().join("on1"),
+        t.path().join("on2"),
+    );
+    in_pool(2, || full_run(&config(SMALL, false), &off));
+    in_pool(1, || full_run(&config(SMALL, true), &on1));
+    in_pool(2, || full_run(&config(SMALL, true), &on2));
+    let reference = results(&off);
+    assert_eq!(reference, results(&on1), "racing, 1 thread");
+    assert_eq!(reference, results(&on2), "racing, 2 threads");
+    // Racing only moves runs from simulated to skipped, generation by generation.
+    let (c_off, c_on) = (costs(&off), costs(&on1));
+    assert_eq!(c_on, costs(&on2));
+    for (g, (a, b)) in c_off.iter().zip(&c_on).enumerate() {
+        assert_eq!(a.1, 0, "generation {g}: nothing is skipped without racing");
+        assert_eq!(a.0, b.0 + b.1, "generation {g}: off {a:?}, on {b:?}");
+    }
+    let skipped: u64 = c_on.iter().map(|c| c.1).sum();
+    assert!(skipped > 0, "racing saved no run: {c_on:?}");
+    // costs.jsonl says where the savings came from.
+    let lines = std::fs::read_to_string(on1.join("costs.jsonl")).unwrap();
+    let v: Vec<serde_json::Value> = lines
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(v.len(), 6);
+    let cut: u64 = v
+        .iter()
+        .flat_map(|l| l["cut_after"].as_array().unwrap().clone())
+        .map(|x| x.as_u64().unwrap())
+        .sum();
+    assert!(cut > 0, "no offspring was stopped early: {lines}");
+}
+
+#[test]
+fn a_short_paper_config_run_is_identical_with_racing() {
+    let base = Config::load(Path::new("configs/paper.toml")).unwrap();
+    let short = |racing: bool| {
+        let mut c = base.clone();
+        c.experiment.generations = 2;
+        c.experiment.racing = racing;
+        c.evaluation.settle_time = 0.4;
+        c.evaluation.duration = 0.6;
+        c
+    };
+    let t = tempfile::tempdir().unwrap();
+    let (off, on) = (t.path().join("off"), t.path().join("on"));
+    in_pool(2, || full_run(&short(false), &off));
+    in_pool(2, || full_run(&short(true), &on));
+    assert_eq!(results(&off), results(&on));
+    let (c_off, c_on) = (costs(&off), costs(&on));
+    for (a, b) in c_off.iter().zip(&c_on) {
+        assert_eq!(a.0, b.0 + b.1);
+    }
+}
+
+#[test]
+fn kill_9_in_the_middle_of_a_round_then_resume_is_identical() {
+    let t = tempfile::tempdir().unwrap();
+    let cfg = t.path().join("small.toml");
+    std::fs::write(&cfg, SMALL).unwrap();
+    let reference = t.path().join("reference");
+    let o = modevo(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        reference.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let killed = t.path().join("killed");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .args(["run", "--config", cfg.to_str().unwrap(), "--out"])
+        .arg(&killed)
+        .arg("-q")
+        .spawn()
+        .unwrap();
+    // Generations 0 and 1 checkpointed: generation 2 is being raced.
+    let csv = killed.join("run_000").join("generations.csv");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 3 {
+        assert!(
+            t0.elapsed().as_secs() < 300,
+            "the run never reached generation 1"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let o = modevo(&["resume", killed.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    assert_eq!(
+        results(&reference.join("run_000")),
+        results(&killed.join("run_000"))
+    );
+}
+
+/// Survival with every stopped offspring at its bound equals survival with its true
+/// values, and keeps no stopped offspring — on populations with many ties (points on a
+/// small grid), equal points, and rem bounds that are often the true value.
+#[test]
+fn the_racing_rule_never_changes_survival_on_tight_populations() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut stopped_total = 0;
+    for trial in 0..2000 {
+        let mu = rng.random_range(2..8);
+        let grid = |rng: &mut ChaCha8Rng| rng.random_range(0..5) as f64 * 0.1;
+        let parents: Vec<[f64; 2]> = (0..mu).map(|_| [grid(&mut rng), grid(&mut rng)]).collect();
+        let truth: Vec<[f64; 2]> = (0..mu).map(|_| [grid(&mut rng), grid(&mut rng)]).collect();
+        // Half the offspring are still racing: rem known only as a lower bound.
+        let bound: Vec<Option<[f64; 2]>> = truth
+            .iter()
+            .map(|t| {
+                rng.random_bool(0.5).then(|| {
+                    let lb = t[1] - rng.random_range(0..3) as f64 * 0.1;
+                    [t[0], lb.max(0.0)]
+                })
+            })
+            .collect();
+        let mut complete = parents.clone();
+        complete.extend(
+            truth
+                .iter()
+                .zip(&bound)
+                .filter(|(_, b)| b.is_none())
+                .map(|(t, _)| *t),
+        );
+        let stopped: Vec<bool> = bound
+            .iter()
+            .map(|b| b.is_some_and(|x| stoppable(x, &complete, mu)))
+            .collect();
+        stopped_total += stopped.iter().filter(|&&s| s).count();
+        let exact: Vec<[f64; 2]> = parents.iter().chain(&truth).copied().collect();
+        let raced: Vec<[f64; 2]> = parents
+            .iter()
+            .copied()
+            .chain(truth.iter().zip(&bound).zip(&stopped).map(
+                |((t, b), &s)| {
+                    if s {
+                        b.unwrap()
+                    } else {
+                        *t
+                    }
+                },
+            ))
+            .collect();
+        let keep = survive(&exact, &SENSES, mu);
+        assert_eq!(keep, survive(&raced, &SENSES, mu), "trial {trial}");
+        for (k, &s) in stopped.iter().enumerate() {
+            assert!(
+                !(s && keep.contains(&(mu + k))),
+                "trial {trial}: a stopped one survived"
+            );
+        }
+    }
+    assert!(
+        stopped_total > 200,
+        "the trials rarely stop anyone: {stopped_total}"
+    );
+}
+
+#[test]
+fn the_racing_rule_at_its_edges() {
+    let mu = 2;
+    // Ties in dis: equal dis and a smaller rem dominate.
+    assert!(stoppable([0.3, 1.0], &[[0.3, 0.9], [0.3, 0.8]], mu));
+    // Equal points do not dominate.
+    assert!(!stoppable([0.3, 0.9], &[[0.3, 0.9], [0.4, 0.8]], mu));
+    // Ties in rem: a larger dis dominates.
+    assert!(stoppable([0.3, 0.9], &[[0.31, 0.9], [0.4, 0.9]], mu));
+    // One dominator short of μ.
+    assert!(!stoppable(
+        [0.3, 1.0],
+        &[[0.4, 0.9], [0.2, 0.5], [0.3, 1.0]],
+        mu
+    ));
+    // Fewer complete individuals than μ: nobody can be stopped.
+    assert!(!stoppable([0.0, 1e9], &[[0.5, 0.1]], mu));
+    // An unstable robot's objectives (0, 1e9) are dominated by any stable robot that moved.
+    assert!(stoppable([0.0, 1e9], &[[0.01, 1.5], [0.02, 1.4]], mu));
+}
+
+fn random_robots(seed: u64, count: usize, config: &Config) -> Vec<Robot> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| Robot::develop(&Genome::random(&mut rng, &config.genome), &config.develop()))
+        .collect()
+}
+
+/// Every bound a race shows is reached by the final values (dis exact, rem from below,
+/// penalty included), and a race that stops nobody gives the plain protocol's evaluations.
+#[test]
+fn race_bounds_hold_and_an_unstopped_race_is_the_plain_protocol() {
+    let mut c = config(SMALL, true);
+    c.evaluation.duration = 1.0;
+    let robots = random_robots(5, 16, &c);
+    let p = c.protocol();
+    let mut seen: Vec<Vec<RaceStatus>> = Vec::new();
+    let raced = evaluate_raced(&MujocoBackend, &robots, &p, |s| {
+        seen.push(s.to_vec());
+        vec![]
+    });
+    let plain = evaluate(&MujocoBackend, &robots, &p);
+    assert!(seen.len() >= 2, "one round per failure run");
+    for (k, (r, e)) in raced.iter().zip(&plain).enumerate() {
+        let (mut a, mut b) = (r.evaluation.clone(), e.clone());
+        a.wall_time_s = 0.0;
+        b.wall_time_s = 0.0;
+        assert_eq!(a, b, "robot {k}");
+        assert_eq!(r.runs_simulated, r.runs_total);
+        for s in &seen {
+            match s[k] {
+                RaceStatus::Pending([dis, rem]) => {
+                    assert!(rem <= e.rem, "robot {k}: bound {rem} above rem {}", e.rem);
+                    assert!(
+                        dis == e.dis || !e.stable,
+                        "robot {k}: dis {dis} vs {}",
+                        e.dis
+                    );
+                }
+                RaceStatus::Complete([dis, rem]) => assert_eq!([dis, rem], [e.dis, e.rem]),
+                RaceStatus::Cut(_) => panic!("nobody was stopped"),
+            }
+        }
+    }
+}
+
+/// An offspring that differs from its parent only in a node its body never grows is
+/// the same robot: its evaluation comes from the parent's, and equals a fresh one.
+#[test]
+fn a_genome_changed_only_in_an_unexpressed_node_reuses_the_evaluation() {
+    let c = config(SMALL, true);
+    let robots = random_robots(9, 4, &c);
+    let parent = robots.iter().find(|r| !r.body.joints.is_empty()).unwrap();
+    let mut child = parent.genome.clone();
+    let mut spare = child.nodes[0].clone();
+    spare.controller.layers[0].biases[0] += 0.5; // a node no edge leads to
+    child.nodes.push(spare);
+    child.validate().unwrap();
+    assert_ne!(child, parent.genome);
+    let p = c.protocol();
+    let parent_eval = evaluate(&MujocoBackend, std::slice::from_ref(parent), &p).remove(0);
+    let known = vec![Individual {
+        genome: parent.genome.clone(),
+        evaluation: Evaluation {
+            wall_time_s: 0.0,
+            ..parent_eval
+        },
+    }];
+    let (kids, stats) = evaluate_offspring(&c, vec![child.clone()], &known, 1);
+    assert_eq!(stats.reused_phenotype, 1);
+    assert_eq!(stats.runs_simulated, 0);
+    assert!(stats.runs_skipped > 0);
+    let fresh = evaluate(&MujocoBackend, &[Robot::develop(&child, &c.develop())], &p).remove(0);
+    assert_eq!(
+        kids[0].evaluation,
+        Evaluation {
+            wall_time_s: 0.0,
+            ..fresh
+        }
+    );
+    // A change that is expressed is simulated.
+    let mut other = parent.genome.clone();
+    other.global.layers[0].biases[0] += 0.5;
+    let (_, stats) = evaluate_offspring(&c, vec![other], &known, usize::MAX);
+    assert_eq!((stats.reused_phenotype, stats.runs_skipped), (0, 0));
+    assert!(stats.runs_simulated > 0);
+}

@@ -8,6 +8,8 @@
 //! - scripts/slurm/: the scripts parse, submit.sh turns the config into the right sbatch
 //!   call (checked with a stand-in sbatch), experiment.sbatch runs a task outside Slurm.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -38,24 +40,10 @@ fn run_tiny(out: &Path, extra: &[&str]) -> Output {
         .unwrap()
 }
 
-/// What an interruption must not change: generations.csv without wall_time_s, the fronts,
-/// the final files and the last checkpoint.
-fn results(dir: &Path) -> Vec<String> {
-    let csv = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
-    let mut v: Vec<String> = vec![csv
-        .lines()
-        .map(|l| l.rsplit_once(',').unwrap().0)
-        .collect::<Vec<_>>()
-        .join("\n")];
-    for f in [
-        "fronts.jsonl",
-        "final_front.json",
-        "final_population.json",
-        "checkpoint.json",
-    ] {
-        v.push(std::fs::read_to_string(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}")));
-    }
-    v
+/// What an interruption must not change: every result file (docs/runs.md), wall times
+/// aside.
+fn results(dir: &Path) -> Vec<(String, String)> {
+    common::run_folder::run_results(dir, true)
 }
 
 fn generations_done(dir: &Path) -> usize {

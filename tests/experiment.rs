@@ -1,5 +1,7 @@
 //! The experiment runner: run folders, determinism, checkpoints and resume.
 
+mod common;
+
 use modevo::config::Config;
 use modevo::experiment::{Run, RunStatus};
 use std::path::Path;
@@ -42,42 +44,12 @@ fn full_run(config: &Config, dir: &Path) {
     );
 }
 
-/// The run folder's results, minus what legitimately differs (wall times, start time).
+/// The run folder's results, minus what legitimately differs (wall times, start time),
+/// and its resolved config.
 fn results(dir: &Path) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let csv = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
-    let no_wall: Vec<String> = csv
-        .lines()
-        .map(|l| l.rsplit_once(',').map(|(a, _)| a.to_owned()).unwrap())
-        .collect();
-    out.push(("generations.csv".into(), no_wall.join("\n")));
-    for f in [
-        "fronts.jsonl",
-        "final_population.json",
-        "final_front.json",
-        "config.toml",
-        "checkpoint.json",
-    ] {
-        out.push((f.into(), std::fs::read_to_string(dir.join(f)).unwrap()));
-    }
-    let robots = dir.join("robots");
-    let mut names: Vec<_> = std::fs::read_dir(&robots)
-        .unwrap()
-        .flatten()
-        .map(|e| e.file_name())
-        .collect();
-    names.sort();
-    for n in names {
-        for f in ["robot.xml", "controller.json", "genome.json"] {
-            let p = robots.join(&n).join(f);
-            out.push((
-                p.display()
-                    .to_string()
-                    .replace(&dir.display().to_string(), ""),
-                std::fs::read_to_string(p).unwrap(),
-            ));
-        }
-    }
+    let mut out = common::run_folder::run_results(dir, true);
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    out.push(("config.toml".into(), config));
     out
 }
 
@@ -162,7 +134,7 @@ fn interrupted_run_resumes_to_the_same_result() {
     // A kill after the CSV row of generation 2 but before its checkpoint: a stray row.
     let csv = dir.join("generations.csv");
     let mut text = std::fs::read_to_string(&csv).unwrap();
-    text.push_str("2,999,0,0,0,0,0,0,0,0,0,0,0\n");
+    text.push_str("2,999,0,0,0,0,0,0,0,0,0,0,0,0,0\n");
     std::fs::write(&csv, text).unwrap();
     let (mut run, warning) = Run::open(&dir).unwrap();
     assert!(warning.is_none());
@@ -286,4 +258,32 @@ fn every_shipped_config_loads_and_the_guard_config_is_the_paper_plus_the_guard()
     guard.evaluation.max_com_drop = None;
     guard.experiment.name = paper.experiment.name.clone();
     assert_eq!(guard.to_toml(), paper.to_toml());
+}
+
+#[test]
+fn a_folder_from_before_the_run_counts_resumes_with_empty_counts_for_old_rows() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("old");
+    let mut run = Run::create(&tiny(), 0, &dir).unwrap();
+    run.advance(&AtomicBool::new(true), |_| {}).unwrap(); // generation 1 done
+    drop(run);
+    // What an earlier modevo wrote: no run-count columns, no costs.jsonl.
+    let csv = dir.join("generations.csv");
+    let old: String = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplitn(3, ',').nth(2).unwrap().to_owned() + "\n")
+        .collect();
+    assert!(old.starts_with(modevo::experiment::CSV_HEADER_V1));
+    std::fs::write(&csv, &old).unwrap();
+    std::fs::remove_file(dir.join("costs.jsonl")).unwrap();
+    let (mut run, _) = Run::open(&dir).unwrap();
+    run.advance(&AtomicBool::new(false), |_| {}).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows = modevo::report::run_data::parse_generations(&text, &csv).unwrap();
+    assert_eq!(rows.len(), 4);
+    assert_eq!((rows[1].runs_simulated, rows[1].runs_skipped), (None, None));
+    assert!(rows[3].runs_simulated.is_some_and(|n| n > 0));
+    let costs = std::fs::read_to_string(dir.join("costs.jsonl")).unwrap();
+    assert_eq!(costs.lines().count(), 2, "generations 2 and 3: {costs}");
 }

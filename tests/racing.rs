@@ -54,44 +54,10 @@ fn full_run(config: &Config, dir: &Path) {
     );
 }
 
-/// Every result file of a run folder; `generations.csv` without its last three columns
-/// (wall time, runs simulated, runs skipped), which are all that racing may change.
+/// Every result file of a run folder but the run counts, which are all that racing may
+/// change.
 fn results(dir: &Path) -> Vec<(String, String)> {
-    let csv = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
-    let rows: Vec<String> = csv
-        .lines()
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .map(|f| f[..f.len() - 3].join(","))
-        .collect();
-    let mut out = vec![("generations.csv".to_owned(), rows.join("\n"))];
-    for f in [
-        "fronts.jsonl",
-        "final_population.json",
-        "final_front.json",
-        "checkpoint.json",
-    ] {
-        out.push((f.into(), std::fs::read_to_string(dir.join(f)).unwrap()));
-    }
-    let mut robots: Vec<_> = walk(&dir.join("robots"));
-    robots.sort();
-    for p in robots {
-        let name = p.strip_prefix(dir).unwrap().display().to_string();
-        out.push((name, std::fs::read_to_string(&p).unwrap()));
-    }
-    out
-}
-
-fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(dir).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            out.extend(walk(&p));
-        } else {
-            out.push(p);
-        }
-    }
-    out
+    common::run_folder::run_results(dir, false)
 }
 
 /// (runs_simulated, runs_skipped) of every generation.

@@ -105,7 +105,8 @@ check_completed() {
 # The results of run folder $1 that must not depend on interruptions or machines.
 same_results() {
   local a=$1 b=$2 f
-  diff <(sed 's/,[^,]*$//' "$a/generations.csv") <(sed 's/,[^,]*$//' "$b/generations.csv") >/dev/null ||
+  # Column 13 is wall_time_s; the run counts after it are deterministic.
+  diff <(cut -d, -f1-12,14- "$a/generations.csv") <(cut -d, -f1-12,14- "$b/generations.csv") >/dev/null ||
     fail "generations.csv differs (wall_time_s aside): $a vs $b"
   for f in fronts.jsonl final_front.json final_population.json checkpoint.json; do
     cmp -s "$a/$f" "$b/$f" || fail "$f differs: $a vs $b"

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod cli;
+pub mod run_folder;
 
 use modevo::genome::{
     Face, Genome, JointAxis, JointGene, Mlp, Node, SensorChannel, GENOME_FORMAT_VERSION,

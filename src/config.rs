@@ -229,6 +229,19 @@ impl Config {
                 ));
             }
         }
+        if v.replicates == 0 {
+            return Err(bad(
+                "evaluation.replicates",
+                "must be at least 1 (1 = the single nominal evaluation)".into(),
+            ));
+        }
+        let x = v.replicate_joint_speed;
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(bad(
+                "evaluation.replicate_joint_speed",
+                format!("must be a number of rad/s ≥ 0, got {x}"),
+            ));
+        }
         let d = &self.development;
         if d.max_modules == 0 {
             return Err(bad("development.max_modules", "must be at least 1".into()));

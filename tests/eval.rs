@@ -2,6 +2,8 @@
 
 mod common;
 
+use common::in_pool;
+
 use modevo::control::Controller;
 use modevo::eval::{drive, evaluate, Damage, Protocol, Robot, UNSTABLE_REM};
 use modevo::sim::mujoco::MujocoBackend;
@@ -10,14 +12,6 @@ use nalgebra::Vector3;
 
 fn robot((genome, body): (modevo::Genome, modevo::Phenotype)) -> Robot {
     Robot { genome, body }
-}
-
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 #[test]

@@ -2,6 +2,8 @@
 
 mod common;
 
+use common::in_pool;
+
 use modevo::config::Config;
 use modevo::experiment::{Run, RunStatus};
 use std::path::Path;
@@ -26,14 +28,6 @@ max_modules = 4
         "tiny",
     )
     .unwrap()
-}
-
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 fn full_run(config: &Config, dir: &Path) {

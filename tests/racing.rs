@@ -5,6 +5,8 @@
 
 mod common;
 
+use common::in_pool;
+
 use common::cli::{modevo, text};
 use modevo::config::Config;
 use modevo::eval::{evaluate, evaluate_raced, Evaluation, RaceStatus, Robot};
@@ -36,14 +38,6 @@ fn config(text: &str, racing: bool) -> Config {
     let mut c = Config::from_toml(text, "test").unwrap();
     c.experiment.racing = racing;
     c
-}
-
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 fn full_run(config: &Config, dir: &Path) {

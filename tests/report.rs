@@ -61,6 +61,7 @@ fn individual(dis: f64, worst: f64) -> Individual {
             note: None,
             wall_time_s: 0.0,
             complete: true,
+            replicates: vec![],
         },
     }
 }

@@ -76,6 +76,12 @@ pub(crate) struct EvalArgs {
     /// Physics engine.
     #[arg(long, value_enum, default_value_t = Engine::Mujoco)]
     engine: Engine,
+    /// Sensitivity: evaluate K times, the nominal protocol and K − 1 replicates with
+    /// seeded joint-speed perturbations (`evaluation.replicate_joint_speed`), and print the
+    /// spread of dis, rem and the worst failure progress (overrides
+    /// `evaluation.replicates`; dis and rem become the configured aggregate).
+    #[arg(long)]
+    replicates: Option<usize>,
 }
 
 /// The physics engines a robot can be evaluated in.
@@ -152,8 +158,21 @@ pub(crate) fn export(a: ExportArgs) -> Result<Outcome> {
     Ok(Outcome::Ok)
 }
 
+/// (max − min) / |median| of a sample: the relative spread of replicates.
+fn spread(v: &[f64]) -> f64 {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (hi - lo) / crate::eval::damage::median(v.to_vec()).abs()
+}
+
 pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
-    let config = a.config.load()?;
+    let mut config = a.config.load()?;
+    if let Some(k) = a.replicates {
+        if k == 0 {
+            bail!("--replicates must be at least 1, got 0");
+        }
+        config.evaluation.replicates = k;
+    }
     let genome = load_genome(&a.genome)?;
     let body = develop(&genome, &config.develop());
     let robot = Robot { genome, body };
@@ -225,6 +244,19 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
             })).collect::<Vec<_>>(),
             "wall_time_s": wall,
         });
+        let mut v = v;
+        if !e.replicates.is_empty() {
+            let col = |f: fn(&crate::eval::Replicate) -> f64| -> Vec<f64> {
+                e.replicates.iter().map(f).collect()
+            };
+            v["replicates"] = json!(e.replicates);
+            v["spread"] = json!({
+                "dis": spread(&col(|r| r.dis)),
+                "rem": spread(&col(|r| r.rem)),
+                "worst_progress": spread(&col(|r| r.worst_progress)),
+            });
+            v["aggregate"] = json!(config.evaluation.aggregate);
+        }
         writeln!(out, "{v}")?;
     } else {
         writeln!(
@@ -265,6 +297,43 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
                     f.joint, f.final_xy[0], f.final_xy[1], f.rem, f.progress
                 )?;
             }
+        }
+        if !e.replicates.is_empty() {
+            writeln!(
+                out,
+                "replicates ({}; 0 = nominal, others start with joint speeds ±{} rad/s):",
+                e.replicates.len(),
+                config.evaluation.replicate_joint_speed
+            )?;
+            writeln!(out, "    k  dis       rem       worst progress")?;
+            for (k, r) in e.replicates.iter().enumerate() {
+                writeln!(
+                    out,
+                    "{k:>5}  {:>8.4}  {:>8.4}  {:>8.4}{}",
+                    r.dis,
+                    r.rem,
+                    r.worst_progress,
+                    if r.stable { "" } else { "  (unstable)" }
+                )?;
+            }
+            let col = |f: fn(&crate::eval::Replicate) -> f64| -> Vec<f64> {
+                e.replicates.iter().map(f).collect()
+            };
+            writeln!(
+                out,
+                "spread (max − min) / median: dis {:.1} %, rem {:.1} %, worst progress {:.1} %",
+                100.0 * spread(&col(|r| r.dis)),
+                100.0 * spread(&col(|r| r.rem)),
+                100.0 * spread(&col(|r| r.worst_progress))
+            )?;
+            writeln!(
+                out,
+                "dis and rem above: the {} over the replicates",
+                match config.evaluation.aggregate {
+                    crate::eval::Aggregate::Median => "median",
+                    crate::eval::Aggregate::Worst => "worst",
+                }
+            )?;
         }
         writeln!(out, "wall time: {wall:.2} s")?;
     }

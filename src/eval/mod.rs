@@ -59,6 +59,28 @@ pub struct EvalConfig {
     /// (docs/reproduction.md). `None` (absent): no guard, the paper's protocol.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_com_drop: Option<f64>,
+    /// Robust evaluation (not in the paper; docs/decisions.md, "Robust evaluation"): every
+    /// robot is evaluated this many times — the nominal protocol, and `replicates − 1`
+    /// replicates in which every run starts with each joint's speed changed by a seeded
+    /// draw in ±`replicate_joint_speed` — and dis and rem are aggregated over them. 1 is
+    /// the paper's single evaluation, bit for bit.
+    pub replicates: usize,
+    /// Half-width of the uniform joint-speed perturbation of a replicate (rad/s).
+    pub replicate_joint_speed: f64,
+    /// Seed of the perturbations (replicate k draws the same for every robot).
+    pub replicate_seed: u64,
+    /// How replicates are combined: `median` of dis and of rem, or `worst` (smallest dis,
+    /// largest rem).
+    pub aggregate: Aggregate,
+}
+
+/// How the replicates of a robust evaluation are combined into dis and rem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Aggregate {
+    #[default]
+    Median,
+    Worst,
 }
 
 impl Default for EvalConfig {
@@ -76,6 +98,10 @@ impl Default for EvalConfig {
             pairs_sample: 28,
             pairs_seed: 0,
             max_com_drop: None,
+            replicates: 1,
+            replicate_joint_speed: 1e-3,
+            replicate_seed: 0,
+            aggregate: Aggregate::Median,
         }
     }
 }
@@ -89,6 +115,22 @@ impl EvalConfig {
             pairs_sample: self.pairs_sample,
             pairs_seed: self.pairs_seed,
         }
+    }
+
+    /// The joint-speed perturbation that starts every run of replicate `k` (none for the
+    /// nominal replicate 0): a uniform draw in ±`replicate_joint_speed` per joint, from a
+    /// generator seeded by (`replicate_seed`, k), so replicate k perturbs every robot alike.
+    pub fn replicate_speeds(&self, k: usize, joints: usize) -> Vec<f64> {
+        use rand::{Rng, SeedableRng};
+        if k == 0 {
+            return vec![];
+        }
+        let seed = self.replicate_seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let w = self.replicate_joint_speed;
+        (0..joints)
+            .map(|_| rng.random_range(-1.0..=1.0) * w)
+            .collect()
     }
 
     pub fn objective_params(&self) -> ObjectiveParams {
@@ -215,6 +257,32 @@ pub struct Evaluation {
     /// export; complete evaluations omit the field.
     #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub complete: bool,
+    /// With `evaluation.replicates` > 1: each replicate's outcome (0 = nominal); dis and
+    /// rem above are their aggregate, the positions and failures are the nominal run's.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub replicates: Vec<Replicate>,
+}
+
+/// One replicate of a robust evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Replicate {
+    pub dis: f64,
+    pub rem: f64,
+    /// Smallest forward progress over the failure runs (dis if there are none).
+    pub worst_progress: f64,
+    pub stable: bool,
+}
+
+impl Evaluation {
+    /// Smallest forward progress over the failure runs (the intact distance if there are
+    /// none): the paper's red curves.
+    pub fn worst_progress(&self) -> f64 {
+        self.failures
+            .iter()
+            .map(|f| f.progress)
+            .fold(f64::INFINITY, f64::min)
+            .min(self.dis)
+    }
 }
 
 fn yes() -> bool {
@@ -370,6 +438,13 @@ fn run_world<W: World>(
     }
 }
 
+/// Starts a replicate's run: adds its joint-speed perturbation (none for the nominal run).
+fn perturb<W: World>(w: &mut W, dv: &[f64]) {
+    if !dv.is_empty() {
+        w.add_joint_speeds(dv);
+    }
+}
+
 /// One run of a settled robot. Damage of the controller (passive, weak, sensor_loss)
 /// forks the snapshot; `locked` forks it into a model with the joints welded at their
 /// snapshot angles; `limb_loss` builds and settles the reduced body, and its displacement
@@ -380,6 +455,7 @@ fn run_task<B: Backend>(
     robot: &Robot,
     p: &Protocol,
     kind: &RunKind,
+    dv: &[f64],
     record: bool,
 ) -> RunOutcome {
     let t = Instant::now();
@@ -389,6 +465,7 @@ fn run_task<B: Backend>(
         match kind {
             RunKind::Intact => {
                 let mut w = B::World::fork(&settled.snapshot).map_err(err)?;
+                perturb(&mut w, dv);
                 run_world(
                     &mut w,
                     &robot.genome,
@@ -403,6 +480,7 @@ fn run_task<B: Backend>(
                 FailureMode::Passive | FailureMode::Weak | FailureMode::SensorLoss => {
                     let mut w = B::World::fork(&settled.snapshot).map_err(err)?;
                     let damage = Damage::of(f, n, p.eval.weak_factor);
+                    perturb(&mut w, dv);
                     run_world(&mut w, &robot.genome, &robot.body, &damage, p, record).map_err(err)
                 }
                 FailureMode::Locked => {
@@ -419,6 +497,7 @@ fn run_task<B: Backend>(
                         .map_err(err)?;
                     w.transfer_from(&settled.snapshot).map_err(err)?;
                     let damage = Damage::of(f, n, p.eval.weak_factor);
+                    perturb(&mut w, dv);
                     run_world(&mut w, &robot.genome, &robot.body, &damage, p, record).map_err(err)
                 }
                 FailureMode::LimbLoss => {
@@ -431,6 +510,7 @@ fn run_task<B: Backend>(
                     let mut w = backend.build(&body, &p.physics).map_err(err)?;
                     settle_world(&mut w, p)?;
                     let own_start = w.com();
+                    perturb(&mut w, dv);
                     let (end, stable, traj) = run_world(
                         &mut w,
                         &robot.genome,
@@ -487,6 +567,7 @@ fn worst(note: String) -> Evaluation {
         note: Some(note),
         wall_time_s: 0.0,
         complete: true,
+        replicates: vec![],
     }
 }
 
@@ -513,44 +594,116 @@ fn evaluate_runs<B: Backend>(
         .par_iter()
         .map(|r| settle(backend, &r.body, p))
         .collect();
-    // Phase 2: every (robot, run) pair. Jointless robots need no run (DESIGN §5.6).
+    // Phase 2: every (robot, replicate, run) triple. Jointless robots need no run
+    // (DESIGN §5.6).
     let set = p.eval.failure_set();
-    let tasks: Vec<(usize, RunKind)> = settled
+    let reps = p.eval.replicates.max(1);
+    let tasks: Vec<(usize, usize, RunKind)> = settled
         .iter()
         .enumerate()
         .filter_map(|(i, s)| s.as_ref().ok().map(|s| (i, s.joints)))
         .filter(|&(_, joints)| joints > 0)
         .flat_map(|(i, joints)| {
-            std::iter::once((i, RunKind::Intact)).chain(
-                set.failures(joints)
-                    .into_iter()
-                    .map(move |f| (i, RunKind::Damaged(f))),
-            )
+            let kinds: Vec<RunKind> = std::iter::once(RunKind::Intact)
+                .chain(set.failures(joints).into_iter().map(RunKind::Damaged))
+                .collect();
+            (0..reps).flat_map(move |k| kinds.clone().into_iter().map(move |kind| (i, k, kind)))
+        })
+        .collect();
+    let speeds: Vec<Vec<Vec<f64>>> = settled
+        .iter()
+        .map(|s| {
+            let joints = s.as_ref().map_or(0, |s| s.joints);
+            (0..reps)
+                .map(|k| p.eval.replicate_speeds(k, joints))
+                .collect()
         })
         .collect();
     let outcomes: Vec<RunOutcome> = tasks
         .par_iter()
-        .map(|(i, kind)| {
+        .map(|(i, k, kind)| {
             let s = settled[*i].as_ref().expect("tasks only for settled robots");
-            run_task(backend, s, &robots[*i], p, kind, record)
+            // Only the nominal runs are recorded.
+            run_task(
+                backend,
+                s,
+                &robots[*i],
+                p,
+                kind,
+                &speeds[*i][*k],
+                record && *k == 0,
+            )
         })
         .collect();
     let runs = tasks.len();
     // Gather in task order.
-    let mut per_robot: Vec<Vec<(RunKind, RunOutcome)>> =
-        robots.iter().map(|_| Vec::new()).collect();
-    for ((i, kind), o) in tasks.into_iter().zip(outcomes) {
-        per_robot[i].push((kind, o));
+    let mut per_robot: Vec<Vec<Vec<(RunKind, RunOutcome)>>> = robots
+        .iter()
+        .map(|_| (0..reps).map(|_| Vec::new()).collect())
+        .collect();
+    for ((i, k, kind), o) in tasks.into_iter().zip(outcomes) {
+        per_robot[i][k].push((kind, o));
     }
     let evaluations = settled
         .into_iter()
         .zip(per_robot)
-        .map(|(s, runs)| match s {
-            Ok(s) => finish(&s, runs, p),
+        .map(|(s, replicates)| match s {
+            Ok(s) => {
+                let mut done = replicates.into_iter().map(|runs| finish(&s, runs, p));
+                let (nominal, trajectories) = done.next().expect("at least one replicate");
+                let others: Vec<Evaluation> = done.map(|(e, _)| e).collect();
+                (aggregate(nominal, others, p.eval.aggregate), trajectories)
+            }
             Err(note) => (worst(note), vec![]),
         })
         .collect();
     (evaluations, runs)
+}
+
+/// Combines the nominal evaluation with its perturbed replicates (none: the nominal one,
+/// untouched). The positions and failures stay the nominal run's; dis and rem become the
+/// aggregate, or the worst values when any replicate was invalid (blew up, toppled).
+fn aggregate(nominal: Evaluation, others: Vec<Evaluation>, how: Aggregate) -> Evaluation {
+    if others.is_empty() {
+        return nominal;
+    }
+    let all: Vec<&Evaluation> = std::iter::once(&nominal).chain(&others).collect();
+    let summary: Vec<Replicate> = all
+        .iter()
+        .map(|e| Replicate {
+            dis: e.dis,
+            rem: e.rem,
+            worst_progress: e.worst_progress(),
+            stable: e.stable,
+        })
+        .collect();
+    let invalid = all.iter().position(|e| !e.stable);
+    let mut e = match invalid {
+        Some(k) => {
+            let mut e = all[k].clone();
+            e.note = e.note.map(|n| format!("replicate {k}: {n}"));
+            e
+        }
+        None => {
+            let dis: Vec<f64> = all.iter().map(|e| e.dis).collect();
+            let rem: Vec<f64> = all.iter().map(|e| e.rem).collect();
+            let (d, r) = match how {
+                Aggregate::Median => (damage::median(dis), damage::median(rem)),
+                Aggregate::Worst => (
+                    dis.into_iter().fold(f64::INFINITY, f64::min),
+                    rem.into_iter().fold(f64::NEG_INFINITY, f64::max),
+                ),
+            };
+            Evaluation {
+                dis: d,
+                rem: r,
+                ..nominal.clone()
+            }
+        }
+    };
+    e.wall_time_s = all.iter().map(|e| e.wall_time_s).sum();
+    e.replicates = summary;
+    e
 }
 
 /// The evaluation of a settled robot from all its runs (intact first, then every failure
@@ -577,6 +730,7 @@ fn finish<W: World>(
             note: None,
             wall_time_s: 0.0,
             complete: true,
+            replicates: vec![],
         };
         return (e, vec![]);
     }
@@ -619,6 +773,7 @@ fn finish<W: World>(
         note,
         wall_time_s: wall,
         complete: true,
+        replicates: vec![],
     };
     (e, trajectories)
 }

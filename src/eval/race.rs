@@ -157,6 +157,7 @@ impl<W: World> Track<W> {
                 note: Some(note),
                 wall_time_s: 0.0,
                 complete: false,
+                replicates: vec![],
             }
         };
         e.start = i;
@@ -213,7 +214,7 @@ pub fn evaluate_raced<B: Backend>(
                 vec![]
             };
             let intact = (settled.joints > 0)
-                .then(|| run_task(backend, &settled, r, p, &RunKind::Intact, false));
+                .then(|| run_task(backend, &settled, r, p, &RunKind::Intact, &[], false));
             Ok(Track {
                 order: failure_order(r, &failures),
                 done: failures.iter().map(|_| None).collect(),
@@ -257,7 +258,7 @@ pub fn evaluate_raced<B: Backend>(
             .map(|&(i, f)| {
                 let t = tracks[i].as_ref().expect("tasks only for settled robots");
                 let kind = RunKind::Damaged(t.failures[f].clone());
-                run_task(backend, &t.settled, &robots[i], p, &kind, false)
+                run_task(backend, &t.settled, &robots[i], p, &kind, &[], false)
             })
             .collect();
         for ((i, f), o) in tasks.into_iter().zip(outcomes) {

@@ -72,12 +72,7 @@ impl Individual {
 
     /// Worst forward progress over the failures (the intact distance if there are none).
     pub fn worst_progress(&self) -> f64 {
-        let e = &self.evaluation;
-        e.failures
-            .iter()
-            .map(|f| f.progress)
-            .fold(f64::INFINITY, f64::min)
-            .min(e.dis)
+        self.evaluation.worst_progress()
     }
 }
 

@@ -45,8 +45,8 @@ enum Source {
 
 /// Evaluates `genomes` against the `known` individuals (the parents, all complete), with
 /// racing for a (μ+λ) survival that keeps `mu`. `mu = usize::MAX` never stops anyone (the
-/// initial population, which survives whole). Without `config.experiment.racing` this is
-/// the plain protocol with genome-level reuse only.
+/// initial population, which survives whole). Without `config.experiment.racing`, or with
+/// replicated (robust) evaluation, this is the plain protocol with genome-level reuse only.
 pub fn evaluate_offspring(
     config: &Config,
     genomes: Vec<Genome>,
@@ -63,7 +63,10 @@ pub fn evaluate_offspring(
         robots: by_genome.iter().filter(|k| k.is_none()).count(),
         ..EvalStats::default()
     };
-    if !config.experiment.racing {
+    // Racing bounds the nominal protocol's rem; the aggregate of robust evaluation
+    // (`evaluation.replicates` > 1) is not bounded that way, so those robots are evaluated
+    // in full.
+    if !config.experiment.racing || config.evaluation.replicates > 1 {
         let robots: Vec<Robot> = genomes
             .iter()
             .zip(&by_genome)

@@ -49,6 +49,9 @@ pub trait World: Send + Sized {
     fn read_sensors(&self, out: &mut [ModuleReading]);
     /// Current speed of every joint (rad/s), for the speed–torque curve.
     fn joint_speeds(&self, out: &mut [f64]);
+    /// Adds `dv[j]` to the speed of joint j (rad/s), for perturbed replicates of a run
+    /// (`evaluation.replicates`); `dv` may be shorter than the joint count.
+    fn add_joint_speeds(&mut self, dv: &[f64]);
     /// Effective inverse inertia of every joint, (M⁻¹)_jj (1/(kg·m²)): how fast the joint
     /// alone accelerates under a unit torque, the whole robot's coupling included.
     fn joint_inverse_inertias(&mut self, out: &mut [f64]);

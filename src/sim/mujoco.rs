@@ -182,6 +182,13 @@ impl World for MujocoWorld {
         }
     }
 
+    fn add_joint_speeds(&mut self, dv: &[f64]) {
+        let qvel = self.data.qvel_mut();
+        for (&d, &v) in self.dofs.iter().zip(dv) {
+            qvel[d] += v;
+        }
+    }
+
     fn joint_inverse_inertias(&mut self, out: &mut [f64]) {
         for (o, &d) in out.iter_mut().zip(self.dofs.iter()) {
             self.unit[d] = 1.0;

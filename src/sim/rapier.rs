@@ -472,6 +472,18 @@ impl World for RapierWorld {
         }
     }
 
+    fn add_joint_speeds(&mut self, dv: &[f64]) {
+        let Some(i) = self.layout.multibody else {
+            return;
+        };
+        if let Some(mb) = self.state.multibody_joints.get_multibody_mut(i) {
+            let mut v = mb.generalized_velocity_mut();
+            for (h, &d) in self.layout.hinges.iter().zip(dv) {
+                v[h.dof] += d;
+            }
+        }
+    }
+
     fn joint_inverse_inertias(&mut self, out: &mut [f64]) {
         let Some(i) = self.layout.multibody else {
             return;

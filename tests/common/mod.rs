@@ -101,3 +101,12 @@ pub fn wave_snake() -> (Genome, Phenotype) {
     let phases = [0.0, 0.0, -0.5, -1.0, -1.5];
     snake(5, Vector3::y(), 3.0, &phases, 3.0, 0.0)
 }
+
+/// Runs `f` on a fresh rayon pool of `threads` workers.
+pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}

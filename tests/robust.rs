@@ -1,0 +1,140 @@
+//! Robust evaluation (`[evaluation] replicates`, docs/decisions.md "Robust evaluation"):
+//! the nominal protocol plus seeded joint-speed perturbations, aggregated.
+
+mod common;
+
+use common::cli::{modevo, text};
+use common::in_pool;
+use modevo::config::Config;
+use modevo::eval::{evaluate, Aggregate, Evaluation, Protocol, Robot};
+use modevo::experiment::evaluate_offspring;
+use modevo::sim::mujoco::MujocoBackend;
+use modevo::Genome;
+use std::path::Path;
+
+fn short(replicates: usize) -> Protocol {
+    let mut p = Protocol::default();
+    p.eval.settle_time = 0.5;
+    p.eval.duration = 2.0;
+    p.eval.replicates = replicates;
+    p
+}
+
+fn walker() -> Robot {
+    let g = Genome::load(Path::new("tests/golden/walker_genome.json")).unwrap();
+    Robot::develop(&g, &Config::default().develop())
+}
+
+fn no_wall(mut e: Evaluation) -> Evaluation {
+    e.wall_time_s = 0.0;
+    e
+}
+
+#[test]
+fn one_replicate_is_the_plain_protocol() {
+    let r = [walker()];
+    let plain = no_wall(evaluate(&MujocoBackend, &r, &short(1)).remove(0));
+    assert!(plain.replicates.is_empty(), "K = 1 records no replicates");
+    let mut p = short(1);
+    p.eval.replicate_joint_speed = 0.5; // unused with one replicate
+    p.eval.aggregate = Aggregate::Worst;
+    assert_eq!(plain, no_wall(evaluate(&MujocoBackend, &r, &p).remove(0)));
+    let json = serde_json::to_string(&plain).unwrap();
+    assert!(!json.contains("replicates"), "files unchanged: {json}");
+}
+
+#[test]
+fn replicates_are_perturbed_aggregated_and_identical_for_1_2_and_8_threads() {
+    let r = [walker()];
+    let p = short(4);
+    let e = no_wall(in_pool(1, || evaluate(&MujocoBackend, &r, &p)).remove(0));
+    for threads in [2, 8] {
+        let other = no_wall(in_pool(threads, || evaluate(&MujocoBackend, &r, &p)).remove(0));
+        assert_eq!(e, other, "{threads} threads");
+    }
+    assert_eq!(e.replicates.len(), 4);
+    let nominal = no_wall(evaluate(&MujocoBackend, &r, &short(1)).remove(0));
+    assert_eq!(
+        e.replicates[0].dis, nominal.dis,
+        "replicate 0 is the nominal run"
+    );
+    assert_eq!(
+        e.failures, nominal.failures,
+        "details stay the nominal run's"
+    );
+    let dis: Vec<f64> = e.replicates.iter().map(|x| x.dis).collect();
+    assert!(
+        dis[1..].iter().all(|&d| d != dis[0]),
+        "a ±1e-3 rad/s start changes the outcome: {dis:?}"
+    );
+    let mut sorted = dis.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert_eq!(e.dis, 0.5 * (sorted[1] + sorted[2]), "median of 4");
+    let mut worst = p.clone();
+    worst.eval.aggregate = Aggregate::Worst;
+    let w = evaluate(&MujocoBackend, &r, &worst).remove(0);
+    assert_eq!(w.dis, sorted[0]);
+    let rem_max = e.replicates.iter().map(|x| x.rem).fold(f64::MIN, f64::max);
+    assert_eq!(w.rem, rem_max);
+    // Replicate k perturbs alike whatever the robot; another seed perturbs otherwise.
+    let mut reseeded = p.clone();
+    reseeded.eval.replicate_seed = 1;
+    assert_eq!(
+        p.eval.replicate_speeds(2, 3),
+        p.eval.replicate_speeds(2, 5)[..3]
+    );
+    assert_ne!(
+        p.eval.replicate_speeds(2, 3),
+        reseeded.eval.replicate_speeds(2, 3)
+    );
+    assert!(p.eval.replicate_speeds(0, 3).is_empty());
+    assert!(p
+        .eval
+        .replicate_speeds(3, 4)
+        .iter()
+        .all(|v| v.abs() <= 1e-3));
+}
+
+#[test]
+fn robust_offspring_are_evaluated_in_full_even_with_racing() {
+    let c = Config {
+        evaluation: short(2).eval,
+        ..Config::default()
+    };
+    let g = walker().genome;
+    let (kids, stats) = evaluate_offspring(&c, vec![g.clone()], &[], 1);
+    assert!(kids[0].evaluation.complete);
+    assert_eq!(kids[0].evaluation.replicates.len(), 2);
+    assert_eq!(stats.runs_skipped, 0);
+    let joints = walker().body.joints.len() as u64;
+    assert_eq!(stats.runs_simulated, 2 * (1 + joints));
+}
+
+#[test]
+fn eval_replicates_prints_the_spread() {
+    let t = tempfile::tempdir().unwrap();
+    let cfg = t.path().join("short.toml");
+    std::fs::write(&cfg, "[evaluation]\nsettle_time = 0.5\nduration = 1.0\n").unwrap();
+    let g = "tests/golden/walker_genome.json";
+    let c = cfg.to_str().unwrap();
+    let o = modevo(&["eval", g, "--config", c, "--replicates", "3"]);
+    let (so, se) = text(&o);
+    assert!(o.status.success(), "{so}{se}");
+    assert!(
+        so.contains("replicates (3;") && so.contains("spread (max − min) / median: dis"),
+        "{so}"
+    );
+    let o = modevo(&["eval", g, "--config", c, "--replicates", "3", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["replicates"].as_array().unwrap().len(), 3);
+    assert!(v["spread"]["dis"].as_f64().unwrap() >= 0.0);
+    common::cli::assert_clean_failure(
+        &modevo(&["eval", g, "--config", c, "--replicates", "0"]),
+        "--replicates must be at least 1",
+    );
+    std::fs::write(&cfg, "[evaluation]\nreplicates = 0\n").unwrap();
+    common::cli::assert_clean_failure(
+        &modevo(&["eval", g, "--config", c]),
+        "evaluation.replicates",
+    );
+}

@@ -341,3 +341,39 @@ fn a_genome_changed_only_in_an_unexpressed_node_reuses_the_evaluation() {
     assert_eq!((stats.reused_phenotype, stats.runs_skipped), (0, 0));
     assert!(stats.runs_simulated > 0);
 }
+
+#[test]
+fn duplicate_elimination_replaces_repeated_robots_and_is_off_by_default() {
+    assert!(!Config::default().experiment.eliminate_duplicates);
+    let t = tempfile::tempdir().unwrap();
+    let run = |eliminate: bool, name: &str| {
+        let mut c = config(SMALL, true);
+        c.experiment.generations = 3;
+        c.experiment.eliminate_duplicates = eliminate;
+        let dir = t.path().join(name);
+        full_run(&c, &dir);
+        let lines = std::fs::read_to_string(dir.join("costs.jsonl")).unwrap();
+        let sum = |key: &str| -> u64 {
+            lines
+                .lines()
+                .map(|l| {
+                    serde_json::from_str::<serde_json::Value>(l).unwrap()[key]
+                        .as_u64()
+                        .unwrap()
+                })
+                .sum()
+        };
+        (sum("duplicates_replaced"), sum("reused_phenotype"))
+    };
+    let (replaced_off, reused_off) = run(false, "off");
+    let (replaced_on, reused_on) = run(true, "on");
+    assert_eq!(replaced_off, 0);
+    assert!(
+        replaced_on > 0,
+        "nothing to replace in {reused_off} repeats"
+    );
+    assert!(
+        reused_on < reused_off.max(1),
+        "on: {reused_on}, off: {reused_off}"
+    );
+}

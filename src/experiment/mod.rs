@@ -475,10 +475,11 @@ impl Run {
             e.mutation_rate,
             &mut ck.rng,
         );
+        let mut replaced = 0;
         if e.eliminate_duplicates {
             let dev = cfg.develop();
             let key = |g: &Genome| Robot::develop(g, &dev).sim_key();
-            replace_duplicates(
+            replaced = replace_duplicates(
                 &variation,
                 &parents,
                 &rc,
@@ -488,8 +489,9 @@ impl Run {
                 &mut ck.rng,
             );
         }
-        let (offspring, stats) =
+        let (offspring, mut stats) =
             racing::evaluate_offspring(cfg, kids, &ck.population, e.population);
+        stats.duplicates_replaced = replaced;
         ck.evaluations += stats.robots as u64;
         let mut merged = std::mem::take(&mut ck.population);
         merged.extend(offspring);

@@ -33,6 +33,9 @@ pub struct EvalStats {
     pub reused_phenotype: usize,
     /// `cut_after[k]`: offspring stopped after k failure runs.
     pub cut_after: Vec<usize>,
+    /// Offspring replaced by fresh variation for duplicating a robot
+    /// (`experiment.eliminate_duplicates`).
+    pub duplicates_replaced: usize,
 }
 
 /// Where an offspring's evaluation comes from.

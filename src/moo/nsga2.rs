@@ -289,4 +289,43 @@ mod tests {
         assert_eq!(s.genomes, vec!['b', 'd']);
         assert_eq!(s.objectives, vec![vec![1.0], vec![3.0]]);
     }
+
+    /// Integers on a small grid: mutation moves ±1, so duplicates are frequent.
+    struct Grid;
+
+    impl Variation for Grid {
+        type Genome = i64;
+        fn crossover(&self, a: &i64, b: &i64, _rng: &mut impl Rng) -> (i64, i64) {
+            (*b, *a)
+        }
+        fn mutate(&self, x: &mut i64, rng: &mut impl Rng) {
+            *x += if rng.random_bool(0.5) { 1 } else { -1 };
+        }
+    }
+
+    #[test]
+    fn duplicates_are_replaced_by_fresh_variation_until_new() {
+        let parents = vec![0i64, 1, 2, 3];
+        // All parents on one front: any of them can win a tournament.
+        let pts: Vec<[f64; 2]> = parents.iter().map(|&p| [p as f64, p as f64]).collect();
+        let rc = RankCrowding::new(&pts, &[Sense::Minimize, Sense::Maximize]);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        // Fresh variation reaches -1 and 4 only: enough for the two duplicates.
+        let mut children = vec![1i64, 7, 7, 9];
+        let replaced =
+            replace_duplicates(&Grid, &parents, &rc, &mut children, |&x| x, 50, &mut rng);
+        assert_eq!(
+            replaced, 2,
+            "1 is a parent, the second 7 a repeat: {children:?}"
+        );
+        let mut all: Vec<i64> = parents.iter().chain(&children).copied().collect();
+        all.sort_unstable();
+        all.dedup();
+        assert_eq!(all.len(), parents.len() + children.len(), "{children:?}");
+        assert_eq!((children[1], children[3]), (7, 9), "new children are kept");
+        // With no tries left a duplicate is kept as it is.
+        let mut children = vec![1i64];
+        replace_duplicates(&Grid, &parents, &rc, &mut children, |&x| x, 0, &mut rng);
+        assert_eq!(children, vec![1]);
+    }
 }

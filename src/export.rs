@@ -1,7 +1,9 @@
 //! Export of a robot for other tools: `robot.xml` (MJCF for MuJoCo 2.2 or current MuJoCo)
-//! and `controller.json` (everything needed to run its controller outside modevo).
+//! and `controller.json` (everything needed to run its controller outside modevo). The
+//! format is specified in docs/export.md; python/modevo_drive.py is its reference driver.
 
 use crate::control::ControlConfig;
+use crate::eval::{EvalConfig, FailureMode, Protocol};
 use crate::genome::{Genome, Mlp, SensorChannel};
 use crate::mjcf;
 use crate::phenotype::{develop, DevelopConfig, Phenotype};
@@ -9,8 +11,12 @@ use crate::physics::PhysicsConfig;
 use serde::Serialize;
 use std::path::Path;
 
-/// Format version of `controller.json`.
-pub const CONTROLLER_FORMAT_VERSION: u32 = 1;
+/// Format version of `controller.json` (and of how `robot.xml` is written): 2 since the
+/// numbers of both read back exactly and the file states the protocol (docs/export.md).
+pub const CONTROLLER_FORMAT_VERSION: u32 = 2;
+
+/// The specification of the exported files, relative to the repository root.
+pub const SPEC: &str = "docs/export.md";
 
 #[derive(Serialize)]
 struct ModuleController<'a> {
@@ -19,9 +25,14 @@ struct ModuleController<'a> {
     parent: Option<usize>,
     children: &'a [usize],
     body: String,
+    /// Index of the module's joint in the failure list and of its motor among the
+    /// actuators (module − 1); absent for the root.
+    joint_index: Option<usize>,
     /// Hinge to the parent, its motor and its sensors (absent for the root).
     joint: Option<String>,
     motor: Option<String>,
+    /// Half range of the hinge (rad), exactly as the controller divides the angle by.
+    joint_range: Option<f64>,
     /// The 7 sensor slots, in MLP input order: channel and the MJCF sensor it reads.
     sensor_slots: Vec<SensorSlot>,
     mlp: &'a Mlp,
@@ -34,17 +45,62 @@ struct SensorSlot {
 }
 
 #[derive(Serialize)]
+struct Normalisation {
+    linvel_scale: f64,
+    angvel_scale: f64,
+}
+
+#[derive(Serialize)]
+struct FailureRun {
+    mode: FailureMode,
+    joints: Vec<usize>,
+}
+
+/// The evaluation protocol the robot was exported with (docs/export.md §Protocol).
+#[derive(Serialize)]
+struct ProtocolFile {
+    settle_time: f64,
+    settle_steps: usize,
+    duration: f64,
+    run_steps: usize,
+    target_distance: f64,
+    penalty_below: f64,
+    penalty_factor: f64,
+    weak_factor: f64,
+    max_com_drop: Option<f64>,
+    /// Every damaged run, in the order of `modevo eval`'s `failures`.
+    failures: Vec<FailureRun>,
+}
+
+#[derive(Serialize)]
 struct ControllerFile<'a> {
     format_version: u32,
+    spec: &'static str,
     description: &'static str,
+    /// Physics timestep (s): the value in robot.xml's `<option timestep>`.
+    timestep: f64,
     control_rate_hz: f64,
+    /// Physics steps per control tick: round(1 / (control_rate_hz · timestep)), at least 1.
+    control_every_steps: usize,
     torque_limit: f64,
     max_joint_speed: f64,
     freq_range_hz: [f64; 2],
-    normalisation: &'a ControlConfig,
+    normalisation: Normalisation,
+    /// Absent (null) when exported without the `[evaluation]` settings.
+    protocol: Option<ProtocolFile>,
     global: &'a Mlp,
     modules: Vec<ModuleController<'a>>,
 }
+
+const DESCRIPTION: &str = "modevo controller, format 2; the specification is docs/export.md. \
+    Every control_every_steps physics steps (from step 0), run `global` on [root gravity x y z, \
+    root linvel x y z / linvel_scale, root angvel x y z / angvel_scale, mean comm of all modules] \
+    -> [broadcast, gain, frequency], then each module's `mlp` on [7 sensor slots, parent comm, \
+    mean children comm, previous broadcast] -> [comm, amplitude, phase] (comm from the previous \
+    tick; every layer tanh). Every physics step, for the motor of module m: \
+    tau = torque_limit * (gain+1)/2 * (amplitude_m+1)/2 * sin(theta + pi*phase_m), then the \
+    speed-torque curve, the clamp and the one-step speed cap; after mj_step, \
+    theta += 2*pi*f*timestep with f = lo + (hi-lo)*(frequency+1)/2.";
 
 fn sensor_for(module: usize, c: SensorChannel) -> Option<String> {
     use SensorChannel::*;
@@ -64,12 +120,14 @@ fn sensor_for(module: usize, c: SensorChannel) -> Option<String> {
     Some(format!("m{module}_{s}"))
 }
 
-/// The `controller.json` text of a developed robot.
+/// The `controller.json` text of a developed robot; `eval`, when given, fills its
+/// `protocol` section.
 pub fn controller_json(
     genome: &Genome,
     body: &Phenotype,
     physics: &PhysicsConfig,
     control: &ControlConfig,
+    eval: Option<&EvalConfig>,
 ) -> String {
     let modules = body
         .modules
@@ -83,8 +141,10 @@ pub fn controller_json(
                 parent: m.parent,
                 children: &m.children,
                 body: format!("m{i}"),
+                joint_index: m.joint,
                 joint: m.joint.map(|_| format!("m{i}_hinge")),
                 motor: m.joint.map(|_| format!("m{i}_motor")),
+                joint_range: m.joint.map(|j| body.joints[j].range),
                 sensor_slots: node
                     .sensors
                     .iter()
@@ -97,30 +157,91 @@ pub fn controller_json(
             }
         })
         .collect();
+    // The same step counts as the protocol (src/eval): the timestep MuJoCo compiles from
+    // robot.xml is exactly `physics.timestep`, since the number is written in full.
+    let dt = physics.timestep;
+    let steps = |t: f64| (t / dt).round() as usize;
+    let protocol = eval.map(|e| ProtocolFile {
+        settle_time: e.settle_time,
+        settle_steps: steps(e.settle_time),
+        duration: e.duration,
+        run_steps: steps(e.duration),
+        target_distance: e.target_distance,
+        penalty_below: e.penalty_below,
+        penalty_factor: e.penalty_factor,
+        weak_factor: e.weak_factor,
+        max_com_drop: e.max_com_drop,
+        failures: e
+            .failure_set()
+            .failures(body.joints.len())
+            .into_iter()
+            .map(|f| FailureRun {
+                mode: f.mode,
+                joints: f.joints,
+            })
+            .collect(),
+    });
     let file = ControllerFile {
         format_version: CONTROLLER_FORMAT_VERSION,
-        description: "modevo controller (docs/export.md): every control tick, run `global` on \
-            [root gravity xyz, root linvel/linvel_scale xyz, root angvel/angvel_scale xyz, mean comm], \
-            then each module's `mlp` on [7 sensor slots, parent comm, mean children comm, broadcast] \
-            (comm from the previous tick); each physics step, torque = torque_limit * (g+1)/2 * (a+1)/2 * \
-            sin(theta + pi*phase), theta += 2*pi*f*dt, f = lo + (hi-lo)*(f_out+1)/2, then the speed-torque curve.",
+        spec: SPEC,
+        description: DESCRIPTION,
+        timestep: dt,
         control_rate_hz: control.rate,
+        control_every_steps: ((1.0 / (control.rate * dt)).round() as usize).max(1),
         torque_limit: physics.torque_limit,
         max_joint_speed: physics.max_joint_speed,
         freq_range_hz: genome.freq_range,
-        normalisation: control,
+        normalisation: Normalisation {
+            linvel_scale: control.linvel_scale,
+            angvel_scale: control.angvel_scale,
+        },
+        protocol,
         global: &genome.global,
         modules,
     };
     serde_json::to_string_pretty(&file).expect("controller serialises")
 }
 
-/// Writes `robot.xml`, `controller.json` and `genome.json` into `dir` (created if needed).
+/// Writes `robot.xml`, `controller.json` (without its `protocol` section) and
+/// `genome.json` into `dir` (created if needed). Prefer [`export_robot_with_protocol`],
+/// which also records the evaluation settings.
 pub fn export_robot(
     genome: &Genome,
     develop_cfg: &DevelopConfig,
     physics: &PhysicsConfig,
     control: &ControlConfig,
+    dir: &Path,
+    name: &str,
+) -> std::io::Result<Phenotype> {
+    write_export(genome, develop_cfg, physics, control, None, dir, name)
+}
+
+/// Writes `robot.xml`, `controller.json` and `genome.json` into `dir` (created if
+/// needed), with the protocol of `p` in `controller.json`.
+pub fn export_robot_with_protocol(
+    genome: &Genome,
+    develop_cfg: &DevelopConfig,
+    p: &Protocol,
+    dir: &Path,
+    name: &str,
+) -> std::io::Result<Phenotype> {
+    write_export(
+        genome,
+        develop_cfg,
+        &p.physics,
+        &p.control,
+        Some(&p.eval),
+        dir,
+        name,
+    )
+}
+
+fn write_export(
+    genome: &Genome,
+    develop_cfg: &DevelopConfig,
+    physics: &PhysicsConfig,
+    control: &ControlConfig,
+    eval: Option<&EvalConfig>,
     dir: &Path,
     name: &str,
 ) -> std::io::Result<Phenotype> {
@@ -130,7 +251,7 @@ pub fn export_robot(
     std::fs::write(dir.join("robot.xml"), xml)?;
     std::fs::write(
         dir.join("controller.json"),
-        controller_json(genome, &body, physics, control),
+        controller_json(genome, &body, physics, control, eval),
     )?;
     std::fs::write(dir.join("genome.json"), genome.to_json_pretty())?;
     Ok(body)

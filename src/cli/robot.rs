@@ -3,7 +3,7 @@
 use super::Outcome;
 use crate::config::Config;
 use crate::eval::{evaluate_with, Robot};
-use crate::export::export_robot;
+use crate::export::export_robot_with_protocol;
 use crate::genome::Genome;
 use crate::mjcf;
 use crate::phenotype::develop;
@@ -134,15 +134,8 @@ pub(crate) fn export(a: ExportArgs) -> Result<Outcome> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "robot".into());
-    let body = export_robot(
-        &g,
-        &config.develop(),
-        &config.physics,
-        &config.control,
-        &a.out,
-        &name,
-    )
-    .with_context(|| format!("cannot write into {}", a.out.display()))?;
+    let body = export_robot_with_protocol(&g, &config.develop(), &config.protocol(), &a.out, &name)
+        .with_context(|| format!("cannot write into {}", a.out.display()))?;
     println!(
         "wrote {}/robot.xml, controller.json, genome.json ({} modules, {} joints)",
         a.out.display(),

@@ -1,0 +1,665 @@
+//! The exported robot (`robot.xml` + `controller.json`, docs/export.md) can be driven from
+//! the files alone: its numbers read back exactly, the reference driver
+//! python/modevo_drive.py (Python `mujoco`, current MuJoCo) reproduces modevo's runs, its
+//! controller gives modevo's torques bit for bit on MuJoCo 2.2.2 states, and every
+//! `docs/*.md` that a doc or an emitted file names exists.
+
+use modevo::control::Controller;
+use modevo::eval::{drive, evaluate_with, Damage, EvalConfig, Protocol, Robot};
+use modevo::export::{export_robot_with_protocol, CONTROLLER_FORMAT_VERSION};
+use modevo::genome::examples::{quadruped_genome, snake_genome};
+use modevo::genome::{Genome, GenomeParams};
+use modevo::mujoco::Model;
+use modevo::phenotype::{develop, DevelopConfig, Phenotype};
+use modevo::physics::PhysicsConfig;
+use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
+use modevo::sim::{Backend, World};
+use nalgebra::Vector3;
+use quick_xml::events::Event;
+use rand::SeedableRng;
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const DRIVER: &str = "python/modevo_drive.py";
+
+/// The test robots: the hand-set snake and quadruped, the two evolved genomes of
+/// tests/golden, and the first random genomes (fixed seeds) with 2 to 8 joints.
+fn robots() -> Vec<(String, Genome)> {
+    let mut v = vec![
+        ("snake".to_string(), snake_genome()),
+        ("quadruped".to_string(), quadruped_genome()),
+    ];
+    for name in ["walker_genome", "tower_genome"] {
+        let g = Genome::load(Path::new(&format!("tests/golden/{name}.json"))).unwrap();
+        v.push((name.to_string(), g));
+    }
+    let params = GenomeParams::default();
+    let mut seed = 0u64;
+    let mut random = 0;
+    while random < 4 {
+        seed += 1;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let g = Genome::random(&mut rng, &params);
+        let joints = develop(&g, &DevelopConfig::default()).joints.len();
+        if (2..=8).contains(&joints) {
+            v.push((format!("random_seed{seed}"), g));
+            random += 1;
+        }
+    }
+    v
+}
+
+/// The paper's physics and protocol, with a short settle and short runs (the comparison
+/// needs the path up to the first module–module contact, which comes early).
+fn short_protocol() -> Protocol {
+    Protocol {
+        eval: EvalConfig {
+            settle_time: 1.0,
+            duration: 3.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+fn python(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new("python3")
+        .args(args)
+        .output()
+        .expect("python3 runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Centre-of-mass paths of a `--trajectory` CSV by run label ("intact", "passive 0", ...).
+fn read_paths(path: &Path) -> BTreeMap<String, Vec<[f64; 4]>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut out: BTreeMap<String, Vec<[f64; 4]>> = BTreeMap::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let key = if f[1].is_empty() {
+            f[0].to_string()
+        } else {
+            format!("{} {}", f[0], f[1])
+        };
+        let n = |k: usize| f[k].parse::<f64>().unwrap();
+        out.entry(key).or_default().push([n(2), n(3), n(4), n(5)]);
+    }
+    out
+}
+
+/// Every `docs/<name>.md` in `text`.
+fn doc_refs(text: &str) -> Vec<String> {
+    let mut refs = Vec::new();
+    let mut rest = text;
+    while let Some(k) = rest.find("docs/") {
+        let tail = &rest[k..];
+        let end = tail
+            .find(|c: char| !(c.is_ascii_alphanumeric() || "_-./".contains(c)))
+            .unwrap_or(tail.len());
+        let word = tail[..end].trim_end_matches('.');
+        if let Some(stem) = word.strip_suffix(".md") {
+            refs.push(format!("{stem}.md"));
+        }
+        rest = &tail[5..];
+    }
+    refs
+}
+
+fn files_under(dir: &Path, exts: &[&str], out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            files_under(&p, exts, out);
+        } else if p
+            .extension()
+            .and_then(|x| x.to_str())
+            .is_some_and(|x| exts.contains(&x))
+        {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_cited_doc_exists() {
+    let mut files = vec![PathBuf::from("README.md"), PathBuf::from("Makefile")];
+    for dir in [
+        "docs",
+        "src",
+        "scripts",
+        "python",
+        "mjcf_templates",
+        "configs",
+        "tests",
+    ] {
+        files_under(
+            Path::new(dir),
+            &["md", "rs", "py", "sh", "xml", "toml", "json"],
+            &mut files,
+        );
+    }
+    let mut texts: Vec<(String, String)> = files
+        .iter()
+        .map(|p| (p.display().to_string(), std::fs::read_to_string(p).unwrap()))
+        .collect();
+    // And what an export writes.
+    let dir = tempfile::tempdir().unwrap();
+    export_robot_with_protocol(
+        &quadruped_genome(),
+        &DevelopConfig::default(),
+        &Protocol::default(),
+        dir.path(),
+        "q",
+    )
+    .unwrap();
+    for f in ["robot.xml", "controller.json", "genome.json"] {
+        let p = dir.path().join(f);
+        texts.push((f.to_string(), std::fs::read_to_string(p).unwrap()));
+    }
+    let mut missing = Vec::new();
+    let mut cited = 0;
+    for (name, text) in &texts {
+        for r in doc_refs(text) {
+            cited += 1;
+            if !Path::new(&r).is_file() {
+                missing.push(format!("{name} names {r}"));
+            }
+        }
+    }
+    assert!(cited > 20, "the scan found only {cited} references");
+    assert!(
+        texts
+            .iter()
+            .any(|(n, t)| n == "controller.json" && doc_refs(t).contains(&"docs/export.md".into())),
+        "controller.json cites its specification"
+    );
+    assert!(
+        missing.is_empty(),
+        "dangling references:\n{}",
+        missing.join("\n")
+    );
+}
+
+/// The numbers of an attribute, as written.
+fn attr_numbers(e: &quick_xml::events::BytesStart, key: &str) -> Option<Vec<f64>> {
+    let a = e.try_get_attribute(key).ok().flatten()?;
+    let v = a.unescape_value().ok()?;
+    Some(v.split_whitespace().map(|x| x.parse().unwrap()).collect())
+}
+
+/// Per element name (`m3_hinge`, `m3_box`, ...) and attribute, the written numbers; the
+/// `option` element and the `default` children under their tag name.
+fn xml_numbers(xml: &str) -> BTreeMap<(String, String), Vec<f64>> {
+    let mut out = BTreeMap::new();
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut stack: Vec<String> = Vec::new();
+    loop {
+        let ev = reader.read_event().unwrap();
+        let (e, empty) = match &ev {
+            Event::Eof => break,
+            Event::Start(e) => (e.clone(), false),
+            Event::Empty(e) => (e.clone(), true),
+            Event::End(_) => {
+                stack.pop();
+                continue;
+            }
+            _ => continue,
+        };
+        let tag = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+        let name = match e.try_get_attribute("name").ok().flatten() {
+            Some(a) => a.unescape_value().unwrap().into_owned(),
+            None if stack.last().is_some_and(|p| p == "default") => format!("default.{tag}"),
+            None => tag.clone(),
+        };
+        for key in [
+            "pos",
+            "quat",
+            "axis",
+            "range",
+            "size",
+            "density",
+            "timestep",
+            "gravity",
+            "friction",
+            "damping",
+            "frictionloss",
+            "ctrlrange",
+        ] {
+            if let Some(v) = attr_numbers(&e, key) {
+                out.insert((name.clone(), key.to_string()), v);
+            }
+        }
+        if !empty {
+            stack.push(tag);
+        }
+    }
+    out
+}
+
+fn bits_eq(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Every number of `robot.xml` that the simulation uses is the phenotype's or the
+/// config's value exactly (text → f64), MuJoCo 2.2.2 and current MuJoCo compile those
+/// values, and `controller.json` carries the exact joint ranges.
+#[test]
+fn exported_numbers_read_back_exactly() {
+    // Awkward values that 9 decimals would round.
+    let physics = PhysicsConfig {
+        timestep: 1.0 / 600.0,
+        gravity: 9.81 + 1.0 / 3.0,
+        friction: 0.1 + 0.2,
+        joint_friction: 0.2 / 3.0,
+        joint_damping: 0.02 / 7.0,
+        torque_limit: 1.75 + 1e-11,
+        drop_height: 0.01 / 3.0,
+        ..Default::default()
+    };
+    let p = Protocol {
+        physics: physics.clone(),
+        ..Default::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut checked = 0usize;
+    let mut exports = Vec::new();
+    for (name, g) in robots() {
+        let out = dir.path().join(&name);
+        let body =
+            export_robot_with_protocol(&g, &DevelopConfig::default(), &p, &out, &name).unwrap();
+        let xml = std::fs::read_to_string(out.join("robot.xml")).unwrap();
+        let nums = xml_numbers(&xml);
+        let get = |n: &str, k: &str| -> &Vec<f64> {
+            nums.get(&(n.to_string(), k.to_string()))
+                .unwrap_or_else(|| panic!("{name}: no {k} on {n}"))
+        };
+        let mut check = |what: String, got: &[f64], want: &[f64]| {
+            assert!(bits_eq(got, want), "{name} {what}: {got:?} != {want:?}");
+            checked += got.len();
+        };
+        let v3 = |v: &Vector3<f64>| vec![v.x, v.y, v.z];
+        let lift = modevo::mjcf::lift_height(&body, physics.drop_height);
+        for (i, m) in body.modules.iter().enumerate() {
+            check(
+                format!("m{i} size"),
+                get(&format!("m{i}_box"), "size"),
+                &v3(&m.half_size),
+            );
+            let zone = m.half_size.add_scalar(0.002);
+            check(
+                format!("m{i} zone"),
+                get(&format!("m{i}_zone"), "size"),
+                &v3(&zone),
+            );
+            let (pos, rot) = match m.parent {
+                None => (m.position + Vector3::new(0.0, 0.0, lift), m.rotation),
+                Some(pi) => {
+                    let par = &body.modules[pi];
+                    let inv = par.rotation.inverse();
+                    (inv * (m.position - par.position), inv * m.rotation)
+                }
+            };
+            check(format!("m{i} pos"), get(&format!("m{i}"), "pos"), &v3(&pos));
+            if let Some(q) = nums.get(&(format!("m{i}"), "quat".to_string())) {
+                let r = rot.quaternion();
+                check(format!("m{i} quat"), q, &[r.w, r.i, r.j, r.k]);
+            }
+            if let Some(j) = m.joint {
+                let joint = &body.joints[j];
+                let h = format!("m{i}_hinge");
+                check(
+                    format!("{h} range"),
+                    get(&h, "range"),
+                    &[-joint.range, joint.range],
+                );
+                let inv = m.rotation.inverse();
+                check(
+                    format!("{h} axis"),
+                    get(&h, "axis"),
+                    &v3(&(inv * joint.axis)),
+                );
+                let anchor = inv * (joint.anchor - m.position);
+                check(format!("{h} pos"), get(&h, "pos"), &v3(&anchor));
+            }
+        }
+        let opt = |k: &str| get("option", k).clone();
+        check("timestep".into(), &opt("timestep"), &[physics.timestep]);
+        check(
+            "gravity".into(),
+            &opt("gravity"),
+            &[0.0, 0.0, -physics.gravity],
+        );
+        let d = |t: &str, k: &str| get(&format!("default.{t}"), k).clone();
+        check("density".into(), &d("geom", "density"), &[physics.density]);
+        check(
+            "friction".into(),
+            &d("geom", "friction")[..1],
+            &[physics.friction],
+        );
+        check(
+            "damping".into(),
+            &d("joint", "damping"),
+            &[physics.joint_damping],
+        );
+        check(
+            "frictionloss".into(),
+            &d("joint", "frictionloss"),
+            &[physics.joint_friction],
+        );
+        check(
+            "ctrlrange".into(),
+            &d("motor", "ctrlrange"),
+            &[-physics.torque_limit, physics.torque_limit],
+        );
+        // MuJoCo 2.2.2 (the library modevo links) compiles exactly these values.
+        let model = Model::from_xml_str(&xml, &name).unwrap();
+        assert_eq!(model.timestep().to_bits(), physics.timestep.to_bits());
+        assert_eq!(model.gravity()[2].to_bits(), (-physics.gravity).to_bits());
+        // controller.json: the exact ranges, the version.
+        let c: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("controller.json")).unwrap())
+                .unwrap();
+        assert_eq!(c["format_version"], CONTROLLER_FORMAT_VERSION);
+        for (i, m) in body.modules.iter().enumerate() {
+            let want = m.joint.map(|j| body.joints[j].range);
+            assert_eq!(c["modules"][i]["joint_range"].as_f64(), want, "{name} m{i}");
+        }
+        assert_eq!(c["timestep"].as_f64(), Some(physics.timestep));
+        exports.push((out, body));
+    }
+    assert!(checked > 500, "only {checked} numbers checked");
+    // Current MuJoCo compiles the same values: joint ranges, box sizes, timestep, compared
+    // bit for bit with the phenotype in Python.
+    let script = r#"
+import json, sys, mujoco
+out = {}
+for d in sys.argv[1:]:
+    m = mujoco.MjModel.from_xml_path(d + "/robot.xml")
+    j = {m.joint(k).name: m.jnt_range[k].tolist() for k in range(m.njnt)}
+    g = {m.geom(k).name: m.geom_size[k].tolist() for k in range(m.ngeom)}
+    out[d] = {"timestep": m.opt.timestep, "ranges": j, "sizes": g}
+print(json.dumps(out))
+"#;
+    let mut args = vec!["-c", script];
+    let dirs: Vec<String> = exports
+        .iter()
+        .map(|(d, _)| d.display().to_string())
+        .collect();
+    args.extend(dirs.iter().map(String::as_str));
+    let (ok, so, se) = python(&args);
+    assert!(ok, "{se}");
+    let v: Value = serde_json::from_str(&so).unwrap();
+    for ((dir, body), d) in exports.iter().zip(&dirs) {
+        let e = &v[d.as_str()];
+        assert_eq!(e["timestep"].as_f64(), Some(physics.timestep), "{d}");
+        for (i, m) in body.modules.iter().enumerate() {
+            let size: Vec<f64> =
+                serde_json::from_value(e["sizes"][format!("m{i}_box")].clone()).unwrap();
+            assert!(
+                bits_eq(&size, &[m.half_size.x, m.half_size.y, m.half_size.z]),
+                "{dir:?}"
+            );
+            if let Some(j) = m.joint {
+                let r: Vec<f64> =
+                    serde_json::from_value(e["ranges"][format!("m{i}_hinge")].clone()).unwrap();
+                let want = body.joints[j].range;
+                assert!(
+                    bits_eq(&r, &[-want, want]),
+                    "{dir:?} m{i}: {r:?} vs ±{want}"
+                );
+            }
+        }
+    }
+}
+
+/// One robot of the trajectory comparison.
+struct Row {
+    name: String,
+    joints: usize,
+    dis_modevo: f64,
+    dis_driver: f64,
+    dis_tight: f64,
+    first_contact: Option<f64>,
+    compared: usize,
+    max_diff: f64,
+}
+
+/// The driver, from the exported files only, on current MuJoCo: the centre-of-mass path of
+/// every run (intact and each failure) equals modevo's to 1e-9 m up to the first contact
+/// between two modules (whole run without one); the distances agree within 20 % (median).
+#[test]
+fn driver_reproduces_modevo_until_the_first_module_contact() {
+    let p = short_protocol();
+    let dir = tempfile::tempdir().unwrap();
+    let mut rows = Vec::new();
+    for (name, g) in robots() {
+        let out = dir.path().join(&name);
+        let body =
+            export_robot_with_protocol(&g, &DevelopConfig::default(), &p, &out, &name).unwrap();
+        let robot = Robot {
+            genome: g,
+            body: body.clone(),
+        };
+        let (e, paths) = evaluate_with(&MujocoBackend, std::slice::from_ref(&robot), &p, true)
+            .pop()
+            .unwrap();
+        assert!(e.stable, "{name}: {:?}", e.note);
+        // As robot.xml is (the solver tolerance it states), for the distance...
+        let (ok, so, se) = python(&[DRIVER, out.to_str().unwrap()]);
+        assert!(ok, "{name}: {so}{se}");
+        let plain: Value = serde_json::from_str(&so).unwrap();
+        // ... and with a solver tolerance tight enough that current MuJoCo's Newton solver
+        // stops where 2.2.2's does (docs/export.md, engine versions), for the path. The
+        // tower stands on end through the settle and topples: that unstable equilibrium
+        // amplifies the last-bit differences of any two engines exponentially (1e-5 m by
+        // the end of the settle), so its path is not compared, only its distance.
+        let chaotic = name == "tower_genome";
+        let csv = out.join("driver.csv");
+        let (ok, so, se) = python(&[
+            DRIVER,
+            out.to_str().unwrap(),
+            "--solver-tolerance",
+            "1e-14",
+            "--trajectory",
+            csv.to_str().unwrap(),
+        ]);
+        assert!(ok, "{name}: {so}{se}");
+        let d: Value = serde_json::from_str(&so).unwrap();
+        assert_eq!(d["stable"], true, "{name}: {d}");
+        assert_eq!(d["joints"], body.joints.len());
+        let driver_paths = read_paths(&csv);
+        let contact = &d["driver"]["first_self_contact"];
+        let settle_contact = contact["settle"].as_f64();
+        let mut compared = 0;
+        let mut max_diff: f64 = 0.0;
+        let mut first_run_contact = None;
+        assert_eq!(paths.len(), 1 + e.failures.len());
+        for (k, path) in paths.iter().enumerate() {
+            let label = if k == 0 {
+                "intact".to_string()
+            } else {
+                format!("passive {}", e.failures[k - 1].joint)
+            };
+            let theirs = &driver_paths[&label];
+            assert_eq!(theirs.len(), path.len(), "{name} {label}");
+            let touch = contact["runs"][k].as_f64();
+            if k == 0 {
+                first_run_contact = touch;
+            }
+            if settle_contact.is_some() {
+                continue; // the settle already touched: the start itself may differ
+            }
+            for (a, b) in path.iter().zip(theirs) {
+                assert!((a[0] - b[0]).abs() < 1e-9, "{name} {label}: times");
+                if touch.is_some_and(|t| a[0] >= t - 1e-9) {
+                    break;
+                }
+                let diff = (1..4).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max);
+                assert!(
+                    diff <= 1e-9 || chaotic,
+                    "{name} {label} t = {}: modevo {a:?}, driver {b:?}",
+                    a[0]
+                );
+                if !chaotic {
+                    max_diff = max_diff.max(diff);
+                    compared += 1;
+                }
+            }
+        }
+        if settle_contact.is_none() {
+            let start: Vec<f64> = serde_json::from_value(d["start"].clone()).unwrap();
+            let ok = (start[0] - e.start[0]).abs() <= 1e-9 && (start[1] - e.start[1]).abs() <= 1e-9;
+            assert!(ok || chaotic, "{name}: start {start:?} vs {:?}", e.start);
+        }
+        rows.push(Row {
+            name,
+            joints: body.joints.len(),
+            dis_modevo: e.dis,
+            dis_driver: plain["dis"].as_f64().unwrap(),
+            dis_tight: d["dis"].as_f64().unwrap(),
+            first_contact: settle_contact.map(|_| 0.0).or(first_run_contact),
+            compared,
+            max_diff,
+        });
+    }
+    println!(
+        "{:<18} {:>6} {:>11} {:>11} {:>8} {:>11} {:>8} {:>9} {:>8} {:>9}",
+        "robot",
+        "joints",
+        "dis modevo",
+        "dis driver",
+        "ratio-1",
+        "tol 1e-14",
+        "ratio-1",
+        "contact s",
+        "compared",
+        "max diff"
+    );
+    let mut errs = Vec::new();
+    let mut errs_tight = Vec::new();
+    for r in &rows {
+        let err = r.dis_driver / r.dis_modevo - 1.0;
+        let err_tight = r.dis_tight / r.dis_modevo - 1.0;
+        errs.push(err.abs());
+        errs_tight.push(err_tight.abs());
+        println!(
+            "{:<18} {:>6} {:>11.6} {:>11.6} {:>+8.3} {:>11.6} {:>+8.3} {:>9} {:>8} {:>9.1e}",
+            r.name,
+            r.joints,
+            r.dis_modevo,
+            r.dis_driver,
+            err,
+            r.dis_tight,
+            err_tight,
+            r.first_contact
+                .map_or("none".to_string(), |t| format!("{t:.3}")),
+            r.compared,
+            r.max_diff
+        );
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        0.5 * (v[(v.len() - 1) / 2] + v[v.len() / 2])
+    };
+    let (median, median_tight) = (median(errs), median(errs_tight));
+    println!(
+        "median |dis_driver / dis_modevo - 1| over {} robots: {median:.4} (robot.xml as is), \
+         {median_tight:.4} (solver tolerance 1e-14)",
+        rows.len()
+    );
+    assert!(rows.len() >= 8);
+    assert!(median <= 0.20, "median relative dis error {median}");
+    assert!(
+        median_tight <= 0.20,
+        "median relative dis error {median_tight}"
+    );
+    // Not vacuous: most robots are compared over a stretch of their runs.
+    let long = rows.iter().filter(|r| r.compared >= 20).count();
+    assert!(
+        long >= rows.len() / 2,
+        "only {long} robots compared over ≥ 20 samples"
+    );
+}
+
+/// modevo's own run on MuJoCo 2.2.2 (through `eval::drive`) logged step by step: the
+/// state the controller saw and the torques modevo applied.
+fn log_run(body: &Phenotype, g: &Genome, p: &Protocol, damage: &Damage, seconds: f64) -> Value {
+    let mut world = MujocoBackend.build(body, &p.physics).unwrap();
+    world.reset();
+    world.set_torques(&vec![0.0; world.joints()]);
+    for _ in 0..(p.eval.settle_time / world.timestep()).round() as usize {
+        world.step().unwrap();
+    }
+    let state = |w: &MujocoWorld| -> Value {
+        let mut q = vec![0.0; w.joints()];
+        w.joint_speeds(&mut q);
+        let mut fork = MujocoWorld::fork(&w.snapshot().unwrap()).unwrap();
+        let mut inv = vec![0.0; w.joints()];
+        fork.joint_inverse_inertias(&mut inv);
+        json!({"qvel": q, "sensordata": w.data().sensordata(), "inv": inv})
+    };
+    let mut steps = vec![state(&world)];
+    let mut ctrl = Controller::new(g, body, p.limits(), &p.control);
+    let stable = drive(
+        &mut world,
+        &mut ctrl,
+        damage,
+        seconds,
+        p.control.rate,
+        |w, torques| {
+            steps.last_mut().unwrap()["torques"] = json!(torques);
+            steps.push(state(w));
+        },
+    )
+    .unwrap();
+    assert!(stable);
+    steps.pop();
+    json!({"scale": damage.torque_scale, "blind": damage.blind, "steps": steps})
+}
+
+/// The driver's controller, fed the MuJoCo 2.2.2 states of modevo's own intact run and of
+/// a run with a failed joint, computes modevo's torques bit for bit; the failed joint's
+/// torque is exactly 0 in both, where the intact run drove it.
+#[test]
+fn driver_torques_are_bit_identical_on_mujoco_2_2_2_states() {
+    let p = short_protocol();
+    let dir = tempfile::tempdir().unwrap();
+    let mut checked = 0u64;
+    for (name, g) in robots().into_iter().step_by(2) {
+        let out = dir.path().join(&name);
+        let body =
+            export_robot_with_protocol(&g, &DevelopConfig::default(), &p, &out, &name).unwrap();
+        let n = body.joints.len();
+        let failed = n / 2;
+        for (label, damage) in [
+            ("intact", Damage::none(n)),
+            ("passive", Damage::passive(n, failed)),
+        ] {
+            let log = log_run(&body, &g, &p, &damage, 0.6);
+            let drove = log["steps"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|s| s["torques"][failed].as_f64() != Some(0.0));
+            assert_eq!(drove, label == "intact", "{name} {label}: joint {failed}");
+            let path = out.join(format!("{label}.json"));
+            std::fs::write(&path, log.to_string()).unwrap();
+            let (ok, so, se) = python(&[
+                DRIVER,
+                out.to_str().unwrap(),
+                "--replay",
+                path.to_str().unwrap(),
+            ]);
+            let r: Value = serde_json::from_str(&so).unwrap_or_else(|_| panic!("{so}{se}"));
+            assert!(ok && r["mismatched"] == 0, "{name} {label}: {r}");
+            checked += r["torques_checked"].as_u64().unwrap();
+        }
+    }
+    assert!(checked > 1000, "only {checked} torques compared");
+}

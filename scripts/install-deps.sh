@@ -42,14 +42,15 @@ else
   $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# Current MuJoCo (PyPI `mujoco`) for the test that exported MJCF loads outside MuJoCo 2.2.
-if ! python3 -c "import mujoco" >/dev/null 2>&1; then
-  echo "install-deps: installing the Python package mujoco (current MuJoCo, for the export test)"
+# Current MuJoCo (PyPI `mujoco`) and numpy for the tests that load and drive exported robots
+# outside MuJoCo 2.2 (tests/mjcf.rs, tests/export.rs, python/modevo_drive.py).
+if ! python3 -c "import mujoco, numpy" >/dev/null 2>&1; then
+  echo "install-deps: installing the Python packages mujoco and numpy (current MuJoCo, for the export tests)"
   if ! python3 -m pip --version >/dev/null 2>&1; then
     $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends python3-pip
   fi
-  python3 -m pip install --quiet mujoco 2>/dev/null \
-    || python3 -m pip install --quiet --break-system-packages mujoco
+  python3 -m pip install --quiet mujoco numpy 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages mujoco numpy
 fi
 
 if ! command -v cargo >/dev/null 2>&1; then

@@ -442,9 +442,24 @@ struct Row {
 fn driver_reproduces_modevo_until_the_first_module_contact() {
     let p = short_protocol();
     let dir = tempfile::tempdir().unwrap();
-    let mut rows = Vec::new();
-    for (name, g) in robots() {
-        let out = dir.path().join(&name);
+    // One thread per robot: the time goes into the Python processes.
+    let rows: Vec<Row> = std::thread::scope(|s| {
+        let handles: Vec<_> = robots()
+            .into_iter()
+            .map(|(name, g)| {
+                let (p, dir) = (&p, dir.path());
+                s.spawn(move || compare_with_driver(name, g, p, dir))
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    print_and_check(&rows);
+}
+
+/// Evaluates one robot in modevo and with the driver; the path comparison's row.
+fn compare_with_driver(name: String, g: Genome, p: &Protocol, dir: &Path) -> Row {
+    {
+        let out = dir.join(&name);
         let body =
             export_robot_with_protocol(&g, &DevelopConfig::default(), &p, &out, &name).unwrap();
         let robot = Robot {
@@ -506,7 +521,7 @@ fn driver_reproduces_modevo_until_the_first_module_contact() {
                 compared += 1;
             }
         }
-        rows.push(Row {
+        Row {
             name,
             joints: body.joints.len(),
             dis_modevo: e.dis,
@@ -515,8 +530,11 @@ fn driver_reproduces_modevo_until_the_first_module_contact() {
             first_contact: settle_contact.map(|_| 0.0).or(first_run_contact),
             compared,
             max_diff,
-        });
+        }
     }
+}
+
+fn print_and_check(rows: &[Row]) {
     println!(
         "{:<18} {:>6} {:>11} {:>11} {:>8} {:>11} {:>8} {:>9} {:>8} {:>9}",
         "robot",
@@ -532,7 +550,7 @@ fn driver_reproduces_modevo_until_the_first_module_contact() {
     );
     let mut errs = Vec::new();
     let mut errs_tight = Vec::new();
-    for r in &rows {
+    for r in rows {
         let err = r.dis_driver / r.dis_modevo - 1.0;
         let err_tight = r.dis_tight / r.dis_modevo - 1.0;
         errs.push(err.abs());

@@ -461,12 +461,12 @@ fn compare_with_driver(name: String, g: Genome, p: &Protocol, dir: &Path) -> Row
     {
         let out = dir.join(&name);
         let body =
-            export_robot_with_protocol(&g, &DevelopConfig::default(), &p, &out, &name).unwrap();
+            export_robot_with_protocol(&g, &DevelopConfig::default(), p, &out, &name).unwrap();
         let robot = Robot {
             genome: g,
             body: body.clone(),
         };
-        let (e, paths) = evaluate_with(&MujocoBackend, std::slice::from_ref(&robot), &p, true)
+        let (e, paths) = evaluate_with(&MujocoBackend, std::slice::from_ref(&robot), p, true)
             .pop()
             .unwrap();
         assert!(e.stable, "{name}: {:?}", e.note);

@@ -17,7 +17,7 @@ pub use variation::RobotVariation;
 
 use crate::config::{Config, ConfigError};
 use crate::eval::{Evaluation, Robot};
-use crate::export::export_robot;
+use crate::export::export_robot_with_protocol;
 use crate::genome::Genome;
 use crate::moo::{
     hypervolume_2d, make_offspring, replace_duplicates, survive, RankCrowding, Sense,
@@ -582,11 +582,10 @@ impl Run {
         let c = &self.config;
         for (k, ind) in front.iter().enumerate() {
             let d = robots.join(format!("front_{k:02}"));
-            export_robot(
+            export_robot_with_protocol(
                 &ind.genome,
                 &c.develop(),
-                &c.physics,
-                &c.control,
+                &c.protocol(),
                 &d,
                 &format!("front_{k:02}"),
             )

@@ -16,7 +16,7 @@ pub use run_data::{load_run, load_runs, run_folders, FrontRobot, FrontSource, Ru
 pub use summary::{PaperCheck, RunSummary, MID_RANGE};
 
 use crate::config::ConfigError;
-use crate::export::export_robot;
+use crate::export::export_robot_with_protocol;
 use std::path::{Path, PathBuf};
 
 /// Why a report or a replay could not be made.
@@ -160,11 +160,10 @@ pub fn renders(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, ReportErr
         let c = &p.run.config;
         let name = format!("{}_{}_front_{:02}", p.name, p.run.label, p.robot.index)
             .replace(|ch: char| !ch.is_ascii_alphanumeric() && ch != '_', "_");
-        let _body = export_robot(
+        let _body = export_robot_with_protocol(
             &p.robot.genome,
             &c.develop(),
-            &c.physics,
-            &c.control,
+            &c.protocol(),
             &dir,
             &name,
         )

@@ -84,7 +84,7 @@ fn write_run(dir: &Path, index: usize, rows: &[(usize, f64, f64, f64, f64, f64)]
     let mut csv = format!("{CSV_HEADER}\n");
     for &(g, bd, bdw, brd, brw, hv) in rows {
         csv.push_str(&format!(
-            "{g},{},{hv},2,{bd},{bdw},0.9,{},{brd},{brw},0.1,1.2,0.01\n",
+            "{g},{},{hv},2,{bd},{bdw},0.9,{},{brd},{brw},0.1,1.2,0.01,40,10\n",
             4 * (g + 1),
             1.0 - brw
         ));
@@ -359,7 +359,7 @@ fn an_unreadable_generations_file_names_the_file_and_line() {
     write_run(&run, 0, &[(0, 0.1, 0.0, 0.1, 0.0, 0.0)]);
     let p = run.join("generations.csv");
     let mut csv = std::fs::read_to_string(&p).unwrap();
-    csv.push_str("1,8,oops,2,0.1,0,0.9,0.9,0.1,0,0.1,1.2,0.01\n");
+    csv.push_str("1,8,oops,2,0.1,0,0.9,0.9,0.1,0,0.1,1.2,0.01,40,10\n");
     std::fs::write(&p, csv).unwrap();
     let o = modevo(&["report", run.to_str().unwrap()]);
     assert_clean_failure(&o, "generations.csv, line 3");

@@ -160,17 +160,12 @@ pub fn renders(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, ReportErr
         let c = &p.run.config;
         let name = format!("{}_{}_front_{:02}", p.name, p.run.label, p.robot.index)
             .replace(|ch: char| !ch.is_ascii_alphanumeric() && ch != '_', "_");
-        let _body = export_robot_with_protocol(
-            &p.robot.genome,
-            &c.develop(),
-            &c.protocol(),
-            &dir,
-            &name,
-        )
-        .map_err(|source| ReportError::Write {
-            path: dir.clone(),
-            source,
-        })?;
+        let _body =
+            export_robot_with_protocol(&p.robot.genome, &c.develop(), &c.protocol(), &dir, &name)
+                .map_err(|source| ReportError::Write {
+                path: dir.clone(),
+                source,
+            })?;
         files.extend(
             ["robot.xml", "controller.json", "genome.json"]
                 .iter()

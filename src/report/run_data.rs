@@ -343,7 +343,7 @@ mod tests {
     #[test]
     fn csv_columns_are_found_by_name() {
         let text = format!(
-            "{}\n0,4,0.1,2,0.3,-0.1,0.9,0.8,0.2,0.05,0.1,1.1,0.5\n",
+            "{}\n0,4,0.1,2,0.3,-0.1,0.9,0.8,0.2,0.05,0.1,1.1,0.5,120,40\n",
             crate::experiment::CSV_HEADER
         );
         let rows = parse_generations(&text, Path::new("g.csv")).unwrap();
@@ -351,12 +351,23 @@ mod tests {
         assert_eq!((rows[0].generation, rows[0].evaluations), (0, 4));
         assert_eq!(rows[0].best_dis_worst_progress, -0.1);
         assert_eq!(rows[0].best_rem_worst_progress, 0.05);
+        assert_eq!(
+            (rows[0].runs_simulated, rows[0].runs_skipped),
+            (Some(120), Some(40))
+        );
+        // A folder from before the run counts: no such columns.
+        let old = format!(
+            "{}\n0,4,0.1,2,0.3,-0.1,0.9,0.8,0.2,0.05,0.1,1.1,0.5\n",
+            crate::experiment::CSV_HEADER_V1
+        );
+        let rows = parse_generations(&old, Path::new("g.csv")).unwrap();
+        assert_eq!((rows[0].runs_simulated, rows[0].runs_skipped), (None, None));
     }
 
     #[test]
     fn bad_csv_names_file_line_and_column() {
         let text = format!(
-            "{}\n0,4,x,2,0.3,-0.1,0.9,0.8,0.2,0.05,0.1,1.1,0.5\n",
+            "{}\n0,4,x,2,0.3,-0.1,0.9,0.8,0.2,0.05,0.1,1.1,0.5,1,0\n",
             crate::experiment::CSV_HEADER
         );
         let e = parse_generations(&text, Path::new("g.csv"))

@@ -27,6 +27,53 @@ pub struct PhysicsConfig {
     pub drop_height: f64,
     /// MuJoCo integrator: "Euler" (MuJoCo's default) or "RK4".
     pub integrator: Integrator,
+    /// How MuJoCo solves dry friction (hinge `frictionloss`, surface friction): "soft"
+    /// (MuJoCo's defaults: joints creep under sub-threshold torques, boxes creep down
+    /// slopes) or "stick" (near-hard friction constraints written into the MJCF).
+    /// Left out of a written config when "soft", so run folders stay byte-identical.
+    #[serde(skip_serializing_if = "FrictionModel::is_soft")]
+    pub friction_model: FrictionModel,
+}
+
+/// MuJoCo's treatment of dry friction (docs/decisions.md, "Dry friction that sticks").
+/// Rapier's joint friction is a hard impulse bound in either case.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrictionModel {
+    /// MuJoCo's default soft constraints (solreffriction 0.02 s, impratio 1): the physics
+    /// of every result before issue 13; the emitted MJCF is unchanged.
+    #[default]
+    Soft,
+    /// Stiff, nearly hard friction: per hinge `solreffriction` with a time constant of
+    /// 2 timesteps (the stiffest MuJoCo integrates stably) and `solimpfriction` at MuJoCo's
+    /// maximum impedance 0.9999; for contacts `impratio` 100 (friction rows 100× less
+    /// regularised than the normal ones). Measured: 1.3·10⁻⁵ rad of creep per second under
+    /// half the hinge friction (soft: 0.066), 0.08 mm of slide in 5 s on a 20° slope
+    /// (soft: 8.1 mm).
+    Stick,
+}
+
+impl FrictionModel {
+    pub fn is_soft(&self) -> bool {
+        *self == FrictionModel::Soft
+    }
+
+    /// `impratio` of `<option>`, if this model sets one.
+    pub fn impratio(self) -> Option<f64> {
+        match self {
+            FrictionModel::Soft => None,
+            FrictionModel::Stick => Some(100.0),
+        }
+    }
+
+    /// `solreffriction` time constant (s) and `solimpfriction` (dmin, dmax, width) of the
+    /// hinges at this timestep, if this model sets them.
+    pub fn joint_friction_solver(self, timestep: f64) -> Option<(f64, [f64; 3])> {
+        match self {
+            FrictionModel::Soft => None,
+            FrictionModel::Stick => Some((2.0 * timestep, [0.9999, 0.9999, 0.001])),
+        }
+    }
 }
 
 /// MuJoCo integrators accepted by both MuJoCo 2.2 and current MuJoCo.
@@ -58,6 +105,7 @@ impl Default for PhysicsConfig {
             max_joint_speed: 5.0,
             drop_height: 0.01,
             integrator: Integrator::Euler,
+            friction_model: FrictionModel::Soft,
         }
     }
 }

@@ -256,19 +256,36 @@ fn physics_attrs(
 ) -> Vec<(&'static str, String)> {
     let friction = format!("{} 0.005 0.0001", num(ph.friction));
     match (tag, parent) {
-        ("option", _) => vec![
-            ("timestep", num(ph.timestep)),
-            ("gravity", format!("0 0 {}", num(-ph.gravity))),
-            ("integrator", ph.integrator.mjcf_name().into()),
-        ],
+        ("option", _) => {
+            let mut v = vec![
+                ("timestep", num(ph.timestep)),
+                ("gravity", format!("0 0 {}", num(-ph.gravity))),
+                ("integrator", ph.integrator.mjcf_name().into()),
+            ];
+            // Only a non-default friction model adds attributes: "soft" output is unchanged.
+            if let Some(r) = ph.friction_model.impratio() {
+                v.push(("impratio", num(r)));
+            }
+            v
+        }
         ("geom", Some("default")) => {
             vec![("density", num(ph.density)), ("friction", friction)]
         }
         ("geom", Some("worldbody")) => vec![("friction", friction)],
-        ("joint", Some("default")) => vec![
-            ("damping", num(ph.joint_damping)),
-            ("frictionloss", num(ph.joint_friction)),
-        ],
+        ("joint", Some("default")) => {
+            let mut v = vec![
+                ("damping", num(ph.joint_damping)),
+                ("frictionloss", num(ph.joint_friction)),
+            ];
+            if let Some((tc, [d0, d1, w])) = ph.friction_model.joint_friction_solver(ph.timestep) {
+                v.push(("solreffriction", format!("{} 1", num(tc))));
+                v.push((
+                    "solimpfriction",
+                    format!("{} {} {}", num(d0), num(d1), num(w)),
+                ));
+            }
+            v
+        }
         ("motor", Some("default")) => vec![(
             "ctrlrange",
             format!("{} {}", num(-ph.torque_limit), num(ph.torque_limit)),
@@ -478,6 +495,25 @@ mod tests {
         assert!(xml.contains("timestep=\"0.001\""));
         assert!(xml.contains("ctrlrange=\"-2.5 2.5\""));
         assert!(xml.contains("friction=\"0.8 0.005 0.0001\""));
+    }
+
+    #[test]
+    fn stick_friction_reaches_the_xml_and_soft_adds_nothing() {
+        let soft = to_mjcf(&two_cubes(), &PhysicsConfig::default(), "pair").unwrap();
+        for a in ["impratio", "solreffriction", "solimpfriction", "noslip"] {
+            assert!(!soft.contains(a), "{a} in {soft}");
+        }
+        let ph = PhysicsConfig {
+            friction_model: crate::physics::FrictionModel::Stick,
+            timestep: 0.001,
+            ..Default::default()
+        };
+        let xml = to_mjcf(&two_cubes(), &ph, "pair").unwrap();
+        assert!(xml.contains("impratio=\"100\""), "{xml}");
+        assert!(
+            xml.contains("solreffriction=\"0.002 1\" solimpfriction=\"0.9999 0.9999 0.001\""),
+            "{xml}"
+        );
     }
 
     #[test]

@@ -86,7 +86,7 @@ struct Hinge {
 }
 
 /// What never changes after building: handles, masses, the joint map, the settings.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 struct Layout {
     params: IntegrationParameters,
     gravity: Vector,
@@ -326,6 +326,12 @@ impl RapierWorld {
     /// Total mass of the robot (kg).
     pub fn total_mass(&self) -> f64 {
         self.layout.total_mass
+    }
+
+    /// Sets the gravity vector (m/s², world frame) from the next step on, e.g. to tilt it
+    /// so the floor becomes a slope in a test. Snapshots taken before keep theirs.
+    pub fn set_gravity(&mut self, g: [f64; 3]) {
+        Arc::make_mut(&mut self.layout).gravity = Vector::new(g[0], g[1], g[2]);
     }
 
     /// Sets the speed of joint `j` (rad/s), e.g. to start a test rig moving.

@@ -8,7 +8,7 @@ use modevo::control::{Controller, ModuleReading};
 use modevo::eval::{drive, evaluate, Damage, Protocol, Robot, UNSTABLE_REM};
 use modevo::mjcf;
 use modevo::phenotype::{Joint, Module, Phenotype};
-use modevo::physics::PhysicsConfig;
+use modevo::physics::{FrictionModel, PhysicsConfig};
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierWorld};
 use modevo::sim::{Backend, World};
@@ -627,6 +627,13 @@ fn sticky() -> PhysicsConfig {
     }
 }
 
+fn stick(p: PhysicsConfig) -> PhysicsConfig {
+    PhysicsConfig {
+        friction_model: FrictionModel::Stick,
+        ..p
+    }
+}
+
 #[test]
 fn rapier_dry_friction_holds_a_joint_below_the_threshold() {
     let a = creep(rapier_rig(&sticky()));
@@ -635,11 +642,288 @@ fn rapier_dry_friction_holds_a_joint_below_the_threshold() {
 }
 
 #[test]
-fn mujoco_dry_friction_lets_a_joint_creep_below_the_threshold() {
-    // MuJoCo's frictionloss is a soft constraint: a sub-threshold torque still turns the
-    // joint, slowly. Physically it should not move; this documents the difference
-    // (docs/crossval.md) rather than asserting the physics.
+fn mujoco_soft_dry_friction_lets_a_joint_creep_below_the_threshold() {
+    // MuJoCo's default frictionloss is a soft constraint: a sub-threshold torque still
+    // turns the joint, slowly. Physically it should not move; this documents what the
+    // "soft" friction model (the default, today's physics) does, rather than the physics.
     let a = creep(mujoco_rig(&sticky()));
-    eprintln!("mujoco: 0.1 N·m against 0.2 N·m of dry friction: {a:.2e} rad in 1 s");
+    eprintln!("mujoco soft: 0.1 N·m against 0.2 N·m of dry friction: {a:.2e} rad in 1 s");
     assert!(a > 1e-3, "{a}");
+}
+
+#[test]
+fn mujoco_stick_dry_friction_holds_a_joint_below_the_threshold() {
+    // Measured 1.3e-5 rad (the residual of solimpfriction 0.9999, MuJoCo's maximum).
+    for damping in [0.0, 0.02] {
+        let a = creep(mujoco_rig(&stick(PhysicsConfig {
+            joint_damping: damping,
+            ..sticky()
+        })));
+        eprintln!("mujoco stick, damping {damping}: 0.1 N·m against 0.2 N·m: {a:.2e} rad in 1 s");
+        assert!(a.abs() <= 1e-3, "{a}");
+    }
+}
+
+/// Above the threshold the hinge turns at the steady speed (τ − τ_f)/c. Damping 0.1 and
+/// τ = 0.3 N·m give 1 rad/s with a time constant I/c of 16 ms; after 0.15 s (9.5 time
+/// constants) the hinge has turned 0.13 rad, before the cubes touch at about 0.25 rad.
+fn steady_speed_error<W: World>(mut w: W) -> f64 {
+    for _ in 0..(0.15 / w.timestep()).round() as usize {
+        w.set_torques(&[0.3]);
+        w.step().unwrap();
+    }
+    let v = joint_speed(&w);
+    let expected = (0.3 - 0.2) / 0.1;
+    let err = relative_error(v, expected);
+    eprintln!("dry friction + damping: {v:.5} rad/s vs (τ − τ_f)/c = {expected} (error {err:.5})");
+    err
+}
+
+fn sliding_joint() -> PhysicsConfig {
+    PhysicsConfig {
+        joint_damping: 0.1,
+        ..sticky()
+    }
+}
+
+#[test]
+fn mujoco_stick_joint_above_the_threshold_turns_at_tau_minus_friction_over_damping() {
+    assert!(steady_speed_error(mujoco_rig(&stick(sliding_joint()))) < 0.02);
+    // The soft model meets this too: its creep matters below the threshold only.
+    assert!(steady_speed_error(mujoco_rig(&sliding_joint())) < 0.02);
+}
+
+#[test]
+fn rapier_joint_above_the_threshold_turns_at_tau_minus_friction_over_damping() {
+    assert!(steady_speed_error(rapier_rig(&sliding_joint())) < 0.02);
+}
+
+/// MuJoCo's known pitfall: friction solved as a (nearly) hard constraint together with
+/// damping can brake unphysically slowly (its noslip solver with frictionloss leaves an
+/// exponential tail: the spinning hinge below still turns at 0.01 rad/s after twice the
+/// analytic stopping time, docs/decisions.md). A hinge spun at ω0 = 5 rad/s with no
+/// torque obeys I ω' = −c ω − τ_f and stops at t = (I/c) ln(1 + c ω0/τ_f) (32 ms here):
+/// the engine must stop it within 3 steps of that, and keep it stopped.
+fn stopping_time_error<W: World>(mut w: W, set_speed: impl FnOnce(&mut W)) -> f64 {
+    set_speed(&mut w);
+    let (i, _) = pivot_inertia();
+    let (c, tf, w0) = (0.02, 0.2, 5.0);
+    let expected = i / c * (1.0 + c * w0 / tf).ln();
+    let dt = w.timestep();
+    let mut stopped = None;
+    for k in 1..=(0.2 / dt).round() as usize {
+        steps(&mut w, dt);
+        let v = joint_speed(&w);
+        match stopped {
+            None if v.abs() < 1e-3 => stopped = Some(k as f64 * dt),
+            Some(_) => assert!(v.abs() < 1e-3, "moving again at {v} rad/s"),
+            None => {}
+        }
+    }
+    let t = stopped.expect("the hinge stops within 0.2 s");
+    eprintln!("braking: stopped after {t:.4} s vs (I/c) ln(1 + cω0/τ_f) = {expected:.4} s");
+    (t - expected).abs() / dt
+}
+
+fn braking() -> PhysicsConfig {
+    PhysicsConfig {
+        joint_damping: 0.02,
+        ..sticky()
+    }
+}
+
+#[test]
+fn mujoco_stick_friction_brakes_a_spinning_hinge_in_the_analytic_time() {
+    // Measured: 2 steps late (+12%; the friction constraint's time constant is 2 steps).
+    let steps_off = stopping_time_error(mujoco_rig(&stick(braking())), |w| {
+        mujoco_set_joint_speed(w, 5.0)
+    });
+    assert!(steps_off <= 3.0, "{steps_off} steps off");
+}
+
+#[test]
+fn rapier_friction_brakes_a_spinning_hinge_in_the_analytic_time() {
+    let steps_off = stopping_time_error(rapier_rig(&braking()), |w| w.set_joint_speed(0, 5.0));
+    assert!(steps_off <= 3.0, "{steps_off} steps off");
+}
+
+// ---------------------------------------------------------------------------------------
+// Surface dry friction on a slope: a lone cube settles on the floor, then gravity is
+// tilted by θ (the floor becomes a slope). With μ = 0.5 it must stay put at 20°
+// (tan 20° = 0.36 < μ) and slide at g (sin θ − μ cos θ) at 30° (tan 30° = 0.58 > μ).
+
+fn tilted(theta_deg: f64) -> [f64; 3] {
+    let t = theta_deg.to_radians();
+    [9.81 * t.sin(), 0.0, -9.81 * t.cos()]
+}
+
+/// Downhill (+x) positions of the centre of mass every step for 5 s after the tilt.
+fn slope_path<W: World>(w: &mut W) -> Vec<f64> {
+    let x0 = w.com()[0];
+    let mut xs = vec![0.0];
+    for _ in 0..(5.0 / w.timestep()).round() as usize {
+        w.step().unwrap();
+        xs.push(w.com()[0] - x0);
+    }
+    xs
+}
+
+fn mujoco_on_slope(physics: &PhysicsConfig, theta_deg: f64) -> (Vec<f64>, f64) {
+    let flat = mjcf::to_mjcf(&lone_cube(), physics, "box").unwrap();
+    let g = tilted(theta_deg);
+    let slope = flat.replacen(
+        "gravity=\"0 0 -9.81\"",
+        &format!("gravity=\"{} {} {}\"", g[0], g[1], g[2]),
+        1,
+    );
+    assert_ne!(
+        flat, slope,
+        "the writer's gravity is where the test expects it"
+    );
+    let mut w = MujocoWorld::from_mjcf(&flat, "box", 1).unwrap();
+    w.reset();
+    steps(&mut w, 0.5);
+    let mut s = MujocoWorld::from_mjcf(&slope, "box on a slope", 1).unwrap();
+    s.transfer_from(&w.snapshot().unwrap()).unwrap();
+    (slope_path(&mut s), s.timestep())
+}
+
+fn rapier_on_slope(physics: &PhysicsConfig, theta_deg: f64) -> (Vec<f64>, f64) {
+    let mut w = RapierBackend::default()
+        .build(&lone_cube(), physics)
+        .unwrap();
+    w.reset();
+    steps(&mut w, 0.5);
+    w.set_gravity(tilted(theta_deg));
+    (slope_path(&mut w), w.timestep())
+}
+
+/// Slide (m) over the 5 s on the slope.
+fn slide((xs, _): &(Vec<f64>, f64), name: &str) -> f64 {
+    let d = xs[xs.len() - 1];
+    eprintln!("{name}: slid {:.3} mm in 5 s on a 20° slope", 1e3 * d);
+    d.abs()
+}
+
+/// Acceleration down the slope from three points 0.25 s apart (0.2, 0.45, 0.7 s), vs
+/// g (sin θ − μ cos θ): relative error.
+fn slope_acceleration_error((xs, dt): &(Vec<f64>, f64), name: &str) -> f64 {
+    let at = |t: f64| xs[(t / dt).round() as usize];
+    let h = 0.25;
+    let a = (at(0.7) - 2.0 * at(0.45) + at(0.2)) / (h * h);
+    let t = 30f64.to_radians();
+    let expected = 9.81 * (t.sin() - 0.5 * t.cos());
+    let err = relative_error(a, expected);
+    eprintln!("{name}: {a:.4} m/s² down a 30° slope vs g(sin θ − μ cos θ) = {expected:.4} (error {err:.4})");
+    err
+}
+
+#[test]
+fn mujoco_soft_friction_lets_a_box_creep_down_a_gentle_slope() {
+    // Documents the soft model (today's physics), as the joint creep test does: 8 mm.
+    let d = slide(
+        &mujoco_on_slope(&PhysicsConfig::default(), 20.0),
+        "mujoco soft",
+    );
+    assert!(d > 1e-3, "{d}");
+}
+
+#[test]
+fn mujoco_stick_friction_holds_a_box_on_a_20_degree_slope() {
+    // Measured 0.08 mm.
+    let d = slide(
+        &mujoco_on_slope(&stick(PhysicsConfig::default()), 20.0),
+        "mujoco stick",
+    );
+    assert!(d <= 1e-3, "{d}");
+}
+
+#[test]
+fn rapier_friction_holds_a_box_on_a_20_degree_slope() {
+    let d = slide(&rapier_on_slope(&PhysicsConfig::default(), 20.0), "rapier");
+    assert!(d <= 1e-3, "{d}");
+}
+
+#[test]
+fn mujoco_box_slides_down_a_30_degree_slope_at_g_sin_minus_mu_cos() {
+    let stick = stick(PhysicsConfig::default());
+    assert!(slope_acceleration_error(&mujoco_on_slope(&stick, 30.0), "mujoco stick") < 0.05);
+    let soft = PhysicsConfig::default();
+    assert!(slope_acceleration_error(&mujoco_on_slope(&soft, 30.0), "mujoco soft") < 0.05);
+}
+
+#[test]
+fn rapier_box_slides_down_a_30_degree_slope_at_g_sin_minus_mu_cos() {
+    let p = PhysicsConfig::default();
+    assert!(slope_acceleration_error(&rapier_on_slope(&p, 30.0), "rapier") < 0.05);
+}
+
+#[test]
+fn mujoco_stick_sliding_box_still_stops_after_v2_over_2_mu_g() {
+    // Kinetic friction is unchanged by the stiffer friction rows.
+    let w = MujocoBackend
+        .build(&lone_cube(), &stick(PhysicsConfig::default()))
+        .unwrap();
+    let err = stopping_distance(w, |w| {
+        w.data_mut().qvel_mut()[0] = SLIDE_SPEED;
+    });
+    assert!(err < 0.05);
+}
+
+// ---------------------------------------------------------------------------------------
+// The default physics is still today's: one evaluation against a fixture made on main
+// before the friction model existed (tests/golden/walker_eval.json, `modevo eval
+// tests/golden/walker_genome.json --json`), compared bit for bit.
+
+#[test]
+fn default_physics_reproduces_the_golden_walker_evaluation_bit_for_bit() {
+    use modevo::config::Config;
+    use modevo::genome::Genome;
+    let config = Config::default();
+    assert_eq!(config.physics.friction_model, FrictionModel::Soft);
+    let genome = Genome::load("tests/golden/walker_genome.json").unwrap();
+    let body = modevo::phenotype::develop(&genome, &config.develop());
+    let e = &evaluate(
+        &MujocoBackend,
+        &[Robot { genome, body }],
+        &config.protocol(),
+    )[0];
+    let text = std::fs::read_to_string("tests/golden/walker_eval.json").unwrap();
+    let want: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // serde_json parses with `float_roundtrip`: the fixture's numbers are exact.
+    let bits = |v: &serde_json::Value| v.as_f64().unwrap().to_bits();
+    let pair = |v: &serde_json::Value| [bits(&v[0]), bits(&v[1])];
+    let xy = |a: [f64; 2]| [a[0].to_bits(), a[1].to_bits()];
+    assert_eq!(e.dis.to_bits(), bits(&want["dis"]), "dis {}", e.dis);
+    assert_eq!(e.rem.to_bits(), bits(&want["rem"]), "rem {}", e.rem);
+    assert_eq!(e.stable, want["stable"].as_bool().unwrap());
+    assert!(e.note.is_none() && want["note"].is_null());
+    assert_eq!(xy(e.start), pair(&want["start"]));
+    assert_eq!(xy(e.intact_final), pair(&want["intact_final"]));
+    assert_eq!(xy(e.direction), pair(&want["direction"]));
+    assert_eq!(xy(e.target), pair(&want["target"]));
+    let failures = want["failures"].as_array().unwrap();
+    assert_eq!(e.failures.len(), failures.len());
+    for (f, w) in e.failures.iter().zip(failures) {
+        assert_eq!(f.joint as u64, w["joint"].as_u64().unwrap());
+        assert_eq!(
+            f.progress.to_bits(),
+            bits(&w["progress"]),
+            "joint {}",
+            f.joint
+        );
+        assert_eq!(f.rem.to_bits(), bits(&w["rem"]), "joint {}", f.joint);
+        assert_eq!(xy(f.final_xy), pair(&w["final"]), "joint {}", f.joint);
+    }
+    // And "stick" is a different physics: the same robot's result changes.
+    let mut p = config.protocol();
+    p.physics.friction_model = FrictionModel::Stick;
+    let genome = Genome::load("tests/golden/walker_genome.json").unwrap();
+    let body = modevo::phenotype::develop(&genome, &config.develop());
+    let s = &evaluate(&MujocoBackend, &[Robot { genome, body }], &p)[0];
+    eprintln!(
+        "walker: dis {} rem {} (soft) vs dis {} rem {} (stick)",
+        e.dis, e.rem, s.dis, s.rem
+    );
+    assert_ne!(s.dis.to_bits(), e.dis.to_bits());
 }

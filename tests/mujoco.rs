@@ -1,5 +1,8 @@
 //! The safe MuJoCo layer: loading, errors, instabilities, determinism.
 
+mod common;
+
+use common::cli::{assert_clean_failure, modevo};
 use modevo::mujoco::{self, Data, Model, MujocoError, ObjectKind};
 use std::path::Path;
 use std::sync::Arc;
@@ -50,6 +53,81 @@ fn malformed_mjcf_gives_mujocos_message() {
     assert!(msg.contains("line 3"), "names the line: {msg}");
     let err = Model::from_xml_str("not xml at all <", "junk").unwrap_err();
     assert!(matches!(err, MujocoError::Load { .. }), "{err}");
+}
+
+/// The snake of benches/models with one attribute edited.
+fn edited_snake(from: &str, to: &str) -> String {
+    let xml = std::fs::read_to_string(SNAKE).unwrap();
+    let edited = xml.replacen(from, to, 1);
+    assert_ne!(xml, edited, "{from:?} is in {SNAKE}");
+    edited
+}
+
+#[test]
+fn unphysical_settings_are_refused_at_load_naming_setting_and_value() {
+    // MuJoCo 2.2 compiles all of these; stepping them means nothing (or NaN).
+    let cases = [
+        ("timestep=\"0.002\"", "timestep=\"nan\"", "timestep = NaN"),
+        ("timestep=\"0.002\"", "timestep=\"-1\"", "timestep = -1"),
+        ("timestep=\"0.002\"", "timestep=\"0\"", "timestep = 0"),
+        (
+            "gravity=\"0 0 -9.81\"",
+            "gravity=\"0 0 inf\"",
+            "gravity = inf",
+        ),
+        (
+            "frictionloss=\"0.2\"",
+            "frictionloss=\"-0.2\"",
+            "frictionloss = -0.2",
+        ),
+        (
+            "frictionloss=\"0.2\"",
+            "frictionloss=\"nan\"",
+            "frictionloss = NaN",
+        ),
+        ("damping=\"0.02\"", "damping=\"nan\"", "damping = NaN"),
+        ("<option ", "<option impratio=\"-1\" ", "impratio = -1"),
+    ];
+    for (from, to, needle) in cases {
+        let err = Model::from_xml_str(&edited_snake(from, to), "edited.xml").unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, MujocoError::Load { .. }), "{msg}");
+        assert!(
+            msg.contains("edited.xml") && msg.contains(needle) && msg.contains("not physical"),
+            "{to}: {msg}"
+        );
+    }
+    // Friction, the geom's, is checked per geom and named.
+    let xml = edited_snake(
+        "friction=\"0.5 0.005 0.0001\"",
+        "friction=\"-0.5 0.005 0.0001\"",
+    );
+    let msg = Model::from_xml_str(&xml, "edited.xml")
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("geom") && msg.contains("-0.5"), "{msg}");
+    // Negative joint damping stays loadable: it is MuJoCo's way to provoke a blow-up in
+    // the instability tests ([physics] configs refuse it).
+    Model::from_xml_str(&edited_snake("damping=\"0.02\"", "damping=\"-50\""), "x").unwrap();
+}
+
+#[test]
+fn sim_refuses_an_unphysical_timestep_with_exit_1() {
+    let dir = tempfile::tempdir().unwrap();
+    for value in ["nan", "-1"] {
+        let path = dir.path().join(format!("timestep_{value}.xml"));
+        let xml = edited_snake("timestep=\"0.002\"", &format!("timestep=\"{value}\""));
+        std::fs::write(&path, xml).unwrap();
+        let o = modevo(&["sim", path.to_str().unwrap(), "--seconds", "0.1"]);
+        let needle = if value == "nan" {
+            "timestep = NaN"
+        } else {
+            "timestep = -1"
+        };
+        assert_clean_failure(&o, needle);
+        assert_clean_failure(&o, path.to_str().unwrap());
+        assert!(o.stdout.is_empty(), "nothing is stepped");
+    }
 }
 
 #[test]

@@ -927,3 +927,54 @@ fn default_physics_reproduces_the_golden_walker_evaluation_bit_for_bit() {
     );
     assert_ne!(s.dis.to_bits(), e.dis.to_bits());
 }
+
+// ---------------------------------------------------------------------------------------
+// `[physics]` values that cannot be physical are refused with the file, field and reason.
+
+#[test]
+fn unphysical_physics_config_values_are_refused_naming_file_field_and_reason() {
+    use modevo::config::Config;
+    for (line, field) in [
+        ("timestep = nan", "physics.timestep"),
+        ("timestep = -0.002", "physics.timestep"),
+        ("timestep = 0.0", "physics.timestep"),
+        ("gravity = nan", "physics.gravity"),
+        ("friction = -0.5", "physics.friction"),
+        ("friction = nan", "physics.friction"),
+        ("joint_friction = -0.2", "physics.joint_friction"),
+        ("joint_friction = inf", "physics.joint_friction"),
+        ("joint_damping = -0.02", "physics.joint_damping"),
+        ("joint_damping = nan", "physics.joint_damping"),
+        ("density = 0.0", "physics.density"),
+        ("torque_limit = nan", "physics.torque_limit"),
+    ] {
+        let err = Config::from_toml(&format!("[physics]\n{line}\n"), "cfg.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("cfg.toml") && msg.contains(field) && msg.contains("must be"),
+            "{line}: {msg}"
+        );
+    }
+    let err = Config::from_toml("[physics]\nfriction_model = \"sticky\"\n", "cfg.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("cfg.toml") && err.contains("sticky") && err.contains("stick"),
+        "{err}"
+    );
+}
+
+#[test]
+fn friction_model_round_trips_and_soft_is_left_out_of_written_configs() {
+    use modevo::config::Config;
+    let c = Config::from_toml("[physics]\nfriction_model = \"stick\"\n", "cfg.toml").unwrap();
+    assert_eq!(c.physics.friction_model, FrictionModel::Stick);
+    let text = c.to_toml();
+    assert!(text.contains("friction_model = \"stick\""), "{text}");
+    assert_eq!(Config::from_toml(&text, "again").unwrap(), c);
+    // The default writes what it wrote before the key existed, and reads back as soft.
+    let text = Config::default().to_toml();
+    assert!(!text.contains("friction_model"), "{text}");
+    let back = Config::from_toml(&text, "default").unwrap();
+    assert_eq!(back.physics.friction_model, FrictionModel::Soft);
+}

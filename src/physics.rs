@@ -44,12 +44,16 @@ pub enum FrictionModel {
     /// of every result before issue 13; the emitted MJCF is unchanged.
     #[default]
     Soft,
-    /// Stiff, nearly hard friction: per hinge `solreffriction` with a time constant of
-    /// 2 timesteps (the stiffest MuJoCo integrates stably) and `solimpfriction` at MuJoCo's
-    /// maximum impedance 0.9999; for contacts `impratio` 100 (friction rows 100× less
-    /// regularised than the normal ones). Measured: 1.3·10⁻⁵ rad of creep per second under
-    /// half the hinge friction (soft: 0.066), 0.08 mm of slide in 5 s on a 20° slope
-    /// (soft: 8.1 mm).
+    /// Friction that sticks, as MuJoCo's noslip solver makes it: `<option cone="elliptic"
+    /// noslip_iterations="10">` (noslip removes the residual slip of the soft friction
+    /// rows of hinges and contacts; it needs elliptic cones for contacts, MuJoCo 2.2's
+    /// pyramidal ones it leaves sliding, and an elliptic cone is Coulomb's circle, where
+    /// the pyramid holds only μ/√2 along its diagonals) and per hinge `solreffriction`
+    /// with a time constant of 2 timesteps (without it, noslip plus damping brakes a
+    /// spinning hinge with a slow exponential tail). Measured (docs/decisions.md): no
+    /// creep under half the hinge friction (10⁻¹⁶ rad; soft: 0.066 rad in 1 s), 0.06 mm
+    /// of slide in 5 s on a 20° slope in any direction (soft: 9 mm along x, 1.3 m along
+    /// a diagonal), kinetic friction unchanged.
     Stick,
 }
 
@@ -58,20 +62,20 @@ impl FrictionModel {
         *self == FrictionModel::Soft
     }
 
-    /// `impratio` of `<option>`, if this model sets one.
-    pub fn impratio(self) -> Option<f64> {
+    /// Attributes this model adds to `<option>` (none for soft).
+    pub fn option_attrs(self) -> &'static [(&'static str, &'static str)] {
         match self {
-            FrictionModel::Soft => None,
-            FrictionModel::Stick => Some(100.0),
+            FrictionModel::Soft => &[],
+            FrictionModel::Stick => &[("cone", "elliptic"), ("noslip_iterations", "10")],
         }
     }
 
-    /// `solreffriction` time constant (s) and `solimpfriction` (dmin, dmax, width) of the
-    /// hinges at this timestep, if this model sets them.
-    pub fn joint_friction_solver(self, timestep: f64) -> Option<(f64, [f64; 3])> {
+    /// `solreffriction` time constant (s) of the hinges at this timestep, if this model
+    /// sets one.
+    pub fn joint_solreffriction(self, timestep: f64) -> Option<f64> {
         match self {
             FrictionModel::Soft => None,
-            FrictionModel::Stick => Some((2.0 * timestep, [0.9999, 0.9999, 0.001])),
+            FrictionModel::Stick => Some(2.0 * timestep),
         }
     }
 }

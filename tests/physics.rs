@@ -653,7 +653,7 @@ fn mujoco_soft_dry_friction_lets_a_joint_creep_below_the_threshold() {
 
 #[test]
 fn mujoco_stick_dry_friction_holds_a_joint_below_the_threshold() {
-    // Measured 1.3e-5 rad (the residual of solimpfriction 0.9999, MuJoCo's maximum).
+    // Measured 1e-16 rad: noslip removes the soft constraint's creep.
     for damping in [0.0, 0.02] {
         let a = creep(mujoco_rig(&stick(PhysicsConfig {
             joint_damping: damping,
@@ -734,7 +734,8 @@ fn braking() -> PhysicsConfig {
 
 #[test]
 fn mujoco_stick_friction_brakes_a_spinning_hinge_in_the_analytic_time() {
-    // Measured: 2 steps late (+12%; the friction constraint's time constant is 2 steps).
+    // Measured: 2 steps late (+12%). With noslip alone (MuJoCo's default solreffriction
+    // 0.02 s) it takes +168% and still turns at 0.011 rad/s after twice the analytic time.
     let steps_off = stopping_time_error(mujoco_rig(&stick(braking())), |w| {
         mujoco_set_joint_speed(w, 5.0)
     });
@@ -749,28 +750,61 @@ fn rapier_friction_brakes_a_spinning_hinge_in_the_analytic_time() {
 
 // ---------------------------------------------------------------------------------------
 // Surface dry friction on a slope: a lone cube settles on the floor, then gravity is
-// tilted by θ (the floor becomes a slope). With μ = 0.5 it must stay put at 20°
-// (tan 20° = 0.36 < μ) and slide at g (sin θ − μ cos θ) at 30° (tan 30° = 0.58 > μ).
+// tilted by θ (the floor becomes a slope) towards azimuth α (0: +x, along the cube's
+// faces; 45°: along its diagonal). With μ = 0.5 it must stay put at 20°
+// (tan 20° = 0.36 < μ) and slide at g (sin θ − μ cos θ) at 30° (tan 30° = 0.58 > μ),
+// whatever the direction.
 
-fn tilted(theta_deg: f64) -> [f64; 3] {
-    let t = theta_deg.to_radians();
-    [9.81 * t.sin(), 0.0, -9.81 * t.cos()]
+#[derive(Clone, Copy)]
+struct Slope {
+    theta_deg: f64,
+    azimuth_deg: f64,
 }
 
-/// Downhill (+x) positions of the centre of mass every step for 5 s after the tilt.
-fn slope_path<W: World>(w: &mut W) -> Vec<f64> {
-    let x0 = w.com()[0];
+const GENTLE: Slope = Slope {
+    theta_deg: 20.0,
+    azimuth_deg: 0.0,
+};
+const STEEP: Slope = Slope {
+    theta_deg: 30.0,
+    azimuth_deg: 0.0,
+};
+
+fn diagonal(s: Slope) -> Slope {
+    Slope {
+        azimuth_deg: 45.0,
+        ..s
+    }
+}
+
+impl Slope {
+    fn downhill(self) -> [f64; 2] {
+        let a = self.azimuth_deg.to_radians();
+        [a.cos(), a.sin()]
+    }
+    fn gravity(self) -> [f64; 3] {
+        let t = self.theta_deg.to_radians();
+        let [dx, dy] = self.downhill();
+        [9.81 * t.sin() * dx, 9.81 * t.sin() * dy, -9.81 * t.cos()]
+    }
+}
+
+/// Downhill positions of the centre of mass every step for 5 s after the tilt.
+fn slope_path<W: World>(w: &mut W, s: Slope) -> Vec<f64> {
+    let [dx, dy] = s.downhill();
+    let along = |c: [f64; 3]| c[0] * dx + c[1] * dy;
+    let x0 = along(w.com());
     let mut xs = vec![0.0];
     for _ in 0..(5.0 / w.timestep()).round() as usize {
         w.step().unwrap();
-        xs.push(w.com()[0] - x0);
+        xs.push(along(w.com()) - x0);
     }
     xs
 }
 
-fn mujoco_on_slope(physics: &PhysicsConfig, theta_deg: f64) -> (Vec<f64>, f64) {
+fn mujoco_on_slope(physics: &PhysicsConfig, slope_: Slope) -> (Vec<f64>, f64) {
     let flat = mjcf::to_mjcf(&lone_cube(), physics, "box").unwrap();
-    let g = tilted(theta_deg);
+    let g = slope_.gravity();
     let slope = flat.replacen(
         "gravity=\"0 0 -9.81\"",
         &format!("gravity=\"{} {} {}\"", g[0], g[1], g[2]),
@@ -785,17 +819,17 @@ fn mujoco_on_slope(physics: &PhysicsConfig, theta_deg: f64) -> (Vec<f64>, f64) {
     steps(&mut w, 0.5);
     let mut s = MujocoWorld::from_mjcf(&slope, "box on a slope", 1).unwrap();
     s.transfer_from(&w.snapshot().unwrap()).unwrap();
-    (slope_path(&mut s), s.timestep())
+    (slope_path(&mut s, slope_), s.timestep())
 }
 
-fn rapier_on_slope(physics: &PhysicsConfig, theta_deg: f64) -> (Vec<f64>, f64) {
+fn rapier_on_slope(physics: &PhysicsConfig, slope_: Slope) -> (Vec<f64>, f64) {
     let mut w = RapierBackend::default()
         .build(&lone_cube(), physics)
         .unwrap();
     w.reset();
     steps(&mut w, 0.5);
-    w.set_gravity(tilted(theta_deg));
-    (slope_path(&mut w), w.timestep())
+    w.set_gravity(slope_.gravity());
+    (slope_path(&mut w, slope_), w.timestep())
 }
 
 /// Slide (m) over the 5 s on the slope.
@@ -820,42 +854,61 @@ fn slope_acceleration_error((xs, dt): &(Vec<f64>, f64), name: &str) -> f64 {
 
 #[test]
 fn mujoco_soft_friction_lets_a_box_creep_down_a_gentle_slope() {
-    // Documents the soft model (today's physics), as the joint creep test does: 8 mm.
-    let d = slide(
-        &mujoco_on_slope(&PhysicsConfig::default(), 20.0),
-        "mujoco soft",
-    );
+    // Documents the soft model (today's physics), as the joint creep test does: 9 mm
+    // along x; along the diagonal its pyramidal cone holds only μ/√2 < tan 20°, and the
+    // box slides away (1.3 m).
+    let soft = PhysicsConfig::default();
+    let d = slide(&mujoco_on_slope(&soft, GENTLE), "mujoco soft");
     assert!(d > 1e-3, "{d}");
+    let d = slide(
+        &mujoco_on_slope(&soft, diagonal(GENTLE)),
+        "mujoco soft, diagonal",
+    );
+    assert!(d > 0.1, "{d}");
 }
 
 #[test]
 fn mujoco_stick_friction_holds_a_box_on_a_20_degree_slope() {
-    // Measured 0.08 mm.
-    let d = slide(
-        &mujoco_on_slope(&stick(PhysicsConfig::default()), 20.0),
-        "mujoco stick",
-    );
-    assert!(d <= 1e-3, "{d}");
+    // Measured 0.06 mm in either direction.
+    let stick = stick(PhysicsConfig::default());
+    for (s, name) in [
+        (GENTLE, "mujoco stick"),
+        (diagonal(GENTLE), "mujoco stick, diagonal"),
+    ] {
+        let d = slide(&mujoco_on_slope(&stick, s), name);
+        assert!(d <= 1e-3, "{name}: {d}");
+    }
 }
 
 #[test]
 fn rapier_friction_holds_a_box_on_a_20_degree_slope() {
-    let d = slide(&rapier_on_slope(&PhysicsConfig::default(), 20.0), "rapier");
-    assert!(d <= 1e-3, "{d}");
+    let p = PhysicsConfig::default();
+    for (s, name) in [(GENTLE, "rapier"), (diagonal(GENTLE), "rapier, diagonal")] {
+        let d = slide(&rapier_on_slope(&p, s), name);
+        assert!(d <= 1e-3, "{name}: {d}");
+    }
 }
 
 #[test]
 fn mujoco_box_slides_down_a_30_degree_slope_at_g_sin_minus_mu_cos() {
     let stick = stick(PhysicsConfig::default());
-    assert!(slope_acceleration_error(&mujoco_on_slope(&stick, 30.0), "mujoco stick") < 0.05);
+    for (s, name) in [
+        (STEEP, "mujoco stick"),
+        (diagonal(STEEP), "mujoco stick, diagonal"),
+    ] {
+        assert!(slope_acceleration_error(&mujoco_on_slope(&stick, s), name) < 0.05);
+    }
+    // The soft model's kinetic friction is right along x (its cone's axes) only.
     let soft = PhysicsConfig::default();
-    assert!(slope_acceleration_error(&mujoco_on_slope(&soft, 30.0), "mujoco soft") < 0.05);
+    assert!(slope_acceleration_error(&mujoco_on_slope(&soft, STEEP), "mujoco soft") < 0.05);
 }
 
 #[test]
 fn rapier_box_slides_down_a_30_degree_slope_at_g_sin_minus_mu_cos() {
     let p = PhysicsConfig::default();
-    assert!(slope_acceleration_error(&rapier_on_slope(&p, 30.0), "rapier") < 0.05);
+    for (s, name) in [(STEEP, "rapier"), (diagonal(STEEP), "rapier, diagonal")] {
+        assert!(slope_acceleration_error(&rapier_on_slope(&p, s), name) < 0.05);
+    }
 }
 
 #[test]

@@ -263,8 +263,8 @@ fn physics_attrs(
                 ("integrator", ph.integrator.mjcf_name().into()),
             ];
             // Only a non-default friction model adds attributes: "soft" output is unchanged.
-            if let Some(r) = ph.friction_model.impratio() {
-                v.push(("impratio", num(r)));
+            for &(k, val) in ph.friction_model.option_attrs() {
+                v.push((k, val.into()));
             }
             v
         }
@@ -277,12 +277,8 @@ fn physics_attrs(
                 ("damping", num(ph.joint_damping)),
                 ("frictionloss", num(ph.joint_friction)),
             ];
-            if let Some((tc, [d0, d1, w])) = ph.friction_model.joint_friction_solver(ph.timestep) {
+            if let Some(tc) = ph.friction_model.joint_solreffriction(ph.timestep) {
                 v.push(("solreffriction", format!("{} 1", num(tc))));
-                v.push((
-                    "solimpfriction",
-                    format!("{} {} {}", num(d0), num(d1), num(w)),
-                ));
             }
             v
         }
@@ -500,7 +496,7 @@ mod tests {
     #[test]
     fn stick_friction_reaches_the_xml_and_soft_adds_nothing() {
         let soft = to_mjcf(&two_cubes(), &PhysicsConfig::default(), "pair").unwrap();
-        for a in ["impratio", "solreffriction", "solimpfriction", "noslip"] {
+        for a in ["cone", "solreffriction", "noslip"] {
             assert!(!soft.contains(a), "{a} in {soft}");
         }
         let ph = PhysicsConfig {
@@ -509,9 +505,12 @@ mod tests {
             ..Default::default()
         };
         let xml = to_mjcf(&two_cubes(), &ph, "pair").unwrap();
-        assert!(xml.contains("impratio=\"100\""), "{xml}");
         assert!(
-            xml.contains("solreffriction=\"0.002 1\" solimpfriction=\"0.9999 0.9999 0.001\""),
+            xml.contains("cone=\"elliptic\" noslip_iterations=\"10\""),
+            "{xml}"
+        );
+        assert!(
+            xml.contains("frictionloss=\"0.2\" solreffriction=\"0.002 1\""),
             "{xml}"
         );
     }

@@ -1,0 +1,412 @@
+//! Which MuJoCo mechanism makes dry friction stick? Measures candidate MJCF edits against
+//! analytic physics (not against Rapier): a hinge under half its dry friction (creep), a
+//! hinge above it (steady speed (τ − τ_f)/c), a spinning hinge braking under dry friction
+//! and damping (stopping time), a box on a 20° slope (μ = 0.5 > tan 20°: should stay) and
+//! on a 30° slope (should slide at g(sin θ − μ cos θ)); then the cost per step of each
+//! candidate on robots, interleaved (docs/decisions.md, "Dry friction that sticks").
+//!
+//! cargo run --release --example friction_models -- [ROBOT_GENOME.json ...] [--rounds N]
+//!
+//! The 20-module robots of docs/decisions.md are `modevo random --seed 3 --count 40`'s
+//! genome_009 and genome_015. Costs: the 5-module snake of benches/models stepped 20 000
+//! times with no control, and 5 s intact runs of each robot (settle included), soft and
+//! candidate alternating; the machine may be shared, so only ratios of neighbours count.
+
+// Tables of (label, change) pairs read best inline.
+#![allow(clippy::type_complexity)]
+
+use modevo::eval::{evaluate, Protocol, Robot};
+use modevo::genome::Genome;
+use modevo::mjcf;
+use modevo::mujoco::{Data, Model};
+use modevo::phenotype::{develop, DevelopConfig, Joint, Module, Phenotype};
+use modevo::physics::PhysicsConfig;
+use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
+use modevo::sim::{Backend, SimError, World};
+use nalgebra::{UnitQuaternion, Vector3};
+use std::sync::Arc;
+use std::time::Instant;
+
+const H: f64 = 0.04;
+const GAP: f64 = 0.01;
+
+type Edit = Box<dyn Fn(String) -> String + Send + Sync>;
+
+/// MuJoCo with an edit of the emitted MJCF.
+struct Edited<'a>(&'a (dyn Fn(String) -> String + Send + Sync));
+
+impl Backend for Edited<'_> {
+    type World = MujocoWorld;
+    fn name(&self) -> &'static str {
+        "mujoco"
+    }
+    fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<MujocoWorld, SimError> {
+        let xml = (self.0)(mjcf::to_mjcf(body, physics, "robot")?);
+        MujocoWorld::from_mjcf(&xml, "robot", body.modules.len())
+    }
+}
+
+fn cube(i: usize, n: usize, pos: Vector3<f64>) -> Module {
+    Module {
+        node: i,
+        parent: i.checked_sub(1),
+        children: if i + 1 < n { vec![i + 1] } else { vec![] },
+        position: pos,
+        rotation: UnitQuaternion::identity(),
+        half_size: Vector3::new(H, H, H),
+        mass: 1000.0 * (2.0 * H).powi(3),
+        joint: i.checked_sub(1),
+        depth: i,
+        reflected: false,
+    }
+}
+
+/// The hanging pair of tests/physics.rs: cube 1 below cube 0, hinge about y.
+fn hanging_pair() -> Phenotype {
+    Phenotype {
+        modules: vec![
+            cube(0, 2, Vector3::zeros()),
+            cube(1, 2, Vector3::new(0.0, 0.0, -(2.0 * H + GAP))),
+        ],
+        joints: vec![Joint {
+            parent: 0,
+            child: 1,
+            anchor: Vector3::new(0.0, 0.0, -(H + GAP / 2.0)),
+            axis: Vector3::y(),
+            range: std::f64::consts::FRAC_PI_2,
+        }],
+        pruned_overlap: 0,
+        pruned_max_modules: 0,
+    }
+}
+
+fn pivot_inertia() -> f64 {
+    let m = 1000.0 * (2.0 * H).powi(3);
+    let d = H + GAP / 2.0;
+    m * (2.0 * H).powi(2) / 6.0 + m * d * d
+}
+
+fn rig(edit: &dyn Fn(String) -> String, physics: &PhysicsConfig) -> MujocoWorld {
+    let xml = mjcf::to_mjcf(&hanging_pair(), physics, "rig").unwrap();
+    let xml = edit(xml.replace("<freejoint name=\"root\"/>", ""));
+    let mut w = MujocoWorld::from_mjcf(&xml, "rig", 2).unwrap();
+    w.reset();
+    w
+}
+
+fn run_torque(w: &mut MujocoWorld, torque: f64, seconds: f64) {
+    let t = vec![torque; w.joints()];
+    for _ in 0..(seconds / w.timestep()).round() as usize {
+        w.set_torques(&t);
+        w.step().unwrap();
+    }
+}
+
+fn no_gravity(damping: f64) -> PhysicsConfig {
+    PhysicsConfig {
+        gravity: 0.0,
+        joint_damping: damping,
+        ..PhysicsConfig::default()
+    }
+}
+
+/// Angle after 1 s under 0.1 N·m (half the 0.2 N·m dry friction).
+fn creep(edit: &dyn Fn(String) -> String, damping: f64) -> f64 {
+    let mut w = rig(edit, &no_gravity(damping));
+    run_torque(&mut w, 0.1, 1.0);
+    w.data().qpos()[0]
+}
+
+/// Steady hinge speed under 0.3 N·m with damping 0.1 vs (τ − τ_f)/c = 1 rad/s, after
+/// 0.15 s (9.5 time constants I/c; the hinge has turned 0.13 rad, before the cubes touch
+/// at ~0.25 rad): relative error.
+fn steady_speed(edit: &dyn Fn(String) -> String) -> f64 {
+    let mut w = rig(edit, &no_gravity(0.1));
+    run_torque(&mut w, 0.3, 0.15);
+    let v = w.data().qvel()[0];
+    (v - 1.0) / 1.0
+}
+
+/// A hinge spun at 5 rad/s with no torque: stopping time vs the analytic
+/// (I/c) ln(1 + c ω0 / τ_f) (relative error), and the speed left after twice that time.
+fn braking(edit: &dyn Fn(String) -> String) -> (f64, f64) {
+    let mut w = rig(edit, &no_gravity(0.02));
+    w.data_mut().qvel_mut()[0] = 5.0;
+    let (i, c, tf) = (pivot_inertia(), 0.02, 0.2);
+    let expected = i / c * (1.0 + c * 5.0 / tf).ln();
+    let dt = w.timestep();
+    let mut stop = f64::NAN;
+    let mut left = f64::NAN;
+    let n = (10.0 * expected / dt).round() as usize;
+    for k in 1..=n {
+        run_torque(&mut w, 0.0, dt);
+        if k == (2.0 * expected / dt).round() as usize {
+            left = w.data().qvel()[0];
+        }
+        if stop.is_nan() && w.data().qvel()[0] <= 1e-3 {
+            stop = k as f64 * dt;
+        }
+    }
+    ((stop - expected) / expected, left)
+}
+
+/// A lone cube settled on the floor, then gravity tilted by `deg` about y (the floor
+/// becomes a slope). Returns (x after 0.5 s, x after 5.5 s, acceleration along −x over
+/// 0.2–0.7 s), x along the slope's downhill direction.
+fn slope(edit: &dyn Fn(String) -> String, deg: f64) -> (f64, f64, f64) {
+    slope_az(edit, deg, 0.0)
+}
+
+/// As `slope`, downhill at `az` degrees from +x about z; distances along downhill.
+fn slope_az(edit: &dyn Fn(String) -> String, deg: f64, az: f64) -> (f64, f64, f64) {
+    let body = Phenotype {
+        modules: vec![{
+            let mut m = cube(0, 1, Vector3::zeros());
+            m.joint = None;
+            m
+        }],
+        joints: vec![],
+        pruned_overlap: 0,
+        pruned_max_modules: 0,
+    };
+    let physics = PhysicsConfig::default();
+    let flat = edit(mjcf::to_mjcf(&body, &physics, "box").unwrap());
+    let t = deg.to_radians();
+    let g = physics.gravity;
+    let tilted = flat.replacen(
+        "gravity=\"0 0 -9.81\"",
+        &format!(
+            "gravity=\"{} {} {}\"",
+            g * t.sin() * az.to_radians().cos(),
+            g * t.sin() * az.to_radians().sin(),
+            -g * t.cos()
+        ),
+        1,
+    );
+    assert_ne!(flat, tilted);
+    let mut w = MujocoWorld::from_mjcf(&flat, "box", 1).unwrap();
+    w.reset();
+    run_torque(&mut w, 0.0, 0.5);
+    let snap = w.snapshot().unwrap();
+    let mut s = MujocoWorld::from_mjcf(&tilted, "box", 1).unwrap();
+    s.transfer_from(&snap).unwrap();
+    let (ca, sa) = (az.to_radians().cos(), az.to_radians().sin());
+    let along = |c: [f64; 3]| c[0] * ca + c[1] * sa;
+    let x0 = along(s.com());
+    let mut xs = vec![0.0];
+    let dt = s.timestep();
+    for _ in 0..(5.0 / dt).round() as usize {
+        run_torque(&mut s, 0.0, dt);
+        xs.push(along(s.com()) - x0);
+    }
+    // x = x(0.2) + v (t − 0.2) + a (t − 0.2)² / 2 through three points 0.2, 0.45, 0.7 s.
+    let at = |t: f64| xs[(t / dt).round() as usize];
+    let (a0, a1, a2) = (at(0.2), at(0.45), at(0.7));
+    // Downhill is +x (gravity's x component is g sin θ).
+    let h = 0.25;
+    let acc = (a2 - 2.0 * a1 + a0) / (h * h);
+    (at(0.5), *xs.last().unwrap(), acc)
+}
+
+fn snake5_xml() -> String {
+    std::fs::read_to_string("benches/models/snake5.xml").expect("run from the repository root")
+}
+
+/// Steps an MJCF model for `steps` steps with zero control: wall time (s).
+fn step_cost(xml: &str, steps: usize) -> f64 {
+    let model = Arc::new(Model::from_xml_str(xml, "snake5").unwrap());
+    let mut d = Data::new(model).unwrap();
+    let t = Instant::now();
+    for _ in 0..steps {
+        d.step().unwrap();
+    }
+    t.elapsed().as_secs_f64()
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let rounds = args
+        .iter()
+        .position(|a| a == "--rounds")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5usize);
+    let genomes: Vec<&String> = args
+        .iter()
+        .enumerate()
+        .filter(|(i, a)| !a.starts_with("--") && (*i == 0 || args[i - 1] != "--rounds"))
+        .map(|(_, a)| a)
+        .collect();
+    let opt = |attrs: &'static str| -> Edit {
+        Box::new(move |x: String| x.replacen("<option ", &format!("<option {attrs} "), 1))
+    };
+    let joint = |attrs: &'static str| -> Edit {
+        Box::new(move |x: String| {
+            x.replacen(
+                "<joint type=\"hinge\"",
+                &format!("<joint type=\"hinge\" {attrs}"),
+                1,
+            )
+        })
+    };
+    let both = |a: Edit, b: Edit| -> Edit { Box::new(move |x| b(a(x))) };
+    let stiff = "solreffriction=\"0.004 1\"";
+    let candidates: Vec<(&str, Edit)> = vec![
+        (
+            "soft (today: frictionloss, default solref)",
+            Box::new(|x| x),
+        ),
+        ("noslip_iterations 1", opt("noslip_iterations=\"1\"")),
+        ("noslip_iterations 10", opt("noslip_iterations=\"10\"")),
+        ("noslip_iterations 30", opt("noslip_iterations=\"30\"")),
+        ("joints solreffriction 0.004 1 (2 dt)", joint(stiff)),
+        (
+            "joints solreffriction 2 dt + solimpfriction 0.99 0.999",
+            joint("solreffriction=\"0.004 1\" solimpfriction=\"0.99 0.999 0.001\""),
+        ),
+        (
+            "joints solreffriction 2 dt + solimpfriction 0.9999 0.9999",
+            joint("solreffriction=\"0.004 1\" solimpfriction=\"0.9999 0.9999 0.001\""),
+        ),
+        ("impratio 10", opt("impratio=\"10\"")),
+        ("impratio 100", opt("impratio=\"100\"")),
+        (
+            "elliptic cone + impratio 10",
+            opt("cone=\"elliptic\" impratio=\"10\""),
+        ),
+        (
+            "contacts solref 0.004 1",
+            Box::new(|x: String| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.004 1\"")),
+        ),
+        (
+            "noslip 10 + impratio 10",
+            opt("noslip_iterations=\"10\" impratio=\"10\""),
+        ),
+        (
+            "noslip 10 + elliptic cone",
+            opt("noslip_iterations=\"10\" cone=\"elliptic\""),
+        ),
+        (
+            "noslip 10 + joints solreffriction 2 dt",
+            both(opt("noslip_iterations=\"10\""), joint(stiff)),
+        ),
+        (
+            "noslip 3 + elliptic + joints solreffriction 2 dt",
+            both(
+                opt("noslip_iterations=\"3\" cone=\"elliptic\""),
+                joint(stiff),
+            ),
+        ),
+        (
+            "stick = noslip 10 + elliptic + joints solreffriction 2 dt",
+            both(
+                opt("noslip_iterations=\"10\" cone=\"elliptic\""),
+                joint(stiff),
+            ),
+        ),
+        (
+            "impratio 100 + joints solreffriction 2 dt + solimpfriction 0.9999",
+            both(
+                opt("impratio=\"100\""),
+                joint("solreffriction=\"0.004 1\" solimpfriction=\"0.9999 0.9999 0.001\""),
+            ),
+        ),
+    ];
+    let edit_of = |_name: &str, e: &Edit, x: String| -> String { e(x) };
+    let slope_mu = 0.5;
+    let g = 9.81;
+    let expected_acc = g * (30f64.to_radians().sin() - slope_mu * 30f64.to_radians().cos());
+    println!(
+        "| candidate | 20° slope at 45° azimuth: slide in 5 s (mm) | 30° at 45°: acceleration error | creep 1 s, c = 0 (rad) | creep 1 s, c = 0.02 (rad) | steady speed (c = 0.1, τ = 0.3) vs (τ−τ_f)/c | stopping time vs analytic | speed left at 2× | 20° slide 0.5 s / 5.5 s (mm) | 30° acceleration vs g(sin θ − μ cos θ) = {expected_acc:.3} |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for (name, e) in &candidates {
+        let f = |x: String| edit_of(name, e, x);
+        let (stop, left) = braking(&f);
+        let (s05, s55, _) = slope(&f, 20.0);
+        let (_, _, acc) = slope(&f, 30.0);
+        let (_, d45, _) = slope_az(&f, 20.0, 45.0);
+        let (_, _, a45) = slope_az(&f, 30.0, 45.0);
+        println!(
+            "| {name} | {:.3} | {:+.1}% | {:.2e} | {:.2e} | {:+.2}% | {:+.2}% | {:.1e} | {:.3} / {:.3} | {:.4} ({:+.1}%) |",
+            1e3 * d45,
+            100.0 * (a45 - expected_acc) / expected_acc,
+            creep(&f, 0.0),
+            creep(&f, 0.02),
+            100.0 * steady_speed(&f),
+            100.0 * stop,
+            left,
+            1e3 * s05,
+            1e3 * s55,
+            acc,
+            100.0 * (acc - expected_acc) / expected_acc
+        );
+    }
+    if rounds == 0 {
+        return;
+    }
+    // Cost per step, interleaved: soft, candidate, soft, candidate, ... per round; the
+    // ratio of each pair, median over rounds.
+    println!(
+        "\ncost per step relative to soft (median of {rounds} interleaved pairs; shared machine)"
+    );
+    let snake = snake5_xml();
+    let robots: Vec<(String, Robot)> = genomes
+        .iter()
+        .map(|p| {
+            let genome = Genome::load(p).expect("genome");
+            let body = develop(&genome, &DevelopConfig::default());
+            (
+                format!("{} ({} modules)", p, body.modules.len()),
+                Robot { genome, body },
+            )
+        })
+        .collect();
+    let mut p = Protocol::default();
+    p.eval.failure_modes.clear();
+    p.eval.duration = 5.0;
+    let costed = [
+        "noslip_iterations 10",
+        "noslip 3 + elliptic + joints solreffriction 2 dt",
+        "impratio 100 + joints solreffriction 2 dt + solimpfriction 0.9999",
+        "stick = ",
+    ];
+    for (name, e) in candidates
+        .iter()
+        .filter(|(n, _)| costed.iter().any(|c| n.starts_with(c)))
+    {
+        let f = |x: String| edit_of(name, e, x);
+        let mut ratios = Vec::new();
+        for _ in 0..rounds {
+            let a = step_cost(&snake, 20_000);
+            let b = step_cost(&f(snake.clone()), 20_000);
+            ratios.push(b / a);
+        }
+        let mut line = format!("{name}: snake5 {:.3}", median(&mut ratios));
+        for (label, r) in &robots {
+            let mut ratios = Vec::new();
+            for _ in 0..rounds {
+                let t = Instant::now();
+                let a = evaluate(&MujocoBackend, std::slice::from_ref(r), &p);
+                let ta = t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                let b = evaluate(&Edited(&f), std::slice::from_ref(r), &p);
+                let tb = t.elapsed().as_secs_f64();
+                ratios.push(tb / ta);
+                let _ = (a, b);
+            }
+            line += &format!(", {label} {:.3}", median(&mut ratios));
+        }
+        println!("{line}");
+    }
+}

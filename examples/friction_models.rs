@@ -6,6 +6,7 @@
 //! candidate on robots, interleaved (docs/decisions.md, "Dry friction that sticks").
 //!
 //! cargo run --release --example friction_models -- [ROBOT_GENOME.json ...] [--rounds N]
+//! cargo run --release --example friction_models -- --crossval ROBOTS.json [CONFIG.toml]
 //!
 //! The 20-module robots of docs/decisions.md are `modevo random --seed 3 --count 40`'s
 //! genome_009 and genome_015. Costs: the 5-module snake of benches/models stepped 20 000
@@ -208,6 +209,52 @@ fn slope_az(edit: &dyn Fn(String) -> String, deg: f64, az: f64) -> (f64, f64, f6
     (at(0.5), *xs.last().unwrap(), acc)
 }
 
+/// A straight chain of `n` cubes along x (hinges about z, so it lies flat), settled, then
+/// on a slope of `deg` towards azimuth `az`: slide of the centre of mass in 5 s (m).
+fn chain_slope(edit: &dyn Fn(String) -> String, n: usize, deg: f64, az: f64) -> f64 {
+    let modules = (0..n)
+        .map(|i| cube(i, n, Vector3::new(i as f64 * (2.0 * H + GAP), 0.0, 0.0)))
+        .collect();
+    let joints = (1..n)
+        .map(|i| Joint {
+            parent: i - 1,
+            child: i,
+            anchor: Vector3::new(i as f64 * (2.0 * H + GAP) - H - GAP / 2.0, 0.0, 0.0),
+            axis: Vector3::z(),
+            range: std::f64::consts::FRAC_PI_2,
+        })
+        .collect();
+    let body = Phenotype {
+        modules,
+        joints,
+        pruned_overlap: 0,
+        pruned_max_modules: 0,
+    };
+    let physics = PhysicsConfig::default();
+    let flat = edit(mjcf::to_mjcf(&body, &physics, "chain").unwrap());
+    let (t, a) = (deg.to_radians(), az.to_radians());
+    let g = physics.gravity;
+    let tilted = flat.replacen(
+        "gravity=\"0 0 -9.81\"",
+        &format!(
+            "gravity=\"{} {} {}\"",
+            g * t.sin() * a.cos(),
+            g * t.sin() * a.sin(),
+            -g * t.cos()
+        ),
+        1,
+    );
+    let mut w = MujocoWorld::from_mjcf(&flat, "chain", n).unwrap();
+    w.reset();
+    run_torque(&mut w, 0.0, 0.5);
+    let mut s = MujocoWorld::from_mjcf(&tilted, "chain", n).unwrap();
+    s.transfer_from(&w.snapshot().unwrap()).unwrap();
+    let c0 = s.com();
+    run_torque(&mut s, 0.0, 5.0);
+    let c = s.com();
+    ((c[0] - c0[0]).powi(2) + (c[1] - c0[1]).powi(2)).sqrt()
+}
+
 fn snake5_xml() -> String {
     std::fs::read_to_string("benches/models/snake5.xml").expect("run from the repository root")
 }
@@ -233,8 +280,95 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// `--crossval ROBOTS.json [CONFIG.toml]`: intact-run distances of a list of robots
+/// ({genome, ...} objects, e.g. a final_population.json) in MuJoCo soft, MuJoCo stick and
+/// Rapier, and the rank correlations between them (docs/crossval.md).
+fn crossval(path: &str, config: Option<&String>) {
+    use modevo::config::Config;
+    use modevo::crossval::{median, spearman};
+    use modevo::physics::FrictionModel;
+    use modevo::sim::rapier::RapierBackend;
+    let text = std::fs::read_to_string(path).expect("a JSON list of {genome, …}");
+    let list: Vec<serde_json::Value> = serde_json::from_str(&text).expect("a JSON list");
+    let config = config
+        .map(|c| Config::load(std::path::Path::new(c)).expect("config"))
+        .unwrap_or_default();
+    let mut seen = std::collections::HashSet::new();
+    let robots: Vec<Robot> = list
+        .iter()
+        .filter(|v| seen.insert(v["genome"].to_string()))
+        .map(|v| {
+            let genome = Genome::from_json_str(&v["genome"].to_string()).expect("genome");
+            let body = develop(&genome, &config.develop());
+            Robot { genome, body }
+        })
+        .collect();
+    let mut soft = config.protocol();
+    soft.eval.failure_modes.clear(); // intact runs only
+    soft.physics.friction_model = FrictionModel::Soft;
+    let mut stick = soft.clone();
+    stick.physics.friction_model = FrictionModel::Stick;
+    let dis = |e: Vec<modevo::eval::Evaluation>| e.iter().map(|e| e.dis).collect::<Vec<_>>();
+    let ms = dis(evaluate(&MujocoBackend, &robots, &soft));
+    let mk = dis(evaluate(&MujocoBackend, &robots, &stick));
+    let ra = dis(evaluate(&RapierBackend::default(), &robots, &soft));
+    let unstable = |v: &[f64]| v.iter().filter(|d| **d == 0.0).count();
+    println!(
+        "{} distinct robots, intact runs of {} s",
+        robots.len(),
+        soft.eval.duration
+    );
+    for (name, v) in [("MuJoCo soft", &ms), ("MuJoCo stick", &mk), ("Rapier", &ra)] {
+        println!(
+            "{name}: median dis {:.3} m, dis = 0 (jointless or invalid): {}",
+            median(v).unwrap_or(f64::NAN),
+            unstable(v)
+        );
+    }
+    let r = |a: &[f64], b: &[f64]| spearman(a, b).unwrap_or(f64::NAN);
+    println!(
+        "ρ(soft, Rapier) {:.2}  ρ(stick, Rapier) {:.2}  ρ(soft, stick) {:.2}",
+        r(&ms, &ra),
+        r(&mk, &ra),
+        r(&ms, &mk)
+    );
+    for (i, ((a, b), c)) in ms.iter().zip(&mk).zip(&ra).enumerate() {
+        println!("robot {i}: dis soft {a:.3} stick {b:.3} rapier {c:.3}");
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--chain") {
+        for it in [1, 3, 10, 30] {
+            let attrs = format!("cone=\"elliptic\" noslip_iterations=\"{it}\"");
+            let e = move |x: String| {
+                x.replacen("<option ", &format!("<option {attrs} "), 1)
+                    .replacen(
+                        "<joint type=\"hinge\"",
+                        "<joint type=\"hinge\" solreffriction=\"0.004 1\"",
+                        1,
+                    )
+            };
+            for n in [5, 20] {
+                println!(
+                    "noslip {it} + elliptic + solreffriction 2 dt: {n}-cube chain on 20°: slide in 5 s {:.3} mm along its length, {:.3} mm diagonally",
+                    1e3 * chain_slope(&e, n, 20.0, 0.0),
+                    1e3 * chain_slope(&e, n, 20.0, 45.0)
+                );
+            }
+        }
+        println!(
+            "soft: 5-cube chain on 20°: {:.3} mm along, {:.3} mm diagonally",
+            1e3 * chain_slope(&|x| x, 5, 20.0, 0.0),
+            1e3 * chain_slope(&|x| x, 5, 20.0, 45.0)
+        );
+        return;
+    }
+    if let Some(i) = args.iter().position(|a| a == "--crossval") {
+        crossval(&args[i + 1], args.get(i + 2));
+        return;
+    }
     let rounds = args
         .iter()
         .position(|a| a == "--rounds")
@@ -327,7 +461,7 @@ fn main() {
     let g = 9.81;
     let expected_acc = g * (30f64.to_radians().sin() - slope_mu * 30f64.to_radians().cos());
     println!(
-        "| candidate | 20° slope at 45° azimuth: slide in 5 s (mm) | 30° at 45°: acceleration error | creep 1 s, c = 0 (rad) | creep 1 s, c = 0.02 (rad) | steady speed (c = 0.1, τ = 0.3) vs (τ−τ_f)/c | stopping time vs analytic | speed left at 2× | 20° slide 0.5 s / 5.5 s (mm) | 30° acceleration vs g(sin θ − μ cos θ) = {expected_acc:.3} |"
+        "| candidate | 20° slope at 45° azimuth: slide in 5 s (mm) | 30° at 45°: acceleration error | creep 1 s, c = 0 (rad) | creep 1 s, c = 0.02 (rad) | steady speed (c = 0.1, τ = 0.3) vs (τ−τ_f)/c | stopping time vs analytic | speed left at 2× | 20° slide 0.5 s / 5 s after the tilt (mm) | 30° acceleration vs g(sin θ − μ cos θ) = {expected_acc:.3} |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for (name, e) in &candidates {

@@ -4,6 +4,9 @@
   defaults), and inserts the robot into <worldbody>, <actuator> and <sensor>.
   The values below are the paper's (Akrour & Djedi 2019, §2.2), so the file also loads as is.
   Stay inside the attribute subset that both MuJoCo 2.2 and current MuJoCo accept.
+  [physics] friction_model = "stick" adds cone="elliptic" noslip_iterations="10" to <option>
+  and solreffriction="2*timestep 1" to the joint default (docs/decisions.md); the default
+  "soft" adds nothing.
 -->
 <mujoco model="modevo">
   <compiler angle="radian" inertiafromgeom="true"/>

@@ -510,7 +510,7 @@ mod tests {
             "{xml}"
         );
         assert!(
-            xml.contains("frictionloss=\"0.2\" solreffriction=\"0.002 1\""),
+            xml.contains("frictionloss=\"0.2\" armature=\"0\" solreffriction=\"0.002 1\""),
             "{xml}"
         );
     }

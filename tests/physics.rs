@@ -1031,3 +1031,46 @@ fn friction_model_round_trips_and_soft_is_left_out_of_written_configs() {
     let back = Config::from_toml(&text, "default").unwrap();
     assert_eq!(back.physics.friction_model, FrictionModel::Soft);
 }
+
+/// An exported robot carries its friction model: `modevo export --config` with "stick"
+/// writes it into robot.xml, which MuJoCo 2.2 and current MuJoCo (Python `mujoco`) load
+/// with the same option and joint settings.
+#[test]
+fn exported_robot_xml_carries_the_stick_friction_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("stick.toml");
+    std::fs::write(&cfg, "[physics]\nfriction_model = \"stick\"\n").unwrap();
+    let out = dir.path().join("export");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .args(["export", "tests/golden/walker_genome.json", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let xml = std::fs::read_to_string(out.join("robot.xml")).unwrap();
+    assert!(
+        xml.contains("cone=\"elliptic\" noslip_iterations=\"10\""),
+        "{xml}"
+    );
+    assert!(xml.contains("solreffriction=\"0.004 1\""), "{xml}");
+    modevo::mujoco::Model::from_xml_file(&out.join("robot.xml")).unwrap();
+    let py = std::process::Command::new("python3")
+        .args([
+            "-c",
+            "import sys, mujoco; m = mujoco.MjModel.from_xml_path(sys.argv[1]); \
+             print(int(m.opt.cone), m.opt.noslip_iterations, m.dof_solref[-1][0])",
+        ])
+        .arg(out.join("robot.xml"))
+        .output()
+        .expect("python3 runs");
+    let text = String::from_utf8_lossy(&py.stdout);
+    assert!(
+        py.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    // mjCONE_ELLIPTIC = 1.
+    assert_eq!(text.trim(), "1 10 0.004", "{text}");
+}

@@ -27,6 +27,57 @@ pub struct PhysicsConfig {
     pub drop_height: f64,
     /// MuJoCo integrator: "Euler" (MuJoCo's default) or "RK4".
     pub integrator: Integrator,
+    /// How MuJoCo solves dry friction (hinge `frictionloss`, surface friction): "soft"
+    /// (MuJoCo's defaults: joints creep under sub-threshold torques, boxes creep down
+    /// slopes) or "stick" (near-hard friction constraints written into the MJCF).
+    /// Left out of a written config when "soft", so run folders stay byte-identical.
+    #[serde(skip_serializing_if = "FrictionModel::is_soft")]
+    pub friction_model: FrictionModel,
+}
+
+/// MuJoCo's treatment of dry friction (docs/decisions.md, "Dry friction that sticks").
+/// Rapier's joint friction is a hard impulse bound in either case.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrictionModel {
+    /// MuJoCo's default soft constraints (solreffriction 0.02 s, impratio 1): the physics
+    /// of every result before issue 13; the emitted MJCF is unchanged.
+    #[default]
+    Soft,
+    /// Friction that sticks, as MuJoCo's noslip solver makes it: `<option cone="elliptic"
+    /// noslip_iterations="10">` (noslip removes the residual slip of the soft friction
+    /// rows of hinges and contacts; it needs elliptic cones for contacts, MuJoCo 2.2's
+    /// pyramidal ones it leaves sliding, and an elliptic cone is Coulomb's circle, where
+    /// the pyramid holds only μ/√2 along its diagonals) and per hinge `solreffriction`
+    /// with a time constant of 2 timesteps (without it, noslip plus damping brakes a
+    /// spinning hinge with a slow exponential tail). Measured (docs/decisions.md): no
+    /// creep under half the hinge friction (10⁻¹⁶ rad; soft: 0.066 rad in 1 s), 0.06 mm
+    /// of slide in 5 s on a 20° slope in any direction (soft: 9 mm along x, 1.3 m along
+    /// a diagonal), kinetic friction unchanged.
+    Stick,
+}
+
+impl FrictionModel {
+    pub fn is_soft(&self) -> bool {
+        *self == FrictionModel::Soft
+    }
+
+    /// Attributes this model adds to `<option>` (none for soft).
+    pub fn option_attrs(self) -> &'static [(&'static str, &'static str)] {
+        match self {
+            FrictionModel::Soft => &[],
+            FrictionModel::Stick => &[("cone", "elliptic"), ("noslip_iterations", "10")],
+        }
+    }
+
+    /// `solreffriction` time constant (s) of the hinges at this timestep, if this model
+    /// sets one.
+    pub fn joint_solreffriction(self, timestep: f64) -> Option<f64> {
+        match self {
+            FrictionModel::Soft => None,
+            FrictionModel::Stick => Some(2.0 * timestep),
+        }
+    }
 }
 
 /// MuJoCo integrators accepted by both MuJoCo 2.2 and current MuJoCo.
@@ -58,6 +109,7 @@ impl Default for PhysicsConfig {
             max_joint_speed: 5.0,
             drop_height: 0.01,
             integrator: Integrator::Euler,
+            friction_model: FrictionModel::Soft,
         }
     }
 }

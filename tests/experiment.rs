@@ -232,7 +232,7 @@ fn a_finished_run_extended_equals_a_longer_run() {
 }
 
 #[test]
-fn every_shipped_config_loads_and_the_guard_config_is_the_paper_plus_the_guard() {
+fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_changes() {
     let mut names = Vec::new();
     for e in std::fs::read_dir("configs").unwrap().flatten() {
         let p = e.path();
@@ -252,6 +252,17 @@ fn every_shipped_config_loads_and_the_guard_config_is_the_paper_plus_the_guard()
     guard.evaluation.max_com_drop = None;
     guard.experiment.name = paper.experiment.name.clone();
     assert_eq!(guard.to_toml(), paper.to_toml());
+    // The candidate recommended configuration: the paper + sticking friction + the guard.
+    let mut robust = Config::load(Path::new("configs/robust.toml")).unwrap();
+    assert_eq!(
+        robust.physics.friction_model,
+        modevo::physics::FrictionModel::Stick
+    );
+    assert_eq!(robust.evaluation.max_com_drop, Some(0.05));
+    robust.physics.friction_model = paper.physics.friction_model;
+    robust.evaluation.max_com_drop = None;
+    robust.experiment.name = paper.experiment.name.clone();
+    assert_eq!(robust.to_toml(), paper.to_toml());
 }
 
 #[test]

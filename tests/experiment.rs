@@ -3,6 +3,7 @@
 mod common;
 
 use common::in_pool;
+use common::run_folder::full_run;
 
 use modevo::config::Config;
 use modevo::experiment::{Run, RunStatus};
@@ -28,14 +29,6 @@ max_modules = 4
         "tiny",
     )
     .unwrap()
-}
-
-fn full_run(config: &Config, dir: &Path) {
-    let mut run = Run::create(config, 0, dir).unwrap();
-    assert_eq!(
-        run.advance(&AtomicBool::new(false), |_| {}).unwrap(),
-        RunStatus::Finished
-    );
 }
 
 /// The run folder's results, minus what legitimately differs (wall times, start time),

@@ -6,18 +6,18 @@
 mod common;
 
 use common::in_pool;
+use common::run_folder::full_run;
 
 use common::cli::{modevo, text};
 use modevo::config::Config;
 use modevo::eval::{evaluate, evaluate_raced, Evaluation, RaceStatus, Robot};
-use modevo::experiment::{evaluate_offspring, stoppable, Individual, Run, RunStatus, SENSES};
+use modevo::experiment::{evaluate_offspring, stoppable, Individual, SENSES};
 use modevo::genome::Genome;
 use modevo::moo::survive;
 use modevo::sim::mujoco::MujocoBackend;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 /// Small enough for the test suite, big enough that racing stops robots.
 const SMALL: &str = r#"
@@ -38,14 +38,6 @@ fn config(text: &str, racing: bool) -> Config {
     let mut c = Config::from_toml(text, "test").unwrap();
     c.experiment.racing = racing;
     c
-}
-
-fn full_run(config: &Config, dir: &Path) {
-    let mut run = Run::create(config, 0, dir).unwrap();
-    assert_eq!(
-        run.advance(&AtomicBool::new(false), |_| {}).unwrap(),
-        RunStatus::Finished
-    );
 }
 
 /// Every result file of a run folder but the run counts, which are all that racing may

@@ -1,6 +1,18 @@
 //! What must be identical between two run folders with the same results.
 
+use modevo::config::Config;
+use modevo::experiment::{Run, RunStatus};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// Creates run 0 of `config` in `dir` and runs it to the end.
+pub fn full_run(config: &Config, dir: &Path) {
+    let mut run = Run::create(config, 0, dir).unwrap();
+    assert_eq!(
+        run.advance(&AtomicBool::new(false), |_| {}).unwrap(),
+        RunStatus::Finished
+    );
+}
 
 /// Column of `wall_time_s` in `generations.csv`: the only one that varies between runs of
 /// the same config and seed (the run counts after it vary only with `racing`).

@@ -218,6 +218,17 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         }
         std::fs::write(path, csv).with_context(|| format!("cannot write {}", path.display()))?;
     }
+    // Relative spread of dis, rem and worst progress over the replicates, if any.
+    let spreads = (!e.replicates.is_empty()).then(|| {
+        let col = |f: fn(&crate::eval::Replicate) -> f64| -> Vec<f64> {
+            e.replicates.iter().map(f).collect()
+        };
+        [
+            spread(&col(|r| r.dis)),
+            spread(&col(|r| r.rem)),
+            spread(&col(|r| r.worst_progress)),
+        ]
+    });
     let mut out = std::io::stdout().lock();
     if a.json {
         let v = json!({
@@ -238,16 +249,9 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
             "wall_time_s": wall,
         });
         let mut v = v;
-        if !e.replicates.is_empty() {
-            let col = |f: fn(&crate::eval::Replicate) -> f64| -> Vec<f64> {
-                e.replicates.iter().map(f).collect()
-            };
+        if let Some([d, r, w]) = spreads {
             v["replicates"] = json!(e.replicates);
-            v["spread"] = json!({
-                "dis": spread(&col(|r| r.dis)),
-                "rem": spread(&col(|r| r.rem)),
-                "worst_progress": spread(&col(|r| r.worst_progress)),
-            });
+            v["spread"] = json!({ "dis": d, "rem": r, "worst_progress": w });
             v["aggregate"] = json!(config.evaluation.aggregate);
         }
         writeln!(out, "{v}")?;
@@ -309,15 +313,13 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
                     if r.stable { "" } else { "  (unstable)" }
                 )?;
             }
-            let col = |f: fn(&crate::eval::Replicate) -> f64| -> Vec<f64> {
-                e.replicates.iter().map(f).collect()
-            };
+            let [d, r, w] = spreads.unwrap_or_default();
             writeln!(
                 out,
                 "spread (max − min) / median: dis {:.1} %, rem {:.1} %, worst progress {:.1} %",
-                100.0 * spread(&col(|r| r.dis)),
-                100.0 * spread(&col(|r| r.rem)),
-                100.0 * spread(&col(|r| r.worst_progress))
+                100.0 * d,
+                100.0 * r,
+                100.0 * w
             )?;
             writeln!(
                 out,

@@ -740,9 +740,7 @@ fn finish<W: World>(
     let mut o = objectives(i, f, &ends, &params);
     for (fo, (kind, _)) in o.failures.iter_mut().zip(&runs[1..]) {
         if let RunKind::Damaged(failure) = kind {
-            fo.joint = failure.joints[0];
-            fo.mode = failure.mode;
-            fo.joints = failure.joints.clone();
+            fo.label(failure);
         }
     }
     let stable = runs.iter().all(|(_, r)| r.stable);

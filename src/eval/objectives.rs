@@ -42,6 +42,16 @@ pub struct FailureOutcome {
     pub progress: f64,
 }
 
+impl FailureOutcome {
+    /// Names the damage this outcome is of (`objectives` numbers failures 0, 1, … as
+    /// passive single-joint ones).
+    pub fn label(&mut self, failure: &super::Failure) {
+        self.joint = failure.joints[0];
+        self.mode = failure.mode;
+        self.joints = failure.joints.clone();
+    }
+}
+
 /// dis, rem and the per-failure details.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Objectives {

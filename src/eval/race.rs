@@ -141,9 +141,7 @@ impl<W: World> Track<W> {
                 .collect();
             let mut o = objectives(i, f, &ends, &p.eval.objective_params());
             for (fo, (failure, _)) in o.failures.iter_mut().zip(&finished) {
-                fo.joint = failure.joints[0];
-                fo.mode = failure.mode;
-                fo.joints = failure.joints.clone();
+                fo.label(failure);
             }
             Evaluation {
                 dis,

@@ -5,7 +5,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 MODEVO := target/release/modevo
 
-.PHONY: all deps build run test test-cluster lint bench clean
+.PHONY: all deps build run test test-python python test-cluster lint bench clean
 
 all: build
 
@@ -26,11 +26,24 @@ run: build
 
 lint:
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --release --all-targets -- -D warnings
+	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
 test: deps lint
 	$(CARGO) test --release
 	@if [ -e MUJOCO_LOG.TXT ]; then echo "MuJoCo wrote MUJOCO_LOG.TXT during the tests" >&2; exit 1; fi
+	$(MAKE) --no-print-directory test-python
+
+# The Python package (python/, docs/python.md) built into the virtual environment .venv,
+# which this creates; then `source .venv/bin/activate` and `import modevo`.
+python: deps
+	bash scripts/python-env.sh
+
+# pytest of the Python package against the CLI of the same tree (built by `cargo test`
+# above, or here).
+test-python: python
+	$(CARGO) build --release
+	MODEVO_BIN=$(abspath $(or $(CARGO_TARGET_DIR),target))/release/modevo .venv/bin/python -m pytest python/tests -q
+	@if [ -e MUJOCO_LOG.TXT ]; then echo "MuJoCo wrote MUJOCO_LOG.TXT during the Python tests" >&2; exit 1; fi
 
 # The Slurm scale-out end to end on a real one-host Slurm (root; installs slurmd, slurmctld,
 # slurm-client and munge if missing): a job array, requeue and time-limit resumes.

@@ -1,0 +1,54 @@
+"""modevo from Python: evolve modular robots whose gait survives any one motor failure.
+
+The engine is modevo's Rust core (``modevo._modevo``, PyO3): the same code, the same
+results bit for bit as the ``modevo`` CLI, for any thread count. This layer adds the
+readers that turn run folders into pandas DataFrames. docs/python.md is the guide.
+
+>>> import modevo
+>>> g = modevo.Genome.random(seed=1)
+>>> [e] = modevo.evaluate([g])
+>>> e.dis, e.rem  # doctest: +SKIP
+"""
+
+from ._modevo import (
+    MUJOCO_VERSION,
+    Body,
+    Config,
+    ConfigError,
+    Evaluation,
+    Failure,
+    Genome,
+    GenomeError,
+    Individual,
+    ModevoError,
+    Run,
+    RunError,
+    __version__,
+    evaluate,
+    export,
+    render,
+)
+from .runs import ExperimentData, RunData, load_experiment, load_run
+
+__all__ = [
+    "MUJOCO_VERSION",
+    "Body",
+    "Config",
+    "ConfigError",
+    "Evaluation",
+    "ExperimentData",
+    "Failure",
+    "Genome",
+    "GenomeError",
+    "Individual",
+    "ModevoError",
+    "Run",
+    "RunData",
+    "RunError",
+    "__version__",
+    "evaluate",
+    "export",
+    "load_experiment",
+    "load_run",
+    "render",
+]

@@ -1,0 +1,80 @@
+"""Bad input raises a Python exception carrying the CLI's message; nothing aborts."""
+
+import pytest
+
+import modevo
+
+
+def cli_error(cli, *args) -> str:
+    p = cli(*args, check=False)
+    assert p.returncode == 1, p.stderr
+    line = p.stderr.strip()
+    assert line.startswith("error: ")
+    return line[len("error: "):]
+
+
+def test_malformed_genome(cli, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format_version": 1, "nodes": [}')
+    with pytest.raises(modevo.GenomeError) as e:
+        modevo.Genome.load(bad)
+    assert str(e.value) == cli_error(cli, "eval", bad)
+    assert str(bad) in str(e.value)
+    with pytest.raises(modevo.GenomeError):
+        modevo.Genome.from_json("[]")
+
+
+def test_invalid_genome_values(cli, tmp_path):
+    g = modevo.Genome.random(1)
+    text = g.to_json().replace('"freq_range": [', '"freq_range": [-5.0, ', 1)
+    bad = tmp_path / "bad_values.json"
+    bad.write_text(text)
+    with pytest.raises(modevo.ModevoError) as e:
+        modevo.Genome.load(bad)
+    assert str(e.value) == cli_error(cli, "eval", bad)
+
+
+def test_unknown_config_key(cli, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[experiment]\npopulaton = 12\n")
+    with pytest.raises(modevo.ConfigError) as e:
+        modevo.Config.load(bad)
+    assert str(e.value) == cli_error(cli, "run", "--config", bad, "--out", tmp_path / "out")
+    assert "populaton" in str(e.value) and str(bad) in str(e.value)
+
+
+def test_bad_config_value(cli, tmp_path):
+    bad = tmp_path / "bad_value.toml"
+    bad.write_text("[experiment]\npopulation = 1\n")
+    with pytest.raises(modevo.ConfigError) as e:
+        modevo.Config.load(bad)
+    assert str(e.value) == cli_error(cli, "run", "--config", bad, "--out", tmp_path / "out")
+    assert "experiment.population" in str(e.value)
+    with pytest.raises(modevo.ConfigError, match="experiment.population"):
+        modevo.Config.from_dict({"experiment": {"population": 1}})
+    with pytest.raises(modevo.ConfigError, match="nonsense"):
+        modevo.Config.from_dict({"nonsense": {}})
+
+
+def test_missing_files(cli, tmp_path):
+    missing = tmp_path / "nope.json"
+    with pytest.raises(modevo.GenomeError) as e:
+        modevo.Genome.load(missing)
+    assert str(e.value) == cli_error(cli, "eval", missing)
+    with pytest.raises(modevo.ConfigError) as e:
+        modevo.Config.load(tmp_path / "nope.toml")
+    assert str(e.value) == cli_error(cli, "eval", missing, "--config", tmp_path / "nope.toml")
+    with pytest.raises(modevo.RunError) as e:
+        modevo.load_run(tmp_path)
+    assert str(e.value) == cli_error(cli, "report", tmp_path, "--out", tmp_path / "r")
+    with pytest.raises(modevo.RunError) as e:
+        modevo.Run.open(tmp_path)
+    # `modevo resume` also takes experiment folders, so its message adds "and holds none".
+    assert cli_error(cli, "resume", tmp_path).startswith(str(e.value).replace(": is", " is"))
+
+
+def test_wrong_types_are_type_errors():
+    with pytest.raises(TypeError):
+        modevo.evaluate(["not a genome"])
+    with pytest.raises(TypeError):
+        modevo.Genome.random("seed")

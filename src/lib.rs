@@ -21,6 +21,7 @@ pub mod moo;
 pub mod mujoco;
 pub mod phenotype;
 pub mod physics;
+pub mod recovery;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod report;

@@ -8,6 +8,7 @@ mod bench_eval;
 #[cfg(feature = "rapier")]
 mod crossval;
 mod damage;
+mod recovery;
 mod render;
 mod report;
 mod robot;
@@ -54,6 +55,10 @@ enum Command {
     Report(report::ReportArgs),
     /// Re-evaluate one genome and write its centre-of-mass paths (CSV and top-view plot).
     Replay(report::ReplayArgs),
+    /// Behaviour repertoire of one robot: MAP-Elites over its controllers, body fixed.
+    Repertoire(recovery::RepertoireArgs),
+    /// Recover from a joint failure by Intelligent Trial and Error over a repertoire.
+    Recover(recovery::RecoverArgs),
     /// Draw a genome's robot or an MJCF model headless: a PNG, or frames and an MP4.
     Render(render::RenderArgs),
     /// Show where each run of an experiment folder stands (e.g. a Slurm job array's runs).
@@ -95,6 +100,8 @@ pub fn main() -> ExitCode {
         Command::Report(a) => report::report(a),
         Command::Replay(a) => report::replay_cmd(a),
         Command::Render(a) => render::run(a),
+        Command::Repertoire(a) => recovery::repertoire(a),
+        Command::Recover(a) => recovery::recover(a),
         Command::Status(a) => status::run(a),
     };
     match result {

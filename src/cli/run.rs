@@ -66,7 +66,7 @@ pub(crate) struct OutputArgs {
 
 /// Set by Ctrl-C, SIGTERM (Slurm's scancel, preemption, requeue) or SIGHUP: the runs stop
 /// after checkpointing their current generation; a second signal exits at once.
-fn stop_flag() -> Arc<AtomicBool> {
+pub(crate) fn stop_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
         let f = Arc::new(AtomicBool::new(false));
@@ -75,7 +75,7 @@ fn stop_flag() -> Arc<AtomicBool> {
             if g.swap(true, Ordering::SeqCst) {
                 std::process::exit(130); // second Ctrl-C: stop now
             }
-            eprintln!("\ninterrupt: finishing the current generation, then checkpointing (interrupt again to quit now)");
+            eprintln!("\ninterrupt: finishing the current generation (or batch), then checkpointing (interrupt again to quit now)");
         });
         f
     })
@@ -136,7 +136,7 @@ impl Progress {
     }
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -7,11 +7,13 @@
 pub mod damage;
 pub mod objectives;
 pub mod race;
+pub mod trial;
 
 pub use damage::{Damage, Failure, FailureMode, FailureSet};
 
 pub use objectives::{objectives, FailureOutcome, ObjectiveParams, Objectives};
 pub use race::{evaluate_raced, RaceStatus, Raced};
+pub use trial::{TrialBench, TrialOutcome};
 
 use crate::control::{ControlConfig, Controller, ModuleReading, MotorLimits};
 use crate::genome::Genome;

@@ -12,6 +12,8 @@
 //! - [`hypervolume_2d`]: quality indicator for two objectives.
 //! - [`run`] with a [`Problem`]: a complete, sequential NSGA-II loop.
 //! - [`real`]: SBX and polynomial mutation; [`zdt`]: the ZDT1–3 benchmarks.
+//! - [`map_elites`]: MAP-Elites (quality diversity) on real vectors, batched and
+//!   checkpointable.
 //!
 //! Everything is deterministic for a given RNG state: ties are broken by index or by the
 //! RNG passed in, never by hash or thread order. Objective values must not be NaN (map a
@@ -20,6 +22,7 @@
 mod crowding;
 mod dominance;
 mod hypervolume;
+pub mod map_elites;
 mod nsga2;
 pub mod real;
 mod selection;

@@ -638,3 +638,86 @@ mod tests {
         assert!(x0 <= 0.0 && x1 >= 1.0 && y0 <= 0.0 && y1 >= 0.1);
     }
 }
+
+/// A colour for `t` in [0, 1] on a perceptually ordered dark-blue → green → yellow scale
+/// (viridis, 5 stops, linearly interpolated).
+pub fn viridis(t: f64) -> RGBColor {
+    const STOPS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (STOPS.len() - 1) as f64;
+    let k = (x.floor() as usize).min(STOPS.len() - 2);
+    let f = x - k as f64;
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    let mix = |u: f64, v: f64| (u + f * (v - u)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// A map of rectangular cells coloured by value (a MAP-Elites archive), with a colour
+/// legend of `legend_steps` swatches, and optional marked points.
+#[derive(Clone, Debug, Default)]
+pub struct Heatmap {
+    pub axes: Axes,
+    /// (x₀, y₀, x₁, y₁, value) per filled cell.
+    pub cells: Vec<(f64, f64, f64, f64, f64)>,
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    /// Name of the value in the legend.
+    pub value_label: String,
+    pub marks: Vec<Mark>,
+}
+
+impl Figure for Heatmap {
+    fn size(&self) -> (u32, u32) {
+        (900, 800)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let mut chart = frame(root, &self.axes, self.x_range, self.y_range)?;
+        // The colour scale spans the values exactly (the legend shows their min and max).
+        let finite = || self.cells.iter().map(|c| c.4).filter(|v| v.is_finite());
+        let (mut lo, mut hi) = (
+            finite().fold(f64::INFINITY, f64::min),
+            finite().fold(f64::NEG_INFINITY, f64::max),
+        );
+        if !lo.is_finite() {
+            (lo, hi) = (0.0, 1.0);
+        } else if lo >= hi {
+            (lo, hi) = (lo - 0.5, lo + 0.5);
+        }
+        let t = |v: f64| (v - lo) / (hi - lo);
+        chart.draw_series(self.cells.iter().map(|&(x0, y0, x1, y1, v)| {
+            Rectangle::new([(x0, y0), (x1, y1)], viridis(t(v)).filled())
+        }))?;
+        for (k, q) in [0.0, 0.25, 0.5, 0.75, 1.0].into_iter().enumerate() {
+            let v = lo + q * (hi - lo);
+            let c = viridis(q);
+            let s = chart.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?;
+            let label = if k == 0 {
+                format!("{} {v:.3}", self.value_label)
+            } else {
+                format!("{v:.3}")
+            };
+            s.label(label).legend(move |(px, py)| {
+                Rectangle::new([(px, py - 7), (px + 20, py + 7)], c.filled())
+            });
+        }
+        for m in &self.marks {
+            let c = m.color;
+            chart
+                .draw_series(std::iter::once(Cross::new(m.at, 8, c.stroke_width(3))))?
+                .label(&m.label)
+                .legend(move |(px, py)| Cross::new((px + 10, py), 6, c.stroke_width(3)));
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight)
+    }
+}

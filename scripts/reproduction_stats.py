@@ -70,9 +70,14 @@ def robot(run_dir, k, ind):
 def fall(binary, run_dir, k):
     """(share of dis in the first 3 s, drop of the centre of mass) of the intact run."""
     genome = os.path.join(run_dir, "robots", f"front_{k:02}", "genome.json")
+    return fall_of(binary, genome, os.path.join(run_dir, "config.toml"))
+
+
+def fall_of(binary, genome, config):
+    """fall() for any genome file and config file."""
     with tempfile.TemporaryDirectory() as t:
         traj = os.path.join(t, "traj.csv")
-        subprocess.run([binary, "eval", genome, "--config", os.path.join(run_dir, "config.toml"),
+        subprocess.run([binary, "eval", genome, "--config", config,
                         "--trajectory", traj, "--json"], check=True, capture_output=True)
         rows = [r for r in csv.DictReader(open(traj)) if r["run"] == "intact"]
     p = [(float(r["t"]), float(r["x"]), float(r["y"]), float(r["z"])) for r in rows]
@@ -82,6 +87,11 @@ def fall(binary, run_dir, k):
     one = min(p, key=lambda q: abs(q[0] - 3.0))
     early = ((one[1] - x0) ** 2 + (one[2] - y0) ** 2) ** 0.5
     return (early / dis if dis > 0 else float("nan"), z0 - end[3])
+
+
+def is_toppling(share, drop):
+    """The criterion above: most of dis in the first 3 s while the centre of mass drops."""
+    return share >= 0.8 and drop >= 0.05
 
 
 def main(exp, binary=None):
@@ -105,7 +115,7 @@ def main(exp, binary=None):
             x["run"], x["k"] = r, k
             if binary:
                 x["early"], x["drop"] = fall(binary, d, k)
-                x["falls"] = x["early"] >= 0.8 and x["drop"] >= 0.05
+                x["falls"] = is_toppling(x["early"], x["drop"])
             robots.append(x)
         pooled += robots
         f = max(robots, key=lambda x: x["dis"])

@@ -1,0 +1,172 @@
+#!/usr/bin/env python3
+"""The figures of the trustworthy-physics study (docs/crossval.md, "The study"), from run
+folders: for each named group of runs (a configuration), on the same master seeds,
+
+- engines agree on a diverse set: the distinct robots of the first fronts of every
+  EVERY-th generation (fronts.jsonl), pooled over the group's runs, re-evaluated by
+  `modevo crossval` in MuJoCo and Rapier: Spearman rho of dis and of the worst failure
+  progress, intact headings within 45 degrees, MuJoCo's resilient half kept in Rapier's;
+- engines agree on the final populations (narrow ranges): median Rapier/MuJoCo dis ratio
+  and the share of robots within 1 +- 0.30;
+- sensitivity: (max - min) / median of dis over K perturbed replicates
+  (`modevo eval --replicates K`), median over the distinct final-front robots;
+- toppling: final-front robots that cover >= 80 % of dis in the first 3 s while their
+  centre of mass drops >= 5 cm (scripts/reproduction_stats.py's criterion);
+- cost: evaluation wall time of the final-front robots under the group's config and under
+  the reference config (`--cost-reference`), interleaved, and its ratio.
+
+Usage:
+  scripts/study_stats.py --modevo BIN --out DIR [--every 5] [--replicates 8]
+      [--cost-reference CONFIG] NAME=RUN_DIR[,RUN_DIR...] ...
+Writes DIR/NAME/... (genomes, crossval folders) and DIR/study.json; prints Markdown.
+Standard library only (plus the modevo binary).
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from reproduction_stats import fall_of, is_toppling  # noqa: E402
+
+
+def distinct(genomes):
+    """Genomes (dicts) with duplicates removed, in first-seen order."""
+    seen, out = set(), []
+    for g in genomes:
+        key = json.dumps(g, sort_keys=True)
+        if key not in seen:
+            seen.add(key)
+            out.append(g)
+    return out
+
+
+def fronts_every(run_dir, every):
+    gens = {}
+    for line in open(os.path.join(run_dir, "fronts.jsonl")):
+        x = json.loads(line)
+        if x["stable"]:
+            gens.setdefault(x["generation"], []).append(x["genome"])
+    last = max(gens)
+    return [g for gen, gs in sorted(gens.items()) if gen % every == 0 or gen == last for g in gs]
+
+
+def write_genomes(genomes, folder):
+    os.makedirs(folder, exist_ok=True)
+    paths = []
+    for k, g in enumerate(genomes):
+        p = os.path.join(folder, f"genome_{k:03}.json")
+        with open(p, "w") as f:
+            json.dump(g, f)
+        paths.append(p)
+    return paths
+
+
+def crossval(binary, paths, config, out):
+    """`modevo crossval` of genome files: its crossval.json (summary and per-robot rows)."""
+    subprocess.run([binary, "crossval", *paths, "--config", config, "--out", out, "--json"],
+                   check=True, capture_output=True, text=True)
+    return json.load(open(os.path.join(out, "crossval.json")))
+
+
+def eval_json(binary, genome, config, *extra):
+    p = subprocess.run([binary, "eval", genome, "--config", config, "--json", *extra],
+                       check=True, capture_output=True, text=True)
+    return json.loads(p.stdout)
+
+
+def group(binary, name, runs, out, every, replicates, reference):
+    config = os.path.join(runs[0], "config.toml")
+    root = os.path.join(out, name)
+    # 1. Diverse set: fronts of every EVERY-th generation, pooled.
+    diverse = distinct(g for r in runs for g in fronts_every(r, every))
+    cv = crossval(binary, write_genomes(diverse, os.path.join(root, "fronts")), config,
+                  os.path.join(root, "crossval_fronts"))
+    s = cv["summary"]
+    # 2. Final populations.
+    pop = distinct(i["genome"] for r in runs
+                   for i in json.load(open(os.path.join(r, "final_population.json"))))
+    cvp = crossval(binary, write_genomes(pop, os.path.join(root, "population")), config,
+                   os.path.join(root, "crossval_population"))
+    ratios = [r["rapier"]["dis"] / r["mujoco"]["dis"] for r in cvp["robots"]
+              if r["mujoco"]["stable"] and r["rapier"]["stable"] and r["mujoco"]["dis"] > 0]
+    within = sum(1 for q in ratios if abs(q - 1) <= 0.30) / len(ratios) if ratios else float("nan")
+    # 3.–5. Final fronts: sensitivity, toppling, cost.
+    front = distinct(i["genome"] for r in runs
+                     for i in json.load(open(os.path.join(r, "final_front.json")))
+                     if i["evaluation"]["stable"])
+    paths = write_genomes(front, os.path.join(root, "final_front"))
+    spreads, topple, cost_new, cost_ref = [], 0, 0.0, 0.0
+    for p in paths:
+        e = eval_json(binary, p, config, "--replicates", str(replicates), "--threads", "1")
+        spreads.append(e["spread"]["dis"])
+        share, drop = fall_of(binary, p, config)
+        topple += is_toppling(share, drop)
+        if reference:
+            cost_new += eval_json(binary, p, config, "--threads", "1")["wall_time_s"]
+            cost_ref += eval_json(binary, p, reference, "--threads", "1")["wall_time_s"]
+    return {
+        "name": name,
+        "runs": runs,
+        "diverse_robots": len(diverse),
+        "spearman_dis": s["spearman_dis"],
+        "spearman_worst_progress": s["spearman_worst_progress"],
+        "heading_agreement": s["heading_agreement"],
+        "resilient_kept": s["resilient_kept"],
+        "stable_both": s["stable_both"],
+        "population_robots": len(pop),
+        "population_median_dis_ratio": statistics.median(ratios) if ratios else None,
+        "population_within_30pct": within,
+        "front_robots": len(front),
+        "sensitivity_median": statistics.median(spreads) if spreads else None,
+        "sensitivity_max": max(spreads) if spreads else None,
+        "toppling_on_front": topple,
+        "cost_ratio": cost_new / cost_ref if cost_ref > 0 else None,
+        "cost_s_per_robot": cost_new / len(front) if front else None,
+    }
+
+
+def fmt(v, pct=False):
+    if v is None:
+        return "—"
+    if isinstance(v, float):
+        return f"{100 * v:.0f} %" if pct else f"{v:.2f}"
+    return str(v)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--modevo", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--every", type=int, default=5)
+    ap.add_argument("--replicates", type=int, default=8)
+    ap.add_argument("--cost-reference", help="config whose evaluation time is the cost's unit")
+    ap.add_argument("groups", nargs="+", metavar="NAME=RUN_DIR[,RUN_DIR...]")
+    a = ap.parse_args()
+    rows = []
+    for spec in a.groups:
+        name, dirs = spec.split("=", 1)
+        rows.append(group(a.modevo, name, dirs.split(","), a.out, a.every, a.replicates,
+                          a.cost_reference))
+    with open(os.path.join(a.out, "study.json"), "w") as f:
+        json.dump(rows, f, indent=1)
+    cols = [("diverse robots", "diverse_robots", False), ("ρ(dis)", "spearman_dis", False),
+            ("ρ(worst progress)", "spearman_worst_progress", False),
+            ("heading ≤ 45°", "heading_agreement", True), ("resilient half kept", "resilient_kept", True),
+            ("population robots", "population_robots", False),
+            ("median dis ratio R/M", "population_median_dis_ratio", False),
+            ("within 1 ± 0.30", "population_within_30pct", True),
+            ("front robots", "front_robots", False),
+            (f"sensitivity (median, K = {a.replicates})", "sensitivity_median", True),
+            ("toppling on front", "toppling_on_front", False),
+            ("cost ratio", "cost_ratio", False)]
+    print("| config | " + " | ".join(c[0] for c in cols) + " |")
+    print("|---" * (len(cols) + 1) + "|")
+    for r in rows:
+        print(f"| {r['name']} | " + " | ".join(fmt(r[k], pct) for _, k, pct in cols) + " |")
+
+
+if __name__ == "__main__":
+    main()

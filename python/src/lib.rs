@@ -910,54 +910,24 @@ fn read_run<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict>> 
     Ok(out)
 }
 
-/// The lines of `dir/fronts.jsonl` as dicts (genome as a Genome); a line cut by a kill is
-/// dropped as the CLI's resume drops it.
+/// The lines of `dir/fronts.jsonl` as dicts (genome as a Genome), read by the report's
+/// reader.
 fn read_fronts<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    #[derive(serde::Deserialize)]
-    struct Line {
-        generation: usize,
-        index: usize,
-        dis: f64,
-        rem: f64,
-        worst_progress: f64,
-        stable: bool,
-        genome: Genome,
-    }
-    let path = dir.join("fronts.jsonl");
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
-        Err(e) => {
-            return Err(run_error(
-                anyhow::Error::new(e).context(format!("cannot read {}", path.display())),
-            ))
-        }
-    };
-    let mut out = Vec::new();
-    for (k, line) in text.lines().enumerate() {
-        let l: Line = match serde_json::from_str(line) {
-            Ok(l) => l,
-            // Only the last line may be cut short (a kill mid-write).
-            Err(_) if k + 1 == text.lines().count() && !text.ends_with('\n') => break,
-            Err(e) => {
-                return Err(RunError::new_err(format!(
-                    "{}: line {}: {e}",
-                    path.display(),
-                    k + 1
-                )))
-            }
-        };
-        let d = PyDict::new(py);
-        d.set_item("generation", l.generation)?;
-        d.set_item("index", l.index)?;
-        d.set_item("dis", l.dis)?;
-        d.set_item("rem", l.rem)?;
-        d.set_item("worst_progress", l.worst_progress)?;
-        d.set_item("stable", l.stable)?;
-        d.set_item("genome", PyGenome { inner: l.genome })?;
-        out.push(d);
-    }
-    Ok(out)
+    let lines = modevo::report::run_data::read_fronts(dir).map_err(run_error)?;
+    lines
+        .into_iter()
+        .map(|(generation, r)| {
+            let d = PyDict::new(py);
+            d.set_item("generation", generation)?;
+            d.set_item("index", r.index)?;
+            d.set_item("dis", r.dis)?;
+            d.set_item("rem", r.rem)?;
+            d.set_item("worst_progress", r.worst_progress)?;
+            d.set_item("stable", r.stable)?;
+            d.set_item("genome", PyGenome { inner: r.genome })?;
+            Ok(d)
+        })
+        .collect()
 }
 
 /// The run folders of an experiment folder (or the folder itself if it is a run), sorted.

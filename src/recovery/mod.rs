@@ -240,6 +240,19 @@ impl RepertoireState {
     }
 }
 
+/// The robot dropped and settled for trials; an error names the repertoire folder.
+fn settled<'a>(
+    backend: &'a MujocoBackend,
+    dir: &Path,
+    robot: &Robot,
+    protocol: &crate::eval::Protocol,
+) -> Result<TrialBench<'a, MujocoBackend>, RecoveryError> {
+    TrialBench::new(backend, &robot.body, protocol).map_err(|e| RecoveryError::Folder {
+        path: dir.to_owned(),
+        reason: format!("the robot cannot be simulated: {e}"),
+    })
+}
+
 /// How a call to [`build_repertoire`] ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RepertoireStatus {
@@ -304,11 +317,7 @@ pub fn build_repertoire(
     let robot = Robot::develop(genome, &config.develop());
     let protocol = config.protocol();
     let backend = MujocoBackend;
-    let bench =
-        TrialBench::new(&backend, &robot.body, &protocol).map_err(|e| RecoveryError::Folder {
-            path: dir.to_owned(),
-            reason: format!("the robot cannot be simulated: {e}"),
-        })?;
+    let bench = settled(&backend, dir, &robot, &protocol)?;
     let layout = ControllerLayout::of(&robot);
     let problem = RobotQd {
         own: layout.get(genome),
@@ -539,11 +548,7 @@ pub fn recover(
     }
     let protocol = config.protocol();
     let backend = MujocoBackend;
-    let bench =
-        TrialBench::new(&backend, &robot.body, &protocol).map_err(|e| RecoveryError::Folder {
-            path: dir.to_owned(),
-            reason: format!("the robot cannot be simulated: {e}"),
-        })?;
+    let bench = settled(&backend, dir, &robot, &protocol)?;
     // The mission: keep walking along the robot's own intact direction (the evaluation's
     // d, from the same intact run).
     let intact = bench.run(&state.genome, &RunKind::Intact);

@@ -251,6 +251,41 @@ struct FrontLine {
     genome: Genome,
 }
 
+impl FrontLine {
+    fn robot(self) -> FrontRobot {
+        FrontRobot {
+            index: self.index,
+            dis: self.dis,
+            rem: self.rem,
+            worst_progress: self.worst_progress,
+            stable: self.stable,
+            genome: self.genome,
+        }
+    }
+}
+
+/// Every line of `dir/fronts.jsonl` (every generation's first front) as (generation,
+/// robot); none if the file is missing.
+pub fn read_fronts(dir: &Path) -> Result<Vec<(usize, FrontRobot)>, ReportError> {
+    let p = dir.join("fronts.jsonl");
+    if !p.is_file() {
+        return Ok(vec![]);
+    }
+    read(&p)?
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(n, line)| {
+            let f: FrontLine = serde_json::from_str(line).map_err(|e| ReportError::Parse {
+                path: p.clone(),
+                line: n + 1,
+                reason: e.to_string(),
+            })?;
+            Ok((f.generation, f.robot()))
+        })
+        .collect()
+}
+
 fn load_front(dir: &Path) -> Result<(Vec<FrontRobot>, FrontSource), ReportError> {
     let p = dir.join("final_front.json");
     if p.is_file() {
@@ -318,14 +353,7 @@ fn load_front(dir: &Path) -> Result<(Vec<FrontRobot>, FrontSource), ReportError>
                 reason: e.to_string(),
             })?;
             debug_assert_eq!(Some(f.generation), last);
-            Ok(FrontRobot {
-                index: f.index,
-                dis: f.dis,
-                rem: f.rem,
-                worst_progress: f.worst_progress,
-                stable: f.stable,
-                genome: f.genome,
-            })
+            Ok(f.robot())
         })
         .collect::<Result<Vec<_>, ReportError>>()?;
     let source = if robots.is_empty() {

@@ -72,3 +72,13 @@ def test_export_writes_the_cli_files(cli, quick_config_path, tmp_path):
     assert body.modules == g.develop(config).modules
     for f in ["robot.xml", "controller.json", "genome.json"]:
         assert (tmp_path / "py" / f).read_text() == (tmp_path / "cli" / f).read_text(), f
+
+
+def test_render_writes_the_cli_png(cli, tmp_path):
+    g = modevo.Genome.random(4)
+    g.save(tmp_path / "g.json")
+    modevo.render(g, tmp_path / "py.png", width=160, height=120)
+    cli("render", tmp_path / "g.json", "--out", tmp_path / "cli.png", "--width", 160, "--height", 120)
+    png = (tmp_path / "py.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    assert png == (tmp_path / "cli.png").read_bytes()

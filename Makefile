@@ -38,10 +38,11 @@ test: deps lint
 python: deps
 	bash scripts/python-env.sh
 
-# pytest of the Python package against the CLI of the same tree (built by `cargo test`
-# above, or here).
+# pytest of the Python package against the CLI of the same tree: the binary `cargo test
+# --release` builds (a no-op after `make test`'s Rust tests; `cargo build` would rebuild
+# dependencies whose features differ without the dev-dependencies).
 test-python: python
-	$(CARGO) build --release
+	$(CARGO) test --release --no-run -q
 	MODEVO_BIN=$(abspath $(or $(CARGO_TARGET_DIR),target))/release/modevo .venv/bin/python -m pytest python/tests -q
 	@if [ -e MUJOCO_LOG.TXT ]; then echo "MuJoCo wrote MUJOCO_LOG.TXT during the Python tests" >&2; exit 1; fi
 

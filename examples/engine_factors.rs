@@ -13,7 +13,7 @@ use modevo::crossval::{median, spearman};
 use modevo::eval::{evaluate, Protocol, Robot};
 use modevo::genome::Genome;
 use modevo::mjcf;
-use modevo::phenotype::{develop, Phenotype};
+use modevo::phenotype::Phenotype;
 use modevo::physics::PhysicsConfig;
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierSettings};
@@ -60,8 +60,7 @@ fn main() {
         .take(max)
         .map(|v| {
             let genome = Genome::from_json_str(&v["genome"].to_string()).expect("genome");
-            let body = develop(&genome, &config.develop());
-            Robot { genome, body }
+            Robot::develop(&genome, &config.develop())
         })
         .collect();
     let mut base = config.protocol();

@@ -299,8 +299,7 @@ fn crossval(path: &str, config: Option<&String>) {
         .filter(|v| seen.insert(v["genome"].to_string()))
         .map(|v| {
             let genome = Genome::from_json_str(&v["genome"].to_string()).expect("genome");
-            let body = develop(&genome, &config.develop());
-            Robot { genome, body }
+            Robot::develop(&genome, &config.develop())
         })
         .collect();
     let mut soft = config.protocol();

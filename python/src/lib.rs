@@ -7,7 +7,7 @@
 
 use modevo::config::Config;
 use modevo::eval::{evaluate_with, Evaluation, FailureOutcome, Replicate, Robot, Trajectory};
-use modevo::experiment::{GenerationSummary, Individual, Run, RunStatus};
+use modevo::experiment::{GenerationSummary, Individual, Run};
 use modevo::genome::{crossover, graft, Genome};
 use modevo::phenotype::{develop, Phenotype};
 use modevo::sim::mujoco::MujocoBackend;
@@ -139,11 +139,9 @@ impl PyConfig {
     #[staticmethod]
     #[pyo3(signature = (sections, label = "<dict>"))]
     fn from_dict(py: Python<'_>, sections: &Bound<'_, PyAny>, label: &str) -> PyResult<Self> {
-        // Through TOML, so unknown keys and bad values give the file's messages.
+        // Config's serde rules (unknown keys refused, defaults filled) and its validation.
         let text = py_to_json(py, sections)?;
-        let value: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| ConfigError::new_err(format!("{label}: {e}")))?;
-        let config: Config = serde_json::from_value(value)
+        let config: Config = serde_json::from_str(&text)
             .map_err(|e| ConfigError::new_err(format!("{label}: {e}")))?;
         config.validate(label).map_err(config_error)?;
         Ok(PyConfig { inner: config })
@@ -803,11 +801,7 @@ impl PyRun {
                 })
             })
         });
-        let status = status.map_err(run_error)?;
-        debug_assert!(matches!(
-            status,
-            RunStatus::Finished | RunStatus::Interrupted(_)
-        ));
+        status.map_err(run_error)?;
         rows.iter().map(|s| summary_dict(py, s)).collect()
     }
 

@@ -81,7 +81,7 @@ impl Gp {
         let kx = DVector::from_iterator(self.xs.len(), self.xs.iter().map(|xi| self.k(xi, x)));
         let mean = m + kx.dot(&self.alpha);
         let v = chol.solve(&kx);
-        ((mean), (prior_var - kx.dot(&v)).max(0.0))
+        (mean, (prior_var - kx.dot(&v)).max(0.0))
     }
 }
 

@@ -104,11 +104,6 @@ impl ControllerLayout {
         debug_assert!(it.next().is_none(), "vector longer than the layout");
         out
     }
-
-    /// Number of parameters.
-    pub fn len(&self, g: &Genome) -> usize {
-        self.get(g).len()
-    }
 }
 
 /// Settings of a repertoire (`modevo repertoire`'s options; recorded in its checkpoint).
@@ -345,13 +340,7 @@ pub fn build_repertoire(
             .values()
             .map(|e| e.extra.distance)
             .fold(0.0, f64::max);
-        write(
-            &dir.join(STATE),
-            serde_json::to_string(&state)
-                .expect("state serialises")
-                .as_bytes(),
-        )?;
-        write_archive_csv(dir, &state)?;
+        checkpoint(dir, &state)?;
         let batch = s.evaluations / s.params.batch as u64;
         files::append(
             &dir.join(PROGRESS),
@@ -374,16 +363,18 @@ pub fn build_repertoire(
             return Ok(RepertoireStatus::Interrupted);
         }
     }
-    write(
-        &dir.join(STATE),
-        serde_json::to_string(&state)
-            .expect("state serialises")
-            .as_bytes(),
-    )?;
-    write_archive_csv(dir, &state)?;
+    // Also when no batch ran (the budget already reached): the settings are recorded.
+    checkpoint(dir, &state)?;
     write(&dir.join("genome.json"), genome.to_json_pretty().as_bytes())?;
     draw_archive(dir, &state, None)?;
     Ok(RepertoireStatus::Finished)
+}
+
+/// Writes the checkpoint (`repertoire.json`) and `archive.csv`.
+fn checkpoint(dir: &Path, state: &RepertoireState) -> Result<(), RecoveryError> {
+    let json = serde_json::to_string(state).expect("state serialises");
+    write(&dir.join(STATE), json.as_bytes())?;
+    write_archive_csv(dir, state)
 }
 
 const ARCHIVE_HEADER: &str = "cell,bin_x,bin_y,dx,dy,fitness,distance,path_length,found_at";

@@ -271,13 +271,7 @@ fn step_cost(xml: &str, steps: usize) -> f64 {
 }
 
 fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+    modevo::eval::damage::median(v.to_vec())
 }
 
 /// `--crossval ROBOTS.json [CONFIG.toml]`: intact-run distances of a list of robots

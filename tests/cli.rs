@@ -62,6 +62,7 @@ fn bench_json_has_the_documented_keys() {
         "testspeed_steps_per_s",
         "ratio",
         "rapier_speed_ratio",
+        "stick_cost_ratio",
     ] {
         let x = v[k]
             .as_f64()

@@ -138,3 +138,28 @@ fn eval_replicates_prints_the_spread() {
         "evaluation.replicates",
     );
 }
+
+#[test]
+fn crossval_combines_the_replicates_worst_progress_like_dis() {
+    use modevo::crossval::EngineResult;
+    let r = [walker()];
+    let e = evaluate(&MujocoBackend, &r, &short(3)).remove(0);
+    let mut w: Vec<f64> = e.replicates.iter().map(|x| x.worst_progress).collect();
+    w.sort_by(f64::total_cmp);
+    assert!(
+        w[0] < w[2],
+        "the perturbation moves the worst failure: {w:?}"
+    );
+    assert_eq!(EngineResult::of(&e, Aggregate::Median).worst_progress, w[1]);
+    assert_eq!(EngineResult::of(&e, Aggregate::Worst).worst_progress, w[0]);
+    let plain = evaluate(&MujocoBackend, &r, &short(1)).remove(0);
+    assert_eq!(
+        EngineResult::of(&plain, Aggregate::Median).worst_progress,
+        plain
+            .failures
+            .iter()
+            .map(|f| f.progress)
+            .fold(f64::INFINITY, f64::min),
+        "one replicate: the nominal failures"
+    );
+}

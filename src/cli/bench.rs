@@ -5,6 +5,9 @@
 //! MuJoCo's C loop (1.0 = as fast, 1.05 = 5% slower). `rapier_speed_ratio` = MuJoCo's
 //! wall time ÷ Rapier's for evaluating the same few robots on one thread, i.e. Rapier's
 //! speed relative to MuJoCo's (0.2 = five times slower); `--no-rapier` skips it.
+//! `stick_cost_ratio` = the wall time of evaluating the same robots with
+//! `friction_model = "stick"` ÷ with MuJoCo's default soft friction (2.0 = twice the
+//! cost); `--no-stick` skips it.
 
 use super::Outcome;
 use crate::mujoco::{Data, Model};
@@ -47,6 +50,9 @@ pub(crate) struct BenchArgs {
     /// Skip the Rapier comparison (`rapier_speed_ratio`).
     #[arg(long)]
     no_rapier: bool,
+    /// Skip the friction-model comparison (`stick_cost_ratio`).
+    #[arg(long)]
+    no_stick: bool,
 }
 
 #[derive(Serialize)]
@@ -65,6 +71,11 @@ struct Report {
     rapier_speed_ratio: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     rapier: Option<super::bench_eval::RapierBench>,
+    /// Evaluation time with sticking friction ÷ with soft friction, same robots (2.0: twice).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stick_cost_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stick: Option<super::bench_eval::StickBench>,
 }
 
 /// Steps `data` `steps` times with the pre-drawn control sequence `ctrl` (nu per step) and
@@ -137,7 +148,14 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
     } else {
         rapier_bench(a.repeats)?
     };
+    let stick = if a.no_stick {
+        None
+    } else {
+        Some(super::bench_eval::stick_bench(a.repeats)?)
+    };
     let r = Report {
+        stick_cost_ratio: stick.as_ref().map(|b| b.stick_s / b.soft_s),
+        stick,
         rapier_speed_ratio: rapier.as_ref().map(|b| b.mujoco_s / b.rapier_s),
         rapier,
         model: path.display().to_string(),
@@ -183,6 +201,12 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
             println!(
                 "{} robots ({:?} modules) in MuJoCo {:.2} s, in Rapier {:.2} s: rapier_speed_ratio {:.3}",
                 b.robots, b.modules, b.mujoco_s, b.rapier_s, ratio
+            );
+        }
+        if let (Some(b), Some(ratio)) = (&r.stick, r.stick_cost_ratio) {
+            println!(
+                "{} robots ({:?} modules) with soft friction {:.2} s, with sticking friction {:.2} s: stick_cost_ratio {:.3}",
+                b.robots, b.modules, b.soft_s, b.stick_s, ratio
             );
         }
         if let Some(g) = &r.paper_generation {

@@ -164,6 +164,49 @@ pub(crate) fn generation_bench() -> Result<GenerationBench> {
     })
 }
 
+/// The cost of friction that sticks (`friction_model = "stick"`) against MuJoCo's default
+/// soft friction, evaluating the same robots on one thread.
+#[derive(Serialize)]
+pub(crate) struct StickBench {
+    pub robots: usize,
+    pub modules: Vec<usize>,
+    /// Protocol used for both models (shortened like Rapier's comparison).
+    pub settle_time: f64,
+    pub duration: f64,
+    pub soft_s: f64,
+    pub stick_s: f64,
+}
+
+/// Evaluates a few robots under both friction models on one thread, interleaved (soft,
+/// stick, soft, …), best of `repeats` each.
+pub(crate) fn stick_bench(repeats: u32) -> Result<StickBench> {
+    use crate::physics::FrictionModel;
+    let mut soft = Protocol::default();
+    soft.eval.settle_time = 0.5;
+    soft.eval.duration = 2.0;
+    let mut stick = soft.clone();
+    stick.physics.friction_model = FrictionModel::Stick;
+    let batch = robots(4, None);
+    let one = pool(1)?;
+    let (mut soft_s, mut stick_s) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..repeats.max(1) {
+        for (p, best) in [(&soft, &mut soft_s), (&stick, &mut stick_s)] {
+            *best = best.min(best_of(1, || {
+                one.install(|| evaluate(&MujocoBackend, &batch, p));
+                Ok(())
+            })?);
+        }
+    }
+    Ok(StickBench {
+        robots: batch.len(),
+        modules: batch.iter().map(|r| r.body.modules.len()).collect(),
+        settle_time: soft.eval.settle_time,
+        duration: soft.eval.duration,
+        soft_s,
+        stick_s,
+    })
+}
+
 /// Rapier's evaluation speed relative to MuJoCo's on the same robots.
 #[derive(Serialize)]
 #[cfg_attr(not(feature = "rapier"), allow(dead_code))]

@@ -4,7 +4,7 @@
 
 pub mod plot;
 
-use crate::eval::{evaluate, Evaluation, Protocol, Robot};
+use crate::eval::{evaluate, Aggregate, Evaluation, Protocol, Robot};
 use crate::sim::mujoco::MujocoBackend;
 use crate::sim::rapier::RapierBackend;
 use serde::Serialize;
@@ -20,7 +20,9 @@ pub const HEADING_TOLERANCE_DEG: f64 = 45.0;
 pub struct EngineResult {
     pub dis: f64,
     pub rem: f64,
-    /// Worst forward progress over the failures (m); dis if there is none.
+    /// Worst forward progress over the failures (m); dis if there is none. Under robust
+    /// evaluation (`evaluation.replicates` > 1) the replicates' worst progresses combined
+    /// like dis and rem (median, or the smallest for `aggregate = "worst"`).
     pub worst_progress: f64,
     /// Direction of the intact run (degrees, counter-clockwise from +x).
     pub heading_deg: f64,
@@ -31,13 +33,23 @@ pub struct EngineResult {
 }
 
 impl EngineResult {
-    pub fn of(e: &Evaluation) -> EngineResult {
-        let worst_progress = e
+    pub fn of(e: &Evaluation, how: Aggregate) -> EngineResult {
+        let nominal = e
             .failures
             .iter()
             .map(|f| f.progress)
             .reduce(f64::min)
             .unwrap_or(e.dis);
+        let worst_progress = match (e.stable, e.replicates.as_slice()) {
+            (true, [_, _, ..]) => {
+                let w = e.replicates.iter().map(|r| r.worst_progress);
+                match how {
+                    Aggregate::Median => crate::eval::damage::median(w.collect()),
+                    Aggregate::Worst => w.fold(f64::INFINITY, f64::min),
+                }
+            }
+            _ => nominal,
+        };
         EngineResult {
             dis: e.dis,
             rem: e.rem,
@@ -130,8 +142,8 @@ pub fn cross_evaluate(robots: &[Robot], labels: &[String], p: &Protocol) -> Vec<
             label: label.clone(),
             modules: r.body.modules.len(),
             joints: r.body.joints.len(),
-            mujoco: EngineResult::of(a),
-            rapier: EngineResult::of(b),
+            mujoco: EngineResult::of(a, p.eval.aggregate),
+            rapier: EngineResult::of(b, p.eval.aggregate),
             progress: [
                 a.failures.iter().map(|f| f.progress).collect(),
                 b.failures.iter().map(|f| f.progress).collect(),
@@ -181,19 +193,9 @@ pub fn spearman(x: &[f64], y: &[f64]) -> Option<f64> {
     pearson(&ranks(x), &ranks(y))
 }
 
-/// Median (mean of the two middle values for an even count).
+/// Median (mean of the two middle values for an even count); None for no values.
 pub fn median(x: &[f64]) -> Option<f64> {
-    if x.is_empty() {
-        return None;
-    }
-    let mut v = x.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    })
+    (!x.is_empty()).then(|| crate::eval::damage::median(x.to_vec()))
 }
 
 fn fraction(hits: usize, of: usize) -> Option<f64> {

@@ -123,8 +123,13 @@ fn main() {
         row(name, &mj0, &dis(&with(f), &robots, &base));
     }
     let mujoco: [MjcfChange; 3] = [
-        ("mujoco: elliptic friction cone", |x| {
-            x.replace("<option ", "<option cone=\"elliptic\" ")
+        // "stick" already uses the elliptic cone: then the change is back to pyramidal.
+        ("mujoco: the other friction cone", |x| {
+            if x.contains("cone=\"elliptic\"") {
+                x.replace("cone=\"elliptic\"", "cone=\"pyramidal\"")
+            } else {
+                x.replace("<option ", "<option cone=\"elliptic\" ")
+            }
         }),
         ("mujoco: stiffer contacts (solref 0.005)", |x| {
             x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.005 1\"")

@@ -10,6 +10,7 @@
 
 mod common;
 
+use common::cli::ok;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -20,15 +21,6 @@ fn modevo() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_modevo"));
     c.env_remove("SLURM_ARRAY_TASK_ID");
     c
-}
-
-fn ok(o: &Output) -> String {
-    let (out, err) = (
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr),
-    );
-    assert!(o.status.success(), "status {:?}\n{out}\n{err}", o.status);
-    out.into_owned()
 }
 
 fn run_tiny(out: &Path, extra: &[&str]) -> Output {

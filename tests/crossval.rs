@@ -1,23 +1,9 @@
 //! `modevo crossval` and `modevo eval --engine rapier` as a user runs them.
 
+mod common;
+
+use common::cli::{assert_clean_failure, modevo, ok};
 use modevo::genome::examples::{quadruped_genome, snake_genome};
-use std::process::{Command, Output};
-
-fn modevo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_modevo"))
-        .args(args)
-        .output()
-        .expect("run modevo")
-}
-
-fn ok(o: &Output) -> String {
-    let (out, err) = (
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr),
-    );
-    assert!(o.status.success(), "stdout: {out}\nstderr: {err}");
-    out.into_owned()
-}
 
 const SHORT: &str = "[evaluation]\nsettle_time = 0.5\nduration = 1.0\n";
 
@@ -127,4 +113,23 @@ fn crossval_refuses_what_is_not_a_genome() {
     assert!(err.contains("not a genome"), "{err}");
     let o = modevo(&["crossval", t.path().to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
+}
+
+#[test]
+fn crossval_refuses_a_failure_mode_rapier_cannot_simulate() {
+    let t = tempfile::tempdir().unwrap();
+    let genome = t.path().join("snake.json");
+    snake_genome().save(&genome).unwrap();
+    let config = t.path().join("locked.toml");
+    std::fs::write(&config, "[evaluation]\nfailure_modes = [\"locked\"]\n").unwrap();
+    let o = modevo(&[
+        "crossval",
+        genome.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        t.path().join("cv").to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, "locked.toml: evaluation.failure_modes");
+    assert!(!t.path().join("cv").exists(), "nothing written");
 }

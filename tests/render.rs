@@ -2,12 +2,14 @@
 //! between robots, and clear errors for bad input.
 #![cfg(feature = "render")]
 
+mod common;
+
+use common::cli::{assert_clean_failure, modevo};
 use modevo::config::Config;
 use modevo::genome::examples::{quadruped_genome, snake_genome};
 use modevo::mujoco::{CameraSpec, Data, Model, Renderer};
 use modevo::render::{render_genome_frames, render_genome_png, render_mjcf_png, RenderOptions};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::Arc;
 
 /// Decoded 8-bit RGB PNG: (width, height, pixels).
@@ -176,23 +178,6 @@ fn mjcf_png_of_a_falling_box() {
     let (w, h, px) = decode(&png);
     assert_eq!((w, h), (200, 150));
     assert!(variance(&px) > 100.0);
-}
-
-fn modevo(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_modevo"))
-        .args(args)
-        .output()
-        .expect("run modevo")
-}
-
-fn assert_clean_failure(o: &std::process::Output, needle: &str) {
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "stderr: {err}");
-    assert!(
-        err.contains(needle),
-        "stderr should mention {needle:?}: {err}"
-    );
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]

@@ -4,7 +4,7 @@
 use super::Outcome;
 use crate::config::Config;
 use crate::crossval::{self, plot};
-use crate::eval::Robot;
+use crate::eval::{FailureMode, Robot};
 use crate::genome::Genome;
 use crate::phenotype::develop;
 use anyhow::{bail, Context, Result};
@@ -103,10 +103,21 @@ fn collect(inputs: &[PathBuf]) -> Result<Inputs> {
 
 pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
     let inputs = collect(&a.inputs)?;
-    let config = match a.config.as_ref().or(inputs.config.as_ref()) {
+    let config_path = a.config.as_ref().or(inputs.config.as_ref());
+    let config = match config_path {
         Some(p) => Config::load(p)?,
         None => Config::default(),
     };
+    if config
+        .evaluation
+        .failure_modes
+        .contains(&FailureMode::Locked)
+    {
+        bail!(
+            "{}: evaluation.failure_modes: \"locked\" cannot be cross-validated: the Rapier backend does not support locked joints (use \"passive\", \"weak\", \"limb_loss\" or \"sensor_loss\")",
+            config_path.map_or("the config".into(), |p| p.display().to_string())
+        );
+    }
     let out = a.out.clone().unwrap_or_else(|| match &a.inputs[..] {
         [dir] if dir.is_dir() => dir.join("crossval"),
         _ => PathBuf::from("crossval"),

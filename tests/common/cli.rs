@@ -18,6 +18,17 @@ pub fn text(o: &Output) -> (String, String) {
     )
 }
 
+/// Asserts success (printing both streams otherwise) and returns stdout.
+pub fn ok(o: &Output) -> String {
+    let (out, err) = text(o);
+    assert!(
+        o.status.success(),
+        "status {:?}\nstdout: {out}\nstderr: {err}",
+        o.status
+    );
+    out
+}
+
 /// Exit code 1, `needle` in stderr, and no panic or backtrace.
 pub fn assert_clean_failure(o: &Output, needle: &str) {
     let (out, err) = text(o);

@@ -141,4 +141,13 @@ fn main() {
     for (name, f) in mujoco {
         row(name, &dis(&EditedMujoco(f), &robots, &base), &ra0);
     }
+    // Both floors about as compliant: ~1 mm of sink when a module lands from 1 cm
+    // (`friction_models --sink`: MuJoCo solref 0.005 0.83 mm, Rapier 15 Hz 1.09 mm).
+    let stiffer: fn(String) -> String =
+        |x| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.005 1\"");
+    row(
+        "both: ~1 mm landing sink (solref 0.005, 15 Hz)",
+        &dis(&EditedMujoco(stiffer), &robots, &base),
+        &dis(&with(|s| s.floor_contact_hz = 15.0), &robots, &base),
+    );
 }

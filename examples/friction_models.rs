@@ -7,6 +7,7 @@
 //!
 //! cargo run --release --example friction_models -- [ROBOT_GENOME.json ...] [--rounds N]
 //! cargo run --release --example friction_models -- --crossval ROBOTS.json [CONFIG.toml]
+//! cargo run --release --example friction_models -- --sink   (the floor's compliance, both engines)
 //!
 //! The 20-module robots of docs/decisions.md are `modevo random --seed 3 --count 40`'s
 //! genome_009 and genome_015. Costs: the 5-module snake of benches/models stepped 20 000
@@ -209,6 +210,52 @@ fn slope_az(edit: &dyn Fn(String) -> String, deg: f64, az: f64) -> (f64, f64, f6
     (at(0.5), *xs.last().unwrap(), acc)
 }
 
+/// A lone cube dropped from the config's drop height onto the floor: (deepest sink, sink
+/// at rest after 2 s), in m below its nominal height H — the floor's compliance.
+fn sink<B: Backend>(backend: &B) -> (f64, f64) {
+    let mut m = cube(0, 1, Vector3::zeros());
+    m.joint = None;
+    let body = Phenotype {
+        modules: vec![m],
+        joints: vec![],
+        pruned_overlap: 0,
+        pruned_max_modules: 0,
+    };
+    let mut w = backend.build(&body, &PhysicsConfig::default()).unwrap();
+    w.reset();
+    let steps = (2.0 / w.timestep()).round() as usize;
+    let mut lowest = f64::INFINITY;
+    for _ in 0..steps {
+        w.step().unwrap();
+        lowest = lowest.min(w.com()[2]);
+    }
+    (H - lowest, H - w.com()[2])
+}
+
+/// `--sink`: the floor's compliance in each engine and the contact changes of
+/// docs/crossval.md ("The study"): how deep a module sinks into the floor.
+fn sinks() {
+    use modevo::sim::rapier::RapierBackend;
+    let show = |name: &str, (peak, rest): (f64, f64)| {
+        println!(
+            "{name:<44} deepest {:>7.3} mm, at rest {:>7.3} mm",
+            1e3 * peak,
+            1e3 * rest
+        )
+    };
+    show("MuJoCo default (solref 0.02 1)", sink(&MujocoBackend));
+    for tc in ["0.01", "0.005", "0.004"] {
+        let e =
+            move |x: String| x.replace("condim=\"3\"", &format!("condim=\"3\" solref=\"{tc} 1\""));
+        show(&format!("MuJoCo contacts solref {tc} 1"), sink(&Edited(&e)));
+    }
+    for hz in [60.0, 30.0, 15.0, 8.0] {
+        let mut b = RapierBackend::default();
+        b.settings.floor_contact_hz = hz;
+        show(&format!("Rapier floor contacts {hz} Hz (ζ = 10)"), sink(&b));
+    }
+}
+
 /// A straight chain of `n` cubes along x (hinges about z, so it lies flat), settled, then
 /// on a slope of `deg` towards azimuth `az`: slide of the centre of mass in 5 s (m).
 fn chain_slope(edit: &dyn Fn(String) -> String, n: usize, deg: f64, az: f64) -> f64 {
@@ -356,6 +403,10 @@ fn main() {
             1e3 * chain_slope(&|x| x, 5, 20.0, 0.0),
             1e3 * chain_slope(&|x| x, 5, 20.0, 45.0)
         );
+        return;
+    }
+    if args.iter().any(|a| a == "--sink") {
+        sinks();
         return;
     }
     if let Some(i) = args.iter().position(|a| a == "--crossval") {

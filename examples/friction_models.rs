@@ -152,6 +152,18 @@ fn braking(edit: &dyn Fn(String) -> String) -> (f64, f64) {
     ((stop - expected) / expected, left)
 }
 
+/// One cube, no joint.
+fn lone_cube() -> Phenotype {
+    let mut m = cube(0, 1, Vector3::zeros());
+    m.joint = None;
+    Phenotype {
+        modules: vec![m],
+        joints: vec![],
+        pruned_overlap: 0,
+        pruned_max_modules: 0,
+    }
+}
+
 /// A lone cube settled on the floor, then gravity tilted by `deg` about y (the floor
 /// becomes a slope). Returns (x after 0.5 s, x after 5.5 s, acceleration along −x over
 /// 0.2–0.7 s), x along the slope's downhill direction.
@@ -161,16 +173,7 @@ fn slope(edit: &dyn Fn(String) -> String, deg: f64) -> (f64, f64, f64) {
 
 /// As `slope`, downhill at `az` degrees from +x about z; distances along downhill.
 fn slope_az(edit: &dyn Fn(String) -> String, deg: f64, az: f64) -> (f64, f64, f64) {
-    let body = Phenotype {
-        modules: vec![{
-            let mut m = cube(0, 1, Vector3::zeros());
-            m.joint = None;
-            m
-        }],
-        joints: vec![],
-        pruned_overlap: 0,
-        pruned_max_modules: 0,
-    };
+    let body = lone_cube();
     let physics = PhysicsConfig::default();
     let flat = edit(mjcf::to_mjcf(&body, &physics, "box").unwrap());
     let t = deg.to_radians();
@@ -213,15 +216,9 @@ fn slope_az(edit: &dyn Fn(String) -> String, deg: f64, az: f64) -> (f64, f64, f6
 /// A lone cube dropped from the config's drop height onto the floor: (deepest sink, sink
 /// at rest after 2 s), in m below its nominal height H — the floor's compliance.
 fn sink<B: Backend>(backend: &B) -> (f64, f64) {
-    let mut m = cube(0, 1, Vector3::zeros());
-    m.joint = None;
-    let body = Phenotype {
-        modules: vec![m],
-        joints: vec![],
-        pruned_overlap: 0,
-        pruned_max_modules: 0,
-    };
-    let mut w = backend.build(&body, &PhysicsConfig::default()).unwrap();
+    let mut w = backend
+        .build(&lone_cube(), &PhysicsConfig::default())
+        .unwrap();
     w.reset();
     let steps = (2.0 / w.timestep()).round() as usize;
     let mut lowest = f64::INFINITY;

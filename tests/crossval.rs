@@ -116,7 +116,7 @@ fn crossval_refuses_what_is_not_a_genome() {
 }
 
 #[test]
-fn crossval_refuses_a_failure_mode_rapier_cannot_simulate() {
+fn rapier_refuses_a_failure_mode_it_cannot_simulate() {
     let t = tempfile::tempdir().unwrap();
     let genome = t.path().join("snake.json");
     snake_genome().save(&genome).unwrap();
@@ -132,4 +132,16 @@ fn crossval_refuses_a_failure_mode_rapier_cannot_simulate() {
     ]);
     assert_clean_failure(&o, "locked.toml: evaluation.failure_modes");
     assert!(!t.path().join("cv").exists(), "nothing written");
+    let eval = |engine: &str| {
+        modevo(&[
+            "eval",
+            genome.to_str().unwrap(),
+            "--config",
+            config.to_str().unwrap(),
+            "--engine",
+            engine,
+        ])
+    };
+    assert_clean_failure(&eval("rapier"), "locked.toml: evaluation.failure_modes");
+    ok(&eval("mujoco"));
 }

@@ -594,6 +594,11 @@ fn evaluate(
             )))
         }
     };
+    if rapier {
+        if let Some(why) = protocol.unsupported_by(&modevo::sim::rapier::RapierBackend::default()) {
+            return Err(ConfigError::new_err(why));
+        }
+    }
     let results = py.allow_threads(|| {
         pool.install(|| {
             let robots: Vec<Robot> = genomes.iter().map(|g| Robot::develop(g, &dev)).collect();

@@ -78,3 +78,14 @@ def test_wrong_types_are_type_errors():
         modevo.evaluate(["not a genome"])
     with pytest.raises(TypeError):
         modevo.Genome.random("seed")
+
+
+def test_rapier_refuses_locked_joints(cli, tmp_path):
+    g = modevo.Genome.random(2)
+    g.save(tmp_path / "g.json")
+    config = tmp_path / "locked.toml"
+    config.write_text('[evaluation]\nfailure_modes = ["locked"]\n')
+    with pytest.raises(modevo.ConfigError) as e:
+        modevo.evaluate(g, modevo.Config.load(config), engine="rapier")
+    assert "evaluation.failure_modes" in str(e.value)
+    assert cli_error(cli, "eval", tmp_path / "g.json", "--config", config, "--engine", "rapier") == f"{config}: {e.value}"

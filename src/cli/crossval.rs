@@ -4,7 +4,7 @@
 use super::Outcome;
 use crate::config::Config;
 use crate::crossval::{self, plot};
-use crate::eval::{FailureMode, Robot};
+use crate::eval::Robot;
 use crate::genome::Genome;
 use crate::phenotype::develop;
 use anyhow::{bail, Context, Result};
@@ -108,13 +108,10 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
         Some(p) => Config::load(p)?,
         None => Config::default(),
     };
-    if config
-        .evaluation
-        .failure_modes
-        .contains(&FailureMode::Locked)
-    {
+    let protocol = config.protocol();
+    if let Some(why) = protocol.unsupported_by(&crate::sim::rapier::RapierBackend::default()) {
         bail!(
-            "{}: evaluation.failure_modes: \"locked\" cannot be cross-validated: the Rapier backend does not support locked joints (use \"passive\", \"weak\", \"limb_loss\" or \"sensor_loss\")",
+            "{}: {why}",
             config_path.map_or("the config".into(), |p| p.display().to_string())
         );
     }
@@ -136,7 +133,6 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
         .num_threads(a.threads)
         .build()
         .context("cannot start worker threads")?;
-    let protocol = config.protocol();
     let rows = pool.install(|| crossval::cross_evaluate(&robots, &labels, &protocol));
     let summary = crossval::summarise(&rows);
     let source = a

@@ -30,6 +30,13 @@ impl ConfigArg {
             None => Config::default(),
         })
     }
+
+    /// The config file's name for messages ("the default config" without one).
+    pub(crate) fn label(&self) -> String {
+        self.config
+            .as_ref()
+            .map_or("the default config".into(), |p| p.display().to_string())
+    }
 }
 
 #[derive(Args, Debug)]
@@ -182,14 +189,13 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     let results = match a.engine {
         Engine::Mujoco => pool.install(|| evaluate_with(&MujocoBackend, robots, &p, record)),
         #[cfg(feature = "rapier")]
-        Engine::Rapier => pool.install(|| {
-            evaluate_with(
-                &crate::sim::rapier::RapierBackend::default(),
-                robots,
-                &p,
-                record,
-            )
-        }),
+        Engine::Rapier => {
+            let rapier = crate::sim::rapier::RapierBackend::default();
+            if let Some(why) = p.unsupported_by(&rapier) {
+                bail!("{}: {why}", a.config.label());
+            }
+            pool.install(|| evaluate_with(&rapier, robots, &p, record))
+        }
         #[cfg(not(feature = "rapier"))]
         Engine::Rapier => bail!("this modevo was built without the `rapier` feature"),
     };

@@ -40,15 +40,13 @@ impl EngineResult {
             .map(|f| f.progress)
             .reduce(f64::min)
             .unwrap_or(e.dis);
-        let worst_progress = match (e.stable, e.replicates.as_slice()) {
-            (true, [_, _, ..]) => {
-                let w = e.replicates.iter().map(|r| r.worst_progress);
-                match how {
-                    Aggregate::Median => crate::eval::damage::median(w.collect()),
-                    Aggregate::Worst => w.fold(f64::INFINITY, f64::min),
-                }
-            }
-            _ => nominal,
+        // Replicates are recorded only for K > 1; an invalid replicate made the whole
+        // evaluation that replicate's.
+        let w = e.replicates.iter().map(|r| r.worst_progress);
+        let worst_progress = match how {
+            _ if !e.stable || e.replicates.is_empty() => nominal,
+            Aggregate::Median => crate::eval::damage::median(w.collect()),
+            Aggregate::Worst => w.fold(f64::INFINITY, f64::min),
         };
         EngineResult {
             dis: e.dis,

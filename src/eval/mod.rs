@@ -153,6 +153,20 @@ pub struct Protocol {
 }
 
 impl Protocol {
+    /// Why `backend` cannot run this protocol (a failure mode it does not simulate), as a
+    /// sentence naming the config field; None if it can. Without this check every robot
+    /// would come out unstable, its note the only hint.
+    pub fn unsupported_by<B: Backend>(&self, backend: &B) -> Option<String> {
+        (self.eval.failure_modes.contains(&FailureMode::Locked) && !backend.locks_joints()).then(
+            || {
+                format!(
+                    "evaluation.failure_modes: \"locked\" cannot run in {}: it does not support locked joints (use \"passive\", \"weak\", \"limb_loss\" or \"sensor_loss\")",
+                    backend.name()
+                )
+            },
+        )
+    }
+
     pub fn limits(&self) -> MotorLimits {
         MotorLimits {
             torque_limit: self.physics.torque_limit,

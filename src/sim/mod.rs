@@ -78,6 +78,10 @@ pub trait Backend: Sync {
     /// Engine name for reports ("mujoco", "rapier").
     fn name(&self) -> &'static str;
     fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<Self::World, SimError>;
+    /// Whether `build_locked` is implemented (the `locked` failure mode).
+    fn locks_joints(&self) -> bool {
+        false
+    }
     /// As `build`, with joint `j` of each `(j, angle)` welded at `angle` (rad).
     fn build_locked(
         &self,

@@ -98,6 +98,10 @@ impl Backend for MujocoBackend {
         "mujoco"
     }
 
+    fn locks_joints(&self) -> bool {
+        true
+    }
+
     fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<MujocoWorld, SimError> {
         let xml = mjcf::to_mjcf(body, physics, "robot")?;
         MujocoWorld::from_mjcf(&xml, "robot", body.modules.len())

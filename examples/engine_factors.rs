@@ -1,14 +1,19 @@
 //! Which modelling difference moves Rapier's results away from MuJoCo's? Evaluates the
 //! intact run of some robots under one change at a time — to both engines (physics
-//! config), or to one engine's own contact/solver model — and prints how each engine's
-//! distances move (docs/crossval.md).
+//! config, the timestep included), or to one engine's own contact/solver model — and
+//! prints how each engine's distances move (docs/crossval.md). With `--failures` every
+//! robot gets the config's whole protocol and each row adds the rank agreement of the
+//! worst failure progress; `--only TEXT` keeps the rows whose name contains TEXT (the
+//! baseline always runs).
 //!
 //! cargo run --release --example engine_factors -- ROBOTS.json [CONFIG.toml] [MAX_ROBOTS]
+//!     [--failures] [--only TEXT]
 
 // Tables of (label, change) pairs read best inline.
 #![allow(clippy::type_complexity)]
 
 use modevo::config::Config;
+use modevo::crossval::EngineResult;
 use modevo::crossval::{median, spearman};
 use modevo::eval::{evaluate, Protocol, Robot};
 use modevo::genome::Genome;
@@ -19,11 +24,17 @@ use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierSettings};
 use modevo::sim::{Backend, SimError};
 
-/// A named change of the physics config (both engines), of Rapier's settings, or of the
-/// MJCF MuJoCo gets.
+/// A named change of the physics config (both engines), of Rapier's settings, of the
+/// MJCF MuJoCo gets, or of all three.
 type PhysicsChange = (&'static str, fn(&mut PhysicsConfig));
 type RapierChange = (&'static str, fn(&mut RapierSettings));
 type MjcfChange = (&'static str, fn(String) -> String);
+type CombinedChange = (
+    &'static str,
+    fn(&mut PhysicsConfig),
+    fn(String) -> String,
+    fn(&mut RapierSettings),
+);
 
 /// MuJoCo with an edit of the emitted MJCF (e.g. another contact model).
 struct EditedMujoco(fn(String) -> String);
@@ -39,20 +50,34 @@ impl Backend for EditedMujoco {
     }
 }
 
-fn dis<B: Backend>(b: &B, robots: &[Robot], p: &Protocol) -> Vec<f64> {
-    evaluate(b, robots, p).iter().map(|e| e.dis).collect()
+/// Each robot's (dis, worst failure progress) in one engine.
+fn results<B: Backend>(b: &B, robots: &[Robot], p: &Protocol) -> Vec<(f64, f64)> {
+    evaluate(b, robots, p)
+        .iter()
+        .map(|e| {
+            let r = EngineResult::of(e, p.eval.aggregate);
+            (r.dis, r.worst_progress)
+        })
+        .collect()
+}
+
+fn rho(a: &[(f64, f64)], b: &[(f64, f64)], pick: fn(&(f64, f64)) -> f64) -> f64 {
+    let (x, y): (Vec<f64>, Vec<f64>) = (a.iter().map(pick).collect(), b.iter().map(pick).collect());
+    spearman(&x, &y).unwrap_or(f64::NAN)
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let text = std::fs::read_to_string(&args[1]).expect("a JSON list of {genome, …}");
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let failures = take_flag(&mut args, "--failures");
+    let only = take_value(&mut args, "--only");
+    let text = std::fs::read_to_string(&args[0]).expect("a JSON list of {genome, …}");
     let list: Vec<serde_json::Value> = serde_json::from_str(&text).expect("a JSON list");
     let config = args
-        .get(2)
+        .get(1)
         .map(|c| Config::load(std::path::Path::new(c)).expect("config"))
         .unwrap_or_default();
     let max: usize = args
-        .get(3)
+        .get(2)
         .and_then(|s| s.parse().ok())
         .unwrap_or(usize::MAX);
     let robots: Vec<Robot> = list
@@ -64,46 +89,70 @@ fn main() {
         })
         .collect();
     let mut base = config.protocol();
-    base.eval.failure_modes.clear(); // intact runs only
+    if !failures {
+        base.eval.failure_modes.clear(); // intact runs only
+    }
+    let wanted = |name: &str| only.as_deref().is_none_or(|o| name.contains(o));
     let default = RapierBackend::default();
     let with = |f: fn(&mut RapierSettings)| {
         let mut b = RapierBackend::default();
         f(&mut b.settings);
         b
     };
-    let mj0 = dis(&MujocoBackend, &robots, &base);
-    let ra0 = dis(&default, &robots, &base);
-    let row = |name: &str, mj: &[f64], ra: &[f64]| {
-        let ratio: Vec<f64> = mj.iter().zip(ra).map(|(a, b)| b / a).collect();
-        println!(
-            "{name:<38} median dis MuJoCo {:.3} Rapier {:.3} | median Rapier/MuJoCo {:.2} | ρ(MuJoCo, base MuJoCo) {:.2} ρ(Rapier, base Rapier) {:.2} ρ(MuJoCo, Rapier) {:.2}",
-            median(mj).unwrap_or(f64::NAN),
-            median(ra).unwrap_or(f64::NAN),
+    let mj0 = results(&MujocoBackend, &robots, &base);
+    let ra0 = results(&default, &robots, &base);
+    let dis = |r: &(f64, f64)| r.0;
+    let worst = |r: &(f64, f64)| r.1;
+    let row = |name: &str, mj: &[(f64, f64)], ra: &[(f64, f64)]| {
+        let ratio: Vec<f64> = mj.iter().zip(ra).map(|(a, b)| b.0 / a.0).collect();
+        let d = |r: &[(f64, f64)]| median(&r.iter().map(dis).collect::<Vec<_>>());
+        let mut line = format!(
+            "{name:<46} median dis MuJoCo {:.3} Rapier {:.3} | median Rapier/MuJoCo {:.2} | ρ(MuJoCo, base MuJoCo) {:.2} ρ(Rapier, base Rapier) {:.2} ρ(MuJoCo, Rapier) {:.2}",
+            d(mj).unwrap_or(f64::NAN),
+            d(ra).unwrap_or(f64::NAN),
             median(&ratio).unwrap_or(f64::NAN),
-            spearman(mj, &mj0).unwrap_or(f64::NAN),
-            spearman(ra, &ra0).unwrap_or(f64::NAN),
-            spearman(mj, ra).unwrap_or(f64::NAN),
+            rho(mj, &mj0, dis),
+            rho(ra, &ra0, dis),
+            rho(mj, ra, dis),
         );
+        if failures {
+            line += &format!(
+                " | worst progress: ρ(MuJoCo, base) {:.2} ρ(Rapier, base) {:.2} ρ(MuJoCo, Rapier) {:.2}",
+                rho(mj, &mj0, worst),
+                rho(ra, &ra0, worst),
+                rho(mj, ra, worst),
+            );
+        }
+        println!("{line}");
     };
     println!(
-        "{} robots, intact runs of {} s",
+        "{} robots, {} of {} s",
         robots.len(),
+        if failures {
+            "intact and failure runs"
+        } else {
+            "intact runs"
+        },
         base.eval.duration
     );
     row("baseline", &mj0, &ra0);
-    // Changes to both engines through the physics config.
-    let both: [PhysicsChange; 3] = [
+    // Changes to both engines through the physics config. A finer timestep leaves the
+    // controller alone (it ticks at `control.rate`, whatever the step): if both engines
+    // discretise the same physics, their results converge as the step shrinks.
+    let both: [PhysicsChange; 5] = [
         ("both: no joint dry friction", |p| p.joint_friction = 0.0),
         ("both: no joint damping", |p| p.joint_damping = 0.0),
         ("both: surface friction 1.0", |p| p.friction = 1.0),
+        ("both: timestep 1 ms (default 2 ms)", |p| p.timestep = 0.001),
+        ("both: timestep 0.5 ms", |p| p.timestep = 0.0005),
     ];
-    for (name, f) in both {
+    for (name, f) in both.into_iter().filter(|(n, _)| wanted(n)) {
         let mut p = base.clone();
         f(&mut p.physics);
         row(
             name,
-            &dis(&MujocoBackend, &robots, &p),
-            &dis(&default, &robots, &p),
+            &results(&MujocoBackend, &robots, &p),
+            &results(&default, &robots, &p),
         );
     }
     // One engine's own contact and solver model.
@@ -119,8 +168,8 @@ fn main() {
         }),
         ("rapier: 8 solver iterations", |s| s.solver_iterations = 8),
     ];
-    for (name, f) in rapier {
-        row(name, &mj0, &dis(&with(f), &robots, &base));
+    for (name, f) in rapier.into_iter().filter(|(n, _)| wanted(n)) {
+        row(name, &mj0, &results(&with(f), &robots, &base));
     }
     let mujoco: [MjcfChange; 3] = [
         // "stick" already uses the elliptic cone: then the change is back to pyramidal.
@@ -138,16 +187,57 @@ fn main() {
             x.replace("condim=\"3\"", "condim=\"4\"")
         }),
     ];
-    for (name, f) in mujoco {
-        row(name, &dis(&EditedMujoco(f), &robots, &base), &ra0);
+    for (name, f) in mujoco.into_iter().filter(|(n, _)| wanted(n)) {
+        row(name, &results(&EditedMujoco(f), &robots, &base), &ra0);
     }
-    // Both floors about as compliant: ~1 mm of sink when a module lands from 1 cm
-    // (`friction_models --sink`: MuJoCo solref 0.005 0.83 mm, Rapier 15 Hz 1.09 mm).
-    let stiffer: fn(String) -> String =
-        |x| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.005 1\"");
-    row(
-        "both: ~1 mm landing sink (solref 0.005, 15 Hz)",
-        &dis(&EditedMujoco(stiffer), &robots, &base),
-        &dis(&with(|s| s.floor_contact_hz = 15.0), &robots, &base),
-    );
+    // Changes to both engines at once: physics, MuJoCo's MJCF and Rapier's settings.
+    let combined: [CombinedChange; 3] = [
+        // Both floors about as compliant: ~1 mm of sink when a module lands from 1 cm
+        // (`friction_models --sink`: MuJoCo solref 0.005 0.83 mm, Rapier 15 Hz 1.09 mm).
+        (
+            "both: ~1 mm landing sink (solref 0.005, 15 Hz)",
+            |_| {},
+            |x| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.005 1\""),
+            |s| s.floor_contact_hz = 15.0,
+        ),
+        // Towards rigid contacts, where both engines model the same physics (Coulomb
+        // friction on a rigid floor): stiffer floors in both, and a step fine enough
+        // for them (MuJoCo's solref must stay ≥ 2 timesteps).
+        (
+            "both: stiff floors (1 ms, solref 0.005, 120 Hz)",
+            |p| p.timestep = 0.001,
+            |x| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.005 1\""),
+            |s| s.floor_contact_hz = 120.0,
+        ),
+        (
+            "both: stiffer floors (0.5 ms, solref 0.002, 240 Hz)",
+            |p| p.timestep = 0.0005,
+            |x| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.002 1\""),
+            |s| s.floor_contact_hz = 240.0,
+        ),
+    ];
+    for (name, physics, mjcf, rapier) in combined.into_iter().filter(|(n, ..)| wanted(n)) {
+        let mut p = base.clone();
+        physics(&mut p.physics);
+        row(
+            name,
+            &results(&EditedMujoco(mjcf), &robots, &p),
+            &results(&with(rapier), &robots, &p),
+        );
+    }
+}
+
+/// Removes `flag` from `args`; whether it was there.
+fn take_flag(args: &mut Vec<String>, flag: &str) -> bool {
+    let before = args.len();
+    args.retain(|a| a != flag);
+    args.len() != before
+}
+
+/// Removes `flag VALUE` from `args`; the value, if given.
+fn take_value(args: &mut Vec<String>, flag: &str) -> Option<String> {
+    let i = args.iter().position(|a| a == flag)?;
+    let value = args.get(i + 1).cloned();
+    args.drain(i..(i + 2).min(args.len()));
+    value
 }

@@ -163,3 +163,29 @@ fn crossval_combines_the_replicates_worst_progress_like_dis() {
         "one replicate: the nominal failures"
     );
 }
+
+/// Crossval's and the replicates' worst progress is the failures' (the intact distance
+/// only for a robot without any), not capped at dis as the reports' is: a robot that
+/// goes further under every failure than intact keeps its smallest failure progress.
+#[test]
+fn worst_failure_progress_is_not_capped_at_the_intact_run() {
+    use modevo::crossval::EngineResult;
+    let mut e = evaluate(&MujocoBackend, &[walker()], &short(1)).remove(0);
+    for (k, f) in e.failures.iter_mut().enumerate() {
+        f.progress = e.dis + 0.1 + k as f64;
+    }
+    assert_eq!(e.worst_failure_progress(), e.dis + 0.1);
+    assert_eq!(e.worst_progress(), e.dis, "the reports cap it at dis");
+    assert_eq!(
+        EngineResult::of(&e, Aggregate::Median).worst_progress,
+        e.dis + 0.1
+    );
+    let three = evaluate(&MujocoBackend, &[walker()], &short(3)).remove(0);
+    assert_eq!(
+        three.replicates[0].worst_progress,
+        three.worst_failure_progress(),
+        "replicate 0 is the nominal run, recorded uncapped"
+    );
+    e.failures.clear();
+    assert_eq!(e.worst_failure_progress(), e.dis, "no failure run: dis");
+}

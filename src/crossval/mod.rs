@@ -34,12 +34,7 @@ pub struct EngineResult {
 
 impl EngineResult {
     pub fn of(e: &Evaluation, how: Aggregate) -> EngineResult {
-        let nominal = e
-            .failures
-            .iter()
-            .map(|f| f.progress)
-            .reduce(f64::min)
-            .unwrap_or(e.dis);
+        let nominal = e.worst_failure_progress();
         // Replicates are recorded only for K > 1; an invalid replicate made the whole
         // evaluation that replicate's.
         let w = e.replicates.iter().map(|r| r.worst_progress);

@@ -290,14 +290,22 @@ pub struct Replicate {
 }
 
 impl Evaluation {
-    /// Smallest forward progress over the failure runs (the intact distance if there are
-    /// none): the paper's red curves.
+    /// Smallest forward progress over the failure runs, capped at the intact distance
+    /// (so worst progress / dis ≤ 1): the paper's red curves, as the reports and
+    /// generations.csv give them (docs/report.md).
     pub fn worst_progress(&self) -> f64 {
+        self.worst_failure_progress().min(self.dis)
+    }
+
+    /// Smallest forward progress over the failure runs, not capped (the intact distance
+    /// if there are none): what crossval compares between engines and each replicate
+    /// records.
+    pub fn worst_failure_progress(&self) -> f64 {
         self.failures
             .iter()
             .map(|f| f.progress)
-            .fold(f64::INFINITY, f64::min)
-            .min(self.dis)
+            .reduce(f64::min)
+            .unwrap_or(self.dis)
     }
 }
 
@@ -689,7 +697,7 @@ fn aggregate(nominal: Evaluation, others: Vec<Evaluation>, how: Aggregate) -> Ev
         .map(|e| Replicate {
             dis: e.dis,
             rem: e.rem,
-            worst_progress: e.worst_progress(),
+            worst_progress: e.worst_failure_progress(),
             stable: e.stable,
         })
         .collect();

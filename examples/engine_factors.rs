@@ -3,11 +3,11 @@
 //! config, the timestep included), or to one engine's own contact/solver model — and
 //! prints how each engine's distances move (docs/crossval.md). With `--failures` every
 //! robot gets the config's whole protocol and each row adds the rank agreement of the
-//! worst failure progress; `--only TEXT` keeps the rows whose name contains TEXT (the
-//! baseline always runs).
+//! worst failure progress; `--only TEXT[,TEXT…]` keeps the rows whose name contains one
+//! of the TEXTs (the baseline always runs).
 //!
 //! cargo run --release --example engine_factors -- ROBOTS.json [CONFIG.toml] [MAX_ROBOTS]
-//!     [--failures] [--only TEXT]
+//!     [--failures] [--only TEXT[,TEXT…]]
 
 // Tables of (label, change) pairs read best inline.
 #![allow(clippy::type_complexity)]
@@ -19,7 +19,7 @@ use modevo::eval::{evaluate, Protocol, Robot};
 use modevo::genome::Genome;
 use modevo::mjcf;
 use modevo::phenotype::Phenotype;
-use modevo::physics::PhysicsConfig;
+use modevo::physics::{ContactModel, PhysicsConfig};
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierSettings};
 use modevo::sim::{Backend, SimError};
@@ -92,7 +92,10 @@ fn main() {
     if !failures {
         base.eval.failure_modes.clear(); // intact runs only
     }
-    let wanted = |name: &str| only.as_deref().is_none_or(|o| name.contains(o));
+    let wanted = |name: &str| {
+        only.as_deref()
+            .is_none_or(|o| o.split(',').any(|part| name.contains(part)))
+    };
     let default = RapierBackend::default();
     let with = |f: fn(&mut RapierSettings)| {
         let mut b = RapierBackend::default();
@@ -139,12 +142,23 @@ fn main() {
     // Changes to both engines through the physics config. A finer timestep leaves the
     // controller alone (it ticks at `control.rate`, whatever the step): if both engines
     // discretise the same physics, their results converge as the step shrinks.
-    let both: [PhysicsChange; 5] = [
+    let both: [PhysicsChange; 8] = [
         ("both: no joint dry friction", |p| p.joint_friction = 0.0),
         ("both: no joint damping", |p| p.joint_damping = 0.0),
         ("both: surface friction 1.0", |p| p.friction = 1.0),
         ("both: timestep 1 ms (default 2 ms)", |p| p.timestep = 0.001),
         ("both: timestep 0.5 ms", |p| p.timestep = 0.0005),
+        ("both: stiff contacts, 2 ms", |p| {
+            p.contacts = ContactModel::Stiff
+        }),
+        ("both: stiff contacts, 1 ms", |p| {
+            p.contacts = ContactModel::Stiff;
+            p.timestep = 0.001
+        }),
+        ("both: stiff contacts, 0.5 ms", |p| {
+            p.contacts = ContactModel::Stiff;
+            p.timestep = 0.0005
+        }),
     ];
     for (name, f) in both.into_iter().filter(|(n, _)| wanted(n)) {
         let mut p = base.clone();

@@ -216,9 +216,11 @@ fn slope_az(edit: &dyn Fn(String) -> String, deg: f64, az: f64) -> (f64, f64, f6
 /// A lone cube dropped from the config's drop height onto the floor: (deepest sink, sink
 /// at rest after 2 s), in m below its nominal height H — the floor's compliance.
 fn sink<B: Backend>(backend: &B) -> (f64, f64) {
-    let mut w = backend
-        .build(&lone_cube(), &PhysicsConfig::default())
-        .unwrap();
+    sink_with(backend, &PhysicsConfig::default())
+}
+
+fn sink_with<B: Backend>(backend: &B, physics: &PhysicsConfig) -> (f64, f64) {
+    let mut w = backend.build(&lone_cube(), physics).unwrap();
     w.reset();
     let steps = (2.0 / w.timestep()).round() as usize;
     let mut lowest = f64::INFINITY;
@@ -250,6 +252,23 @@ fn sinks() {
         let mut b = RapierBackend::default();
         b.settings.floor_contact_hz = hz;
         show(&format!("Rapier floor contacts {hz} Hz (ζ = 10)"), sink(&b));
+    }
+    // `[physics] contacts = "stiff"`: each engine as stiff as its step allows.
+    for dt in [0.002, 0.001, 0.0005] {
+        let p = PhysicsConfig {
+            contacts: modevo::physics::ContactModel::Stiff,
+            timestep: dt,
+            ..PhysicsConfig::default()
+        };
+        let ms = 1e3 * dt;
+        show(
+            &format!("MuJoCo stiff contacts, {ms} ms"),
+            sink_with(&MujocoBackend, &p),
+        );
+        show(
+            &format!("Rapier stiff contacts, {ms} ms"),
+            sink_with(&RapierBackend::default(), &p),
+        );
     }
 }
 

@@ -6,7 +6,8 @@
   Stay inside the attribute subset that both MuJoCo 2.2 and current MuJoCo accept.
   [physics] friction_model = "stick" adds cone="elliptic" noslip_iterations="10" to <option>
   and solreffriction="2*timestep 1" to the joint default (docs/decisions.md); the default
-  "soft" adds nothing.
+  "soft" adds nothing. [physics] contacts = "stiff" adds solref="4*timestep 1" to the geom
+  default (every module and the floor); the default "soft" adds nothing.
 -->
 <mujoco model="modevo">
   <compiler angle="radian" inertiafromgeom="true"/>

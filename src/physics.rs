@@ -33,7 +33,59 @@ pub struct PhysicsConfig {
     /// Left out of a written config when "soft", so run folders stay byte-identical.
     #[serde(skip_serializing_if = "FrictionModel::is_soft")]
     pub friction_model: FrictionModel,
+    /// How stiff the contacts (module–floor, module–module) are in both engines: "soft"
+    /// (each engine's defaults: MuJoCo's solref 0.02 s sinks a landing module 3 mm) or
+    /// "stiff" (as stiff as each engine's step allows, so both tend to the rigid contact
+    /// they both model as the timestep shrinks). Left out of a written config when "soft".
+    #[serde(skip_serializing_if = "ContactModel::is_soft")]
+    pub contacts: ContactModel,
 }
+
+/// The contact stiffness of both engines (docs/decisions.md, "Contacts that converge").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactModel {
+    /// Each engine's defaults: MuJoCo's `solref="0.02 1"` (a time constant of 10 steps
+    /// of 2 ms, whatever the step), Rapier's 30 Hz between bodies and 60 Hz against the
+    /// floor (ζ = 10). The physics of every result before; the MJCF is unchanged.
+    #[default]
+    Soft,
+    /// Each engine's contacts as stiff as its step safely allows: in MuJoCo `solref`
+    /// with a time constant of 4 timesteps on every geom (twice the 2 steps MuJoCo
+    /// accepts at least: at exactly 2 a cube's contact chatters at a 0.5 ms step and its
+    /// kinetic friction on a 30° slope is 21 % weak; at 3–4 steps it is within 1 %), in
+    /// Rapier the defaults' stiffness per step (natural frequency × timestep of the
+    /// defaults at 2 ms) kept at any step. At 2 ms Rapier is unchanged and MuJoCo's time
+    /// constant falls from 0.02 to 0.008 s; as the step shrinks both tend to a rigid
+    /// floor, where the two engines model the same physics.
+    Stiff,
+}
+
+impl ContactModel {
+    pub fn is_soft(&self) -> bool {
+        *self == ContactModel::Soft
+    }
+
+    /// MuJoCo contact `solref` time constant (s) at this timestep, if this model sets one.
+    pub fn mujoco_solref(self, timestep: f64) -> Option<f64> {
+        match self {
+            ContactModel::Soft => None,
+            ContactModel::Stiff => Some(4.0 * timestep),
+        }
+    }
+
+    /// Factor on Rapier's default contact natural frequencies at this timestep.
+    pub fn rapier_frequency_scale(self, timestep: f64) -> f64 {
+        match self {
+            ContactModel::Soft => 1.0,
+            ContactModel::Stiff => RAPIER_DEFAULTS_STEP / timestep,
+        }
+    }
+}
+
+/// The step (s) Rapier's default contact frequencies are taken to belong to: modevo's
+/// default timestep.
+const RAPIER_DEFAULTS_STEP: f64 = 0.002;
 
 /// MuJoCo's treatment of dry friction (docs/decisions.md, "Dry friction that sticks").
 /// Rapier's joint friction is a hard impulse bound in either case.
@@ -110,6 +162,7 @@ impl Default for PhysicsConfig {
             drop_height: 0.01,
             integrator: Integrator::Euler,
             friction_model: FrictionModel::Soft,
+            contacts: ContactModel::Soft,
         }
     }
 }

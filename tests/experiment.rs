@@ -245,17 +245,35 @@ fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_chan
     guard.evaluation.max_com_drop = None;
     guard.experiment.name = paper.experiment.name.clone();
     assert_eq!(guard.to_toml(), paper.to_toml());
-    // The candidate recommended configuration: the paper + sticking friction + the guard.
+    // The recommended configuration: the paper + sticking friction + stiff contacts + the
+    // guard; the first study's (stick_guard.toml) without the stiff contacts.
     let mut robust = Config::load(Path::new("configs/robust.toml")).unwrap();
+    let mut first = Config::load(Path::new("configs/stick_guard.toml")).unwrap();
     assert_eq!(
-        robust.physics.friction_model,
+        robust.physics.contacts,
+        modevo::physics::ContactModel::Stiff
+    );
+    assert_eq!(first.physics.contacts, modevo::physics::ContactModel::Soft);
+    for c in [&mut robust, &mut first] {
+        assert_eq!(
+            c.physics.friction_model,
+            modevo::physics::FrictionModel::Stick
+        );
+        assert_eq!(c.evaluation.max_com_drop, Some(0.05));
+        c.physics.friction_model = paper.physics.friction_model;
+        c.physics.contacts = paper.physics.contacts;
+        c.evaluation.max_com_drop = None;
+        c.experiment.name = paper.experiment.name.clone();
+        assert_eq!(c.to_toml(), paper.to_toml());
+    }
+    // make run's quick config is on the recommended physics.
+    let quick = Config::load(Path::new("configs/quick.toml")).unwrap();
+    assert_eq!(
+        quick.physics.friction_model,
         modevo::physics::FrictionModel::Stick
     );
-    assert_eq!(robust.evaluation.max_com_drop, Some(0.05));
-    robust.physics.friction_model = paper.physics.friction_model;
-    robust.evaluation.max_com_drop = None;
-    robust.experiment.name = paper.experiment.name.clone();
-    assert_eq!(robust.to_toml(), paper.to_toml());
+    assert_eq!(quick.physics.contacts, modevo::physics::ContactModel::Stiff);
+    assert_eq!(quick.evaluation.max_com_drop, Some(0.05));
 }
 
 #[test]

@@ -8,7 +8,7 @@ use modevo::control::{Controller, ModuleReading};
 use modevo::eval::{drive, evaluate, Damage, Protocol, Robot, UNSTABLE_REM};
 use modevo::mjcf;
 use modevo::phenotype::{Joint, Module, Phenotype};
-use modevo::physics::{FrictionModel, PhysicsConfig};
+use modevo::physics::{ContactModel, FrictionModel, PhysicsConfig};
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierWorld};
 use modevo::sim::{Backend, World};
@@ -924,6 +924,82 @@ fn mujoco_stick_sliding_box_still_stops_after_v2_over_2_mu_g() {
 }
 
 // ---------------------------------------------------------------------------------------
+// `contacts = "stiff"`: each engine's contacts as stiff as its step allows, so both tend to
+// the rigid floor they both model as the step shrinks; dry friction on a slope unchanged.
+
+fn stiff(timestep: f64, p: PhysicsConfig) -> PhysicsConfig {
+    PhysicsConfig {
+        contacts: ContactModel::Stiff,
+        timestep,
+        ..p
+    }
+}
+
+/// Deepest sink (m) of a cube dropped from the drop height (1 cm) onto the floor, over 1 s.
+fn landing_sink<W: World>(mut w: W) -> f64 {
+    w.reset();
+    let mut lowest = f64::INFINITY;
+    for _ in 0..(1.0 / w.timestep()).round() as usize {
+        w.step().unwrap();
+        lowest = lowest.min(w.com()[2]);
+    }
+    H - lowest
+}
+
+#[test]
+fn stiff_contacts_tend_to_a_rigid_floor_in_both_engines() {
+    let sink = |p: &PhysicsConfig| {
+        (
+            landing_sink(MujocoBackend.build(&lone_cube(), p).unwrap()),
+            landing_sink(RapierBackend::default().build(&lone_cube(), p).unwrap()),
+        )
+    };
+    let (mj_soft, ra_soft) = sink(&PhysicsConfig::default());
+    let (mj_2, ra_2) = sink(&stiff(0.002, PhysicsConfig::default()));
+    let (mj_05, ra_05) = sink(&stiff(0.0005, PhysicsConfig::default()));
+    eprintln!(
+        "landing sink (mm): MuJoCo soft {:.3}, stiff 2 ms {:.3}, 0.5 ms {:.3}; \
+         Rapier soft {:.3}, stiff 2 ms {:.3}, 0.5 ms {:.3}",
+        1e3 * mj_soft,
+        1e3 * mj_2,
+        1e3 * mj_05,
+        1e3 * ra_soft,
+        1e3 * ra_2,
+        1e3 * ra_05
+    );
+    // MuJoCo's default contacts give way by millimetres; "stiff" by a fraction of one.
+    assert!(mj_soft > 2e-3, "{mj_soft}");
+    assert!(mj_2 < mj_soft / 2.0, "{mj_2}");
+    // At 2 ms Rapier keeps its defaults, bit for bit.
+    assert_eq!(ra_2.to_bits(), ra_soft.to_bits());
+    // A step 4 times finer: both a tenth of their defaults' sink, or less.
+    assert!(
+        mj_05 < mj_soft / 10.0 && ra_05 < ra_soft / 10.0,
+        "{mj_05} {ra_05}"
+    );
+}
+
+#[test]
+fn stiff_contacts_keep_dry_friction_on_slopes_in_both_engines() {
+    for dt in [0.002, 0.0005] {
+        let mj = stiff(dt, stick(PhysicsConfig::default()));
+        let ra = stiff(dt, PhysicsConfig::default());
+        for s in [GENTLE, diagonal(GENTLE)] {
+            let d = slide(&mujoco_on_slope(&mj, s), "mujoco stick, stiff");
+            assert!(d <= 1e-3, "mujoco {dt} s: {d}");
+            let d = slide(&rapier_on_slope(&ra, s), "rapier stiff");
+            assert!(d <= 1e-3, "rapier {dt} s: {d}");
+        }
+        for s in [STEEP, diagonal(STEEP)] {
+            let e = slope_acceleration_error(&mujoco_on_slope(&mj, s), "mujoco stick, stiff");
+            assert!(e < 0.05, "mujoco {dt} s: {e}");
+            let e = slope_acceleration_error(&rapier_on_slope(&ra, s), "rapier stiff");
+            assert!(e < 0.05, "rapier {dt} s: {e}");
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
 // The default physics is still today's: one evaluation against a fixture made on main
 // before the friction model existed, re-made once for export format 2 (tests/golden/walker_eval.json, `modevo eval
 // tests/golden/walker_genome.json --json`), compared bit for bit.
@@ -1030,6 +1106,24 @@ fn friction_model_round_trips_and_soft_is_left_out_of_written_configs() {
     assert!(!text.contains("friction_model"), "{text}");
     let back = Config::from_toml(&text, "default").unwrap();
     assert_eq!(back.physics.friction_model, FrictionModel::Soft);
+}
+
+#[test]
+fn contacts_round_trip_soft_is_left_out_and_a_bad_name_is_refused() {
+    use modevo::config::Config;
+    let c = Config::from_toml("[physics]\ncontacts = \"stiff\"\n", "cfg.toml").unwrap();
+    assert_eq!(c.physics.contacts, ContactModel::Stiff);
+    let text = c.to_toml();
+    assert!(text.contains("contacts = \"stiff\""), "{text}");
+    assert_eq!(Config::from_toml(&text, "again").unwrap(), c);
+    assert!(!Config::default().to_toml().contains("contacts"));
+    let err = Config::from_toml("[physics]\ncontacts = \"rigid\"\n", "cfg.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("cfg.toml") && err.contains("rigid") && err.contains("stiff"),
+        "{err}"
+    );
 }
 
 /// An exported robot carries its friction model: `modevo export --config` with "stick"

@@ -7,7 +7,8 @@
 //! speed relative to MuJoCo's (0.2 = five times slower); `--no-rapier` skips it.
 //! `stick_cost_ratio` = the wall time of evaluating the same robots with
 //! `friction_model = "stick"` ÷ with MuJoCo's default soft friction (2.0 = twice the
-//! cost); `--no-stick` skips it.
+//! cost); `stiff_cost_ratio` the same with `contacts = "stiff"` added (the recommended
+//! physics, configs/robust.toml); `--no-stick` skips both.
 
 use super::Outcome;
 use crate::mujoco::{Data, Model};
@@ -50,7 +51,7 @@ pub(crate) struct BenchArgs {
     /// Skip the Rapier comparison (`rapier_speed_ratio`).
     #[arg(long)]
     no_rapier: bool,
-    /// Skip the friction-model comparison (`stick_cost_ratio`).
+    /// Skip the physics-model comparison (`stick_cost_ratio`, `stiff_cost_ratio`).
     #[arg(long)]
     no_stick: bool,
 }
@@ -74,6 +75,9 @@ struct Report {
     /// Evaluation time with sticking friction ÷ with soft friction, same robots (2.0: twice).
     #[serde(skip_serializing_if = "Option::is_none")]
     stick_cost_ratio: Option<f64>,
+    /// Evaluation time with sticking friction and stiff contacts ÷ with soft friction.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stiff_cost_ratio: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     stick: Option<super::bench_eval::StickBench>,
 }
@@ -155,6 +159,7 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
     };
     let r = Report {
         stick_cost_ratio: stick.as_ref().map(|b| b.stick_s / b.soft_s),
+        stiff_cost_ratio: stick.as_ref().map(|b| b.stick_stiff_s / b.soft_s),
         stick,
         rapier_speed_ratio: rapier.as_ref().map(|b| b.mujoco_s / b.rapier_s),
         rapier,
@@ -207,6 +212,11 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
             println!(
                 "{} robots ({:?} modules) with soft friction {:.2} s, with sticking friction {:.2} s: stick_cost_ratio {:.3}",
                 b.robots, b.modules, b.soft_s, b.stick_s, ratio
+            );
+            println!(
+                "  and with stiff contacts too {:.2} s: stiff_cost_ratio {:.3}",
+                b.stick_stiff_s,
+                b.stick_stiff_s / b.soft_s
             );
         }
         if let Some(g) = &r.paper_generation {

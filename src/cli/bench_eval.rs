@@ -175,10 +175,13 @@ pub(crate) struct StickBench {
     pub duration: f64,
     pub soft_s: f64,
     pub stick_s: f64,
+    /// Sticking friction and stiff contacts (`contacts = "stiff"`): the recommended physics.
+    pub stick_stiff_s: f64,
 }
 
-/// Evaluates a few robots under both friction models on one thread, interleaved (soft,
-/// stick, soft, …), best of `repeats` each.
+/// Evaluates a few robots under both friction models, and under sticking friction with
+/// stiff contacts, on one thread, interleaved (soft, stick, stick + stiff, soft, …),
+/// best of `repeats` each.
 pub(crate) fn stick_bench(repeats: u32) -> Result<StickBench> {
     use crate::physics::FrictionModel;
     let mut soft = Protocol::default();
@@ -186,11 +189,18 @@ pub(crate) fn stick_bench(repeats: u32) -> Result<StickBench> {
     soft.eval.duration = 2.0;
     let mut stick = soft.clone();
     stick.physics.friction_model = FrictionModel::Stick;
+    let mut stiff = stick.clone();
+    stiff.physics.contacts = crate::physics::ContactModel::Stiff;
     let batch = robots(4, None);
     let one = pool(1)?;
-    let (mut soft_s, mut stick_s) = (f64::INFINITY, f64::INFINITY);
+    let (mut soft_s, mut stick_s, mut stick_stiff_s) =
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats.max(1) {
-        for (p, best) in [(&soft, &mut soft_s), (&stick, &mut stick_s)] {
+        for (p, best) in [
+            (&soft, &mut soft_s),
+            (&stick, &mut stick_s),
+            (&stiff, &mut stick_stiff_s),
+        ] {
             *best = best.min(best_of(1, || {
                 one.install(|| evaluate(&MujocoBackend, &batch, p));
                 Ok(())
@@ -204,6 +214,7 @@ pub(crate) fn stick_bench(repeats: u32) -> Result<StickBench> {
         duration: soft.eval.duration,
         soft_s,
         stick_s,
+        stick_stiff_s,
     })
 }
 

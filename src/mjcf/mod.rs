@@ -272,7 +272,12 @@ fn physics_attrs(
             v
         }
         ("geom", Some("default")) => {
-            vec![("density", num(ph.density)), ("friction", friction)]
+            let mut v = vec![("density", num(ph.density)), ("friction", friction)];
+            // The default class reaches every geom, the floor's too.
+            if let Some(tc) = ph.contacts.mujoco_solref(ph.timestep) {
+                v.push(("solref", format!("{} 1", num(tc))));
+            }
+            v
         }
         ("geom", Some("worldbody")) => vec![("friction", friction)],
         ("joint", Some("default")) => {
@@ -516,6 +521,24 @@ mod tests {
             xml.contains("frictionloss=\"0.2\" armature=\"0\" solreffriction=\"0.002 1\""),
             "{xml}"
         );
+    }
+
+    #[test]
+    fn stiff_contacts_reach_every_geom_and_soft_adds_nothing() {
+        let soft = to_mjcf(&two_cubes(), &PhysicsConfig::default(), "pair").unwrap();
+        assert!(!soft.contains("solref"), "{soft}");
+        let ph = PhysicsConfig {
+            contacts: crate::physics::ContactModel::Stiff,
+            timestep: 0.0005,
+            ..Default::default()
+        };
+        let xml = to_mjcf(&two_cubes(), &ph, "pair").unwrap();
+        // On the default class, which the floor and every module take.
+        assert!(
+            xml.contains("condim=\"3\" material=\"module\" solref=\"0.002 1\""),
+            "{xml}"
+        );
+        assert_eq!(xml.matches("solref=").count(), 1, "{xml}");
     }
 
     #[test]

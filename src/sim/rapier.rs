@@ -160,7 +160,9 @@ impl RapierBackend {
         if s.coulomb_friction {
             p.friction_model = FrictionModel::Coulomb;
         }
-        p.static_contact_softness.natural_frequency = s.floor_contact_hz;
+        let scale = physics.contacts.rapier_frequency_scale(physics.timestep);
+        p.static_contact_softness.natural_frequency = s.floor_contact_hz * scale;
+        p.contact_softness.natural_frequency *= scale;
         p.min_ccd_dt = p.dt / 100.0;
         p
     }

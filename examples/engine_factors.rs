@@ -170,7 +170,7 @@ fn main() {
         );
     }
     // One engine's own contact and solver model.
-    let rapier: [RapierChange; 4] = [
+    let rapier: [RapierChange; 5] = [
         ("rapier: Coulomb model (multibody: no-op)", |s| {
             s.coulomb_friction = true
         }),
@@ -181,6 +181,7 @@ fn main() {
             s.contact_recycling = true
         }),
         ("rapier: 8 solver iterations", |s| s.solver_iterations = 8),
+        ("rapier: 16 solver iterations", |s| s.solver_iterations = 16),
     ];
     for (name, f) in rapier.into_iter().filter(|(n, _)| wanted(n)) {
         row(name, &mj0, &results(&with(f), &robots, &base));

@@ -5,7 +5,9 @@
 //! Modelling choices, each mirroring the MJCF writer (src/mjcf) where Rapier allows:
 //! * every module is a cuboid collider of the module's mass (density = mass / volume) on
 //!   its own dynamic body, friction `physics.friction` combined with the floor's by `Max`
-//!   (MuJoCo's rule), restitution 0; the floor is a fixed half-space z ≤ 0;
+//!   (MuJoCo's rule), restitution 0; the floor is a fixed half-space z ≤ 0; contacts
+//!   are as stiff as Rapier's defaults, and with `contacts = "stiff"` keep the defaults'
+//!   stiffness per step at any timestep (docs/decisions.md, "Contacts that converge");
 //! * hinges are multibody revolute joints (reduced coordinates, like MuJoCo): limits ±range,
 //!   viscous damping `physics.joint_damping` (implicit, as in MuJoCo's Euler) and dry
 //!   friction `physics.joint_friction` per hinge DOF, nothing on the free root (Rapier's

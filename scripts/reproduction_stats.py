@@ -15,7 +15,9 @@ With --falls, every distinct front robot is evaluated again (`modevo eval --traj
 minutes) and its intact centre-of-mass path split into "fall" and "walk": the share of dis
 covered in the first 3 s and the drop of the centre of mass over the run. A robot that
 covers >= 80 % of dis in the first 3 s while its centre of mass drops >= 5 cm is
-counted as toppling over rather than walking.
+counted as toppling over rather than walking; one that covers >= 80 % of dis in the first
+3 s with a smaller drop (a slump the `max_com_drop = 0.05` guard lets through) is counted
+as slumping.
 Standard library only.
 """
 import csv
@@ -94,6 +96,11 @@ def is_toppling(share, drop):
     return share >= 0.8 and drop >= 0.05
 
 
+def is_slumping(share, drop):
+    """Most of dis in the first 3 s, but a drop under the toppling threshold."""
+    return share >= 0.8 and drop < 0.05
+
+
 def main(exp, binary=None):
     runs = sorted(d for d in os.listdir(exp) if d.startswith("run_"))
     pooled = []
@@ -159,6 +166,9 @@ def main(exp, binary=None):
         falls = [x for x in pooled if x["falls"]]
         print()
         print(f"- toppling robots: {len(falls)} of {len(pooled)}")
+        slumps = [x for x in pooled if is_slumping(x["early"], x["drop"])]
+        print(f"- slumping robots (>= 80 % of dis in the first 3 s, centre of mass drop "
+              f"< 5 cm): {len(slumps)} of {len(pooled)}")
 
 
 if __name__ == "__main__":

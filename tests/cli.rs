@@ -149,6 +149,10 @@ fn run_then_resume_from_the_command_line() {
         so.contains("| run_000 |") && so.contains("| run_001 |"),
         "{so}"
     );
+    assert!(
+        so.contains("- toppling robots: ") && so.contains("- slumping robots ("),
+        "{so}"
+    );
     assert!(so.contains(&format!(" of {distinct}\n")), "{so}");
     // Two runs of one experiment get different seeds.
     let seed = |r: &str| {

@@ -205,8 +205,9 @@ fn main() {
     for (name, f) in mujoco.into_iter().filter(|(n, _)| wanted(n)) {
         row(name, &results(&EditedMujoco(f), &robots, &base), &ra0);
     }
-    // Changes to both engines at once: physics, MuJoCo's MJCF and Rapier's settings.
-    let combined: [CombinedChange; 3] = [
+    // Changes to both engines at once: physics, MuJoCo's MJCF and Rapier's settings
+    // (stiffer contacts in both are the `contacts = "stiff"` rows above).
+    let combined: [CombinedChange; 1] = [
         // Both floors about as compliant: ~1 mm of sink when a module lands from 1 cm
         // (`friction_models --sink`: MuJoCo solref 0.005 0.83 mm, Rapier 15 Hz 1.09 mm).
         (
@@ -214,21 +215,6 @@ fn main() {
             |_| {},
             |x| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.005 1\""),
             |s| s.floor_contact_hz = 15.0,
-        ),
-        // Towards rigid contacts, where both engines model the same physics (Coulomb
-        // friction on a rigid floor): stiffer floors in both, and a step fine enough
-        // for them (MuJoCo's solref must stay ≥ 2 timesteps).
-        (
-            "both: stiff floors (1 ms, solref 0.005, 120 Hz)",
-            |p| p.timestep = 0.001,
-            |x| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.005 1\""),
-            |s| s.floor_contact_hz = 120.0,
-        ),
-        (
-            "both: stiffer floors (0.5 ms, solref 0.002, 240 Hz)",
-            |p| p.timestep = 0.0005,
-            |x| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.002 1\""),
-            |s| s.floor_contact_hz = 240.0,
         ),
     ];
     for (name, physics, mjcf, rapier) in combined.into_iter().filter(|(n, ..)| wanted(n)) {

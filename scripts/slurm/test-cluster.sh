@@ -22,7 +22,8 @@ ROOT=$PWD
 CARGO=${CARGO:-cargo}
 TARGET=${CARGO_TARGET_DIR:-$ROOT/target}
 CONFIG=$ROOT/tests/cluster/tiny.toml
-LONG=40 # generations of the interrupted runs
+LONG_CONFIG=$ROOT/tests/cluster/interrupt.toml # the interrupted runs: slower generations
+LONG=40                                        # generations of the interrupted runs
 START=$SECONDS
 
 log() { echo "test-cluster [$((SECONDS - START))s]: $*"; }
@@ -144,27 +145,32 @@ fi
 
 # --- 2. interruptions -----------------------------------------------------------------
 # Waits until run folder $1 has generation $2 done, at most 120 s, and gives the task's
-# job id ($3: the array).
+# job id ($3: the array); fails if the task ended before (or just after) it got there,
+# since then there is nothing left to interrupt.
 wait_generation() {
   local csv=$1/generations.csv deadline=$((SECONDS + 120))
   until [ -f "$csv" ] && [ "$(($(wc -l <"$csv") - 1))" -gt "$2" ]; do
     [ $SECONDS -lt $deadline ] || fail "$1 did not reach generation $2 in 120 s"
     [ -n "$(squeue -h -j "$3" 2>/dev/null)" ] || fail "job $3 ended before generation $2 of $1"
-    sleep 0.2
+    sleep 0.1
   done
+  task=$(squeue -h -j "$3" -o %A 2>/dev/null)
+  [ -n "$task" ] || fail "job $3 finished all of $1 before it could be interrupted: $(tail -3 "$1/generations.csv")"
 }
+# One run at a time, each signalled as soon as it has 3 generations: two runs side by side
+# on the two cores let the second finish while the test waited on the first.
 log "2. interrupting two runs of $LONG generations mid-run"
 out=$WORK/interrupt
-jr=$(scripts/slurm/submit.sh "$CONFIG" "$out" --cpus-per-task=1 --array=1 -- --generations "$LONG")
-jt=$(scripts/slurm/submit.sh "$CONFIG" "$out" --cpus-per-task=1 --array=2 -- --generations "$LONG")
+jr=$(scripts/slurm/submit.sh "$LONG_CONFIG" "$out" --cpus-per-task=1 --array=1 -- --generations "$LONG")
 wait_generation "$out/run_001" 3 "$jr"
-scontrol requeue "$(squeue -h -j "$jr" -o %A)"
+scontrol requeue "$task"
 log "   run 1: scontrol requeue after generation 3 (SIGTERM, back to the queue)"
+jt=$(scripts/slurm/submit.sh "$LONG_CONFIG" "$out" --cpus-per-task=1 --array=2 -- --generations "$LONG")
 wait_generation "$out/run_002" 3 "$jt"
-scancel --batch --signal=USR1 "$(squeue -h -j "$jt" -o %A)"
+scancel --batch --signal=USR1 "$task"
 log "   run 2: time-limit warning (SIGUSR1 to the batch script) after generation 3"
 for i in 1 2; do
-  "$MODEVO" run --config "$CONFIG" --out "$WORK/ref-long" --run-index "$i" --generations "$LONG" --quiet >/dev/null
+  "$MODEVO" run --config "$LONG_CONFIG" --out "$WORK/ref-long" --run-index "$i" --generations "$LONG" --quiet >/dev/null
 done
 wait_gone "$jr" 240
 wait_gone "$jt" 240

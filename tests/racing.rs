@@ -10,7 +10,7 @@ use common::run_folder::full_run;
 
 use common::cli::{modevo, text};
 use modevo::config::Config;
-use modevo::eval::{evaluate, evaluate_raced, Evaluation, RaceStatus, Robot};
+use modevo::eval::{evaluate, evaluate_raced, Aggregate, Evaluation, RaceStatus, Robot};
 use modevo::experiment::{evaluate_offspring, stoppable, Individual, SENSES};
 use modevo::genome::Genome;
 use modevo::moo::survive;
@@ -62,21 +62,47 @@ fn costs(dir: &Path) -> Vec<(u64, u64)> {
 
 #[test]
 fn racing_on_and_off_give_identical_run_folders_for_1_and_2_threads() {
+    on_and_off_identical(SMALL, &[1, 2]);
+}
+
+/// Robust evaluation is raced too (a robot's bound is its replicates' aggregate bound):
+/// identical folders with the median (raced on 1 thread) and the worst (on 2) of 3
+/// replicates, over 3 generations.
+#[test]
+fn racing_robust_evaluation_gives_identical_run_folders() {
+    for (aggregate, threads) in [("median", 1), ("worst", 2)] {
+        let text = SMALL.replace("generations = 5", "generations = 3").replace(
+            "[evaluation]\n",
+            &format!("[evaluation]\nreplicates = 3\naggregate = \"{aggregate}\"\n"),
+        );
+        let c = config(&text, true);
+        assert_eq!(c.evaluation.replicates, 3, "{text}");
+        assert_eq!(c.experiment.generations, 3, "{text}");
+        on_and_off_identical(&text, &[threads]);
+    }
+}
+
+/// Run folders of `text` with racing off (2 threads) and on (each of `threads`) are
+/// identical but for the run counts, and racing saved runs.
+fn on_and_off_identical(text: &str, threads: &[usize]) {
     let t = tempfile::tempdir().unwrap();
-    let (off, on1, on2) = (
-        t.path().join("off"),
-        t.path().join("on1"),
-        t.path().join("on2"),
-    );
-    in_pool(2, || full_run(&config(SMALL, false), &off));
-    in_pool(1, || full_run(&config(SMALL, true), &on1));
-    in_pool(2, || full_run(&config(SMALL, true), &on2));
+    let off = t.path().join("off");
+    in_pool(2, || full_run(&config(text, false), &off));
     let reference = results(&off);
-    assert_eq!(reference, results(&on1), "racing, 1 thread");
-    assert_eq!(reference, results(&on2), "racing, 2 threads");
+    let on: Vec<_> = threads
+        .iter()
+        .map(|&n| {
+            let dir = t.path().join(format!("on{n}"));
+            in_pool(n, || full_run(&config(text, true), &dir));
+            assert_eq!(reference, results(&dir), "racing, {n} threads");
+            dir
+        })
+        .collect();
     // Racing only moves runs from simulated to skipped, generation by generation.
-    let (c_off, c_on) = (costs(&off), costs(&on1));
-    assert_eq!(c_on, costs(&on2));
+    let (c_off, c_on) = (costs(&off), costs(&on[0]));
+    for dir in &on[1..] {
+        assert_eq!(c_on, costs(dir));
+    }
     for (g, (a, b)) in c_off.iter().zip(&c_on).enumerate() {
         assert_eq!(a.1, 0, "generation {g}: nothing is skipped without racing");
         assert_eq!(a.0, b.0 + b.1, "generation {g}: off {a:?}, on {b:?}");
@@ -84,12 +110,16 @@ fn racing_on_and_off_give_identical_run_folders_for_1_and_2_threads() {
     let skipped: u64 = c_on.iter().map(|c| c.1).sum();
     assert!(skipped > 0, "racing saved no run: {c_on:?}");
     // costs.jsonl says where the savings came from.
-    let lines = std::fs::read_to_string(on1.join("costs.jsonl")).unwrap();
+    let lines = std::fs::read_to_string(on[0].join("costs.jsonl")).unwrap();
     let v: Vec<serde_json::Value> = lines
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(v.len(), 6);
+    assert_eq!(
+        v.len(),
+        c_on.len(),
+        "one line per generation, the first included"
+    );
     let cut: u64 = v
         .iter()
         .flat_map(|l| l["cut_after"].as_array().unwrap().clone())
@@ -260,7 +290,23 @@ fn random_robots(seed: u64, count: usize, config: &Config) -> Vec<Robot> {
 fn race_bounds_hold_and_an_unstopped_race_is_the_plain_protocol() {
     let mut c = config(SMALL, true);
     c.evaluation.duration = 1.0;
-    let robots = random_robots(5, 16, &c);
+    race_bounds_hold(&c, 16);
+}
+
+/// The same with robust evaluation: 3 replicates, the median and the worst.
+#[test]
+fn race_bounds_hold_with_replicates() {
+    let mut c = config(SMALL, true);
+    c.evaluation.duration = 1.0;
+    c.evaluation.replicates = 3;
+    for aggregate in [Aggregate::Median, Aggregate::Worst] {
+        c.evaluation.aggregate = aggregate;
+        race_bounds_hold(&c, 8);
+    }
+}
+
+fn race_bounds_hold(c: &Config, count: usize) {
+    let robots = random_robots(5, count, c);
     let p = c.protocol();
     let mut seen: Vec<Vec<RaceStatus>> = Vec::new();
     let raced = evaluate_raced(&MujocoBackend, &robots, &p, |s| {

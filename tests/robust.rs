@@ -95,8 +95,9 @@ fn replicates_are_perturbed_aggregated_and_identical_for_1_2_and_8_threads() {
         .all(|v| v.abs() <= 1e-3));
 }
 
+/// An offspring nothing can stop runs every run of every replicate, and says so.
 #[test]
-fn robust_offspring_are_evaluated_in_full_even_with_racing() {
+fn robust_offspring_count_the_runs_of_every_replicate() {
     let c = Config {
         evaluation: short(2).eval,
         ..Config::default()

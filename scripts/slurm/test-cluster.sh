@@ -137,7 +137,7 @@ grep -q "^3 of 3 runs finished; 12/12 generations" "$WORK/status.txt" || fail "m
 "$MODEVO" status --json "$WORK/array" >"$WORK/status.json"
 grep -q '"finished": 3,' "$WORK/status.json" || fail "modevo status --json: $(cat "$WORK/status.json")"
 if "$MODEVO" report --help >/dev/null 2>&1; then
-  "$MODEVO" report "$WORK"/array/run_* >"$WORK/report.txt" || fail "modevo report over the array's folders failed"
+  "$MODEVO" report "$WORK"/array/run_* --out "$WORK/report" >"$WORK/report.txt" || fail "modevo report over the array's folders failed"
   log "   modevo report over the three run folders: ok ($(wc -l <"$WORK/report.txt") lines)"
 else
   log "   (this tree has no modevo report yet: checked modevo status only)"

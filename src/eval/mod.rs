@@ -709,15 +709,7 @@ fn aggregate(nominal: Evaluation, others: Vec<Evaluation>, how: Aggregate) -> Ev
             e
         }
         None => {
-            let dis: Vec<f64> = all.iter().map(|e| e.dis).collect();
-            let rem: Vec<f64> = all.iter().map(|e| e.rem).collect();
-            let (d, r) = match how {
-                Aggregate::Median => (damage::median(dis), damage::median(rem)),
-                Aggregate::Worst => (
-                    dis.into_iter().fold(f64::INFINITY, f64::min),
-                    rem.into_iter().fold(f64::NEG_INFINITY, f64::max),
-                ),
-            };
+            let [d, r] = combine(all.iter().map(|e| [e.dis, e.rem]), how);
             Evaluation {
                 dis: d,
                 rem: r,
@@ -728,6 +720,20 @@ fn aggregate(nominal: Evaluation, others: Vec<Evaluation>, how: Aggregate) -> Ev
     e.wall_time_s = all.iter().map(|e| e.wall_time_s).sum();
     e.replicates = summary;
     e
+}
+
+/// The aggregate (dis, rem) of the replicates' (dis, rem). Both aggregates are monotone
+/// in every argument, so the aggregate of lower bounds of rem is a lower bound of the
+/// aggregate: racing relies on it (race.rs).
+fn combine(points: impl Iterator<Item = [f64; 2]>, how: Aggregate) -> [f64; 2] {
+    let (dis, rem): (Vec<f64>, Vec<f64>) = points.map(|[d, r]| (d, r)).unzip();
+    match how {
+        Aggregate::Median => [damage::median(dis), damage::median(rem)],
+        Aggregate::Worst => [
+            dis.into_iter().fold(f64::INFINITY, f64::min),
+            rem.into_iter().fold(f64::NEG_INFINITY, f64::max),
+        ],
+    }
 }
 
 /// The evaluation of a settled robot from all its runs (intact first, then every failure
@@ -814,10 +820,16 @@ fn toppled<W: World>(s: &Settled<W>, intact: &RunOutcome, p: &Protocol) -> Optio
 
 /// How many intact and failure runs the protocol simulates for `robot`, whose evaluation
 /// is `e`: none without joints or when it could not be settled (then `e` is invalid and
-/// its note is the settle's, not a run's), else one intact run and one per failure.
+/// its note is the settle's, not a run's), else one intact run and one per failure, in
+/// every replicate.
 pub fn runs_of(robot: &Robot, e: &Evaluation, p: &Protocol) -> usize {
     let joints = robot.body.joints.len();
     let run_note = |n: &str| {
+        // An invalid replicate's note is "replicate k: <the run's note>" (`aggregate`).
+        let n = match n.strip_prefix("replicate ") {
+            Some(rest) => rest.split_once(": ").map_or(n, |(_, why)| why),
+            None => n,
+        };
         ["Intact", "Damaged", "toppled"]
             .iter()
             .any(|k| n.starts_with(k))
@@ -826,7 +838,7 @@ pub fn runs_of(robot: &Robot, e: &Evaluation, p: &Protocol) -> usize {
     if joints == 0 || settle_failed {
         0
     } else {
-        1 + p.eval.failure_set().failures(joints).len()
+        p.eval.replicates.max(1) * (1 + p.eval.failure_set().failures(joints).len())
     }
 }
 

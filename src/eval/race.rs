@@ -2,7 +2,8 @@
 //! run in rounds, so that a caller can stop simulating robots that can no longer matter.
 //!
 //! Round 0 drops, settles and runs every robot intact; each later round runs one more
-//! failure of every robot still in the race. Between rounds a judge sees what is known of
+//! failure of every robot still in the race (in every replicate of robust evaluation,
+//! `evaluation.replicates` > 1: the replicates advance together). Between rounds a judge sees what is known of
 //! each robot — its exact objectives once every run is done, otherwise the best point it
 //! can still reach (exact dis, a lower bound of rem) — and names the robots to stop.
 //! Rounds are barriers and every (robot, run) pair of a round is a rayon task, so the
@@ -10,8 +11,8 @@
 //! never stopped gets exactly the evaluation `evaluate_with` gives it.
 
 use super::{
-    finish, objectives, run_task, settle, toppled, worst, Evaluation, Failure, Protocol, Robot,
-    RunKind, RunOutcome, Settled, UNSTABLE_REM,
+    aggregate, combine, finish, objectives, run_task, settle, toppled, worst, Evaluation, Failure,
+    Protocol, Robot, RunKind, RunOutcome, Settled, UNSTABLE_REM,
 };
 use crate::sim::{Backend, World};
 use rayon::prelude::*;
@@ -51,88 +52,123 @@ struct Track<W: World> {
     failures: Vec<Failure>,
     /// Simulation order: indices into `failures`, likely worst first.
     order: Vec<usize>,
-    intact: Option<RunOutcome>,
-    /// Finished failure runs, by index into `failures`.
-    done: Vec<Option<RunOutcome>>,
-    /// Failure runs finished so far (a position in `order`).
+    /// One per replicate (`evaluation.replicates`; the nominal protocol first), all at the
+    /// same point of the race; none for a robot without joints.
+    reps: Vec<Rep>,
+    /// Failure runs finished so far in every replicate (a position in `order`).
     next: usize,
     cut: bool,
 }
 
+/// One replicate of a robot in the race.
+struct Rep {
+    /// Its joint-speed perturbation (empty for the nominal protocol).
+    speeds: Vec<f64>,
+    intact: RunOutcome,
+    /// Finished failure runs, by index into the track's `failures`.
+    done: Vec<Option<RunOutcome>>,
+}
+
+impl Rep {
+    fn finished(&self) -> impl Iterator<Item = &RunOutcome> {
+        self.done.iter().flatten()
+    }
+
+    /// The best (dis, rem) this replicate can still reach (exact once complete); `None`
+    /// once a run blew up or the toppling guard fired: the robot is invalid.
+    fn bound<W: World>(&self, settled: &Settled<W>, p: &Protocol) -> Option<[f64; 2]> {
+        if !self.intact.stable
+            || self.finished().any(|r| !r.stable)
+            || toppled(settled, &self.intact, p).is_some()
+        {
+            return None;
+        }
+        let i = [settled.start[0], settled.start[1]];
+        let ends: Vec<[f64; 2]> = self
+            .finished()
+            .map(|r| [r.final_com[0], r.final_com[1]])
+            .collect();
+        let f = [self.intact.final_com[0], self.intact.final_com[1]];
+        let o = objectives(i, f, &ends, &p.eval.objective_params());
+        if ends.is_empty() && !self.done.is_empty() {
+            // No failure run yet: every |o − f^j| is ≥ 0, and so is rem.
+            Some([o.dis, 0.0])
+        } else {
+            Some([o.dis, o.rem])
+        }
+    }
+}
+
 impl<W: World> Track<W> {
     fn is_complete(&self) -> bool {
-        self.intact.is_none() || self.next == self.failures.len()
+        self.reps.is_empty() || self.next == self.failures.len()
     }
 
     fn runs_simulated(&self) -> usize {
-        usize::from(self.intact.is_some()) + self.next
+        self.reps.len() * (1 + self.next)
     }
 
-    /// The best (dis, rem) still reachable (exact once complete).
+    /// The best (dis, rem) still reachable (exact once complete): with replicates, their
+    /// aggregate, which is monotone in each replicate's rem (`combine`), so the aggregate
+    /// of the replicates' bounds bounds the robot's.
     fn bound(&self, p: &Protocol) -> [f64; 2] {
-        let Some(intact) = &self.intact else {
+        if self.reps.is_empty() {
             return [0.0, objectives_of_jointless(&self.settled, p)];
-        };
-        let finished = || self.done.iter().flatten();
-        if !intact.stable
-            || finished().any(|r| !r.stable)
-            || toppled(&self.settled, intact, p).is_some()
-        {
-            return [0.0, UNSTABLE_REM];
         }
-        let i = [self.settled.start[0], self.settled.start[1]];
-        let ends: Vec<[f64; 2]> = finished()
-            .map(|r| [r.final_com[0], r.final_com[1]])
+        let bounds: Option<Vec<[f64; 2]>> = self
+            .reps
+            .iter()
+            .map(|r| r.bound(&self.settled, p))
             .collect();
-        let o = objectives(
-            i,
-            [intact.final_com[0], intact.final_com[1]],
-            &ends,
-            &p.eval.objective_params(),
-        );
-        if ends.is_empty() && !self.failures.is_empty() {
-            // No failure run yet: every |o − f^j| is ≥ 0, and so is rem.
-            [o.dis, 0.0]
-        } else {
-            [o.dis, o.rem]
+        match bounds {
+            None => [0.0, UNSTABLE_REM],
+            Some(b) if b.len() == 1 => b[0],
+            Some(b) => combine(b.into_iter(), p.eval.aggregate),
         }
     }
 
-    /// All runs in the configured order, for [`finish`].
-    fn runs(self) -> (Settled<W>, Vec<(RunKind, RunOutcome)>) {
-        let mut runs = Vec::with_capacity(1 + self.failures.len());
-        if let Some(intact) = self.intact {
-            runs.push((RunKind::Intact, intact));
-            for (f, r) in self.failures.into_iter().zip(self.done) {
+    /// The evaluation of a complete robot, as [`evaluate_with`](super::evaluate_with)
+    /// gives it: each replicate's runs in configured order through [`finish`], then
+    /// [`aggregate`]d.
+    fn finish(self, p: &Protocol) -> Evaluation {
+        let failures = self.failures;
+        let settled = self.settled;
+        let mut done = self.reps.into_iter().map(|rep| {
+            let mut runs = Vec::with_capacity(1 + failures.len());
+            runs.push((RunKind::Intact, rep.intact));
+            for (f, r) in failures.iter().zip(rep.done) {
                 runs.push((
-                    RunKind::Damaged(f),
+                    RunKind::Damaged(f.clone()),
                     r.expect("a complete robot ran every failure"),
                 ));
             }
+            finish(&settled, runs, p).0
+        });
+        match done.next() {
+            None => finish(&settled, vec![], p).0,
+            Some(nominal) => aggregate(nominal, done.collect(), p.eval.aggregate),
         }
-        (self.settled, runs)
     }
 
-    /// What is known of a robot that was cut: exact dis, rem's lower bound, the failures
-    /// run so far (in configured order), marked incomplete.
+    /// What is known of a robot that was cut: exact dis, rem's lower bound (the
+    /// replicates' aggregate), the nominal protocol's failures run so far (in configured
+    /// order), marked incomplete.
     fn partial(self, p: &Protocol) -> Evaluation {
         let [dis, rem] = self.bound(p);
         let done = self.next;
         let total = self.failures.len();
         let note = format!("racing: stopped after {done} of {total} failure runs");
-        let (settled, intact) = (
-            &self.settled,
-            self.intact.as_ref().expect("cut after the intact run"),
-        );
+        let settled = &self.settled;
+        let nominal = self.reps.first().expect("cut after the intact run");
         let i = [settled.start[0], settled.start[1]];
-        let f = [intact.final_com[0], intact.final_com[1]];
+        let f = [nominal.intact.final_com[0], nominal.intact.final_com[1]];
         let mut e = if rem >= UNSTABLE_REM {
             worst(note)
         } else {
             let finished: Vec<(&Failure, &RunOutcome)> = self
                 .failures
                 .iter()
-                .zip(&self.done)
+                .zip(&nominal.done)
                 .filter_map(|(f, r)| r.as_ref().map(|r| (f, r)))
                 .collect();
             let ends: Vec<[f64; 2]> = finished
@@ -201,24 +237,35 @@ pub fn evaluate_raced<B: Backend>(
     mut judge: impl FnMut(&[RaceStatus]) -> Vec<usize>,
 ) -> Vec<Raced> {
     let set = p.eval.failure_set();
-    // Round 0: drop, settle and the intact run, one task per robot.
+    let reps = p.eval.replicates.max(1);
+    // Round 0: drop, settle and the intact run of every replicate, one task per robot.
     let mut tracks: Vec<Result<Track<B::World>, String>> = robots
         .par_iter()
         .map(|r| {
             let settled = settle(backend, &r.body, p)?;
-            let failures = if settled.joints > 0 {
-                set.failures(settled.joints)
+            let joints = settled.joints;
+            let failures = if joints > 0 {
+                set.failures(joints)
             } else {
                 vec![]
             };
-            let intact = (settled.joints > 0)
-                .then(|| run_task(backend, &settled, r, p, &RunKind::Intact, &[], false));
+            let reps = (0..if joints > 0 { reps } else { 0 })
+                .map(|k| {
+                    let speeds = p.eval.replicate_speeds(k, joints);
+                    let intact =
+                        run_task(backend, &settled, r, p, &RunKind::Intact, &speeds, false);
+                    Rep {
+                        speeds,
+                        intact,
+                        done: failures.iter().map(|_| None).collect(),
+                    }
+                })
+                .collect();
             Ok(Track {
                 order: failure_order(r, &failures),
-                done: failures.iter().map(|_| None).collect(),
                 failures,
                 settled,
-                intact,
+                reps,
                 next: 0,
                 cut: false,
             })
@@ -239,30 +286,44 @@ pub fn evaluate_raced<B: Backend>(
                 t.cut = true;
             }
         }
-        // The next round: one more failure of every robot still in the race.
-        let tasks: Vec<(usize, usize)> = tracks
+        // The next round: one more failure of every replicate of every robot still in
+        // the race, one task per (robot, replicate).
+        let tasks: Vec<(usize, usize, usize)> = tracks
             .iter()
             .enumerate()
             .filter_map(|(i, t)| match t {
-                Ok(t) if !t.cut && !t.is_complete() => Some((i, t.order[t.next])),
+                Ok(t) if !t.cut && !t.is_complete() => Some((i, t)),
                 _ => None,
             })
+            .flat_map(|(i, t)| (0..t.reps.len()).map(move |k| (i, k, t.order[t.next])))
             .collect();
         if tasks.is_empty() {
             break;
         }
         let outcomes: Vec<RunOutcome> = tasks
             .par_iter()
-            .map(|&(i, f)| {
+            .map(|&(i, k, f)| {
                 let t = tracks[i].as_ref().expect("tasks only for settled robots");
                 let kind = RunKind::Damaged(t.failures[f].clone());
-                run_task(backend, &t.settled, &robots[i], p, &kind, &[], false)
+                run_task(
+                    backend,
+                    &t.settled,
+                    &robots[i],
+                    p,
+                    &kind,
+                    &t.reps[k].speeds,
+                    false,
+                )
             })
             .collect();
-        for ((i, f), o) in tasks.into_iter().zip(outcomes) {
+        for ((i, k, f), o) in tasks.into_iter().zip(outcomes) {
             let t = tracks[i].as_mut().expect("tasks only for settled robots");
-            t.done[f] = Some(o);
-            t.next += 1;
+            t.reps[k].done[f] = Some(o);
+        }
+        for t in tracks.iter_mut().flatten() {
+            if !t.cut && !t.is_complete() {
+                t.next += 1;
+            }
         }
     }
     tracks
@@ -276,7 +337,7 @@ pub fn evaluate_raced<B: Backend>(
             },
             Ok(t) => {
                 let runs_simulated = t.runs_simulated();
-                let runs_total = usize::from(t.intact.is_some()) * (1 + t.failures.len());
+                let runs_total = t.reps.len() * (1 + t.failures.len());
                 if t.cut {
                     let cut_after = Some(t.next);
                     Raced {
@@ -286,9 +347,8 @@ pub fn evaluate_raced<B: Backend>(
                         cut_after,
                     }
                 } else {
-                    let (settled, runs) = t.runs();
                     Raced {
-                        evaluation: finish(&settled, runs, p).0,
+                        evaluation: t.finish(p),
                         runs_simulated,
                         runs_total,
                         cut_after: None,

@@ -48,8 +48,10 @@ enum Source {
 
 /// Evaluates `genomes` against the `known` individuals (the parents, all complete), with
 /// racing for a (μ+λ) survival that keeps `mu`. `mu = usize::MAX` never stops anyone (the
-/// initial population, which survives whole). Without `config.experiment.racing`, or with
-/// replicated (robust) evaluation, this is the plain protocol with genome-level reuse only.
+/// initial population, which survives whole). Without `config.experiment.racing` this is
+/// the plain protocol with genome-level reuse only. Robust evaluation
+/// (`evaluation.replicates` > 1) is raced too: a robot's bound is the aggregate of its
+/// replicates' bounds.
 pub fn evaluate_offspring(
     config: &Config,
     genomes: Vec<Genome>,
@@ -66,10 +68,7 @@ pub fn evaluate_offspring(
         robots: by_genome.iter().filter(|k| k.is_none()).count(),
         ..EvalStats::default()
     };
-    // Racing bounds the nominal protocol's rem; the aggregate of robust evaluation
-    // (`evaluation.replicates` > 1) is not bounded that way, so those robots are evaluated
-    // in full.
-    if !config.experiment.racing || config.evaluation.replicates > 1 {
+    if !config.experiment.racing {
         let robots: Vec<Robot> = genomes
             .iter()
             .zip(&by_genome)

@@ -9,7 +9,12 @@ folders: for each named group of runs (a configuration), on the same master seed
 - engines agree on the final populations (narrow ranges): median Rapier/MuJoCo dis ratio
   and the share of robots within 1 +- 0.30;
 - sensitivity: (max - min) / median of dis over K perturbed replicates
-  (`modevo eval --replicates K`), median over the distinct final-front robots;
+  (`modevo eval --replicates K`), median over the distinct final-front robots, and over
+  those with distinct outcomes (genomes that grow the same robot count once); with
+  `--sensitivity-seed S` the replicates draw from `evaluation.replicate_seed = S`, not the
+  group's own seed, so that robots evolved under robust evaluation are not measured on
+  the perturbations they were selected on; also how much the nominal dis exceeds the
+  median of the perturbed replicates (selection on one evaluation rewards luck);
 - toppling: final-front robots that cover >= 80 % of dis in the first 3 s while their
   centre of mass drops >= 5 cm (scripts/reproduction_stats.py's criterion);
 - cost: evaluation wall time of the final-front robots under the group's config and under
@@ -17,7 +22,7 @@ folders: for each named group of runs (a configuration), on the same master seed
 
 Usage:
   scripts/study_stats.py --modevo BIN --out DIR [--every 5] [--replicates 8]
-      [--cost-reference CONFIG] NAME=RUN_DIR[,RUN_DIR...] ...
+      [--sensitivity-seed S] [--cost-reference CONFIG] NAME=RUN_DIR[,RUN_DIR...] ...
 Writes DIR/NAME/... (genomes, crossval folders) and DIR/study.json; prints Markdown.
 Standard library only (plus the modevo binary).
 """
@@ -77,9 +82,53 @@ def eval_json(binary, genome, config, *extra):
     return json.loads(p.stdout)
 
 
-def group(binary, name, runs, out, every, replicates, reference):
+def with_replicate_seed(config, seed, path):
+    """A copy of CONFIG at PATH whose [evaluation] replicate_seed is SEED."""
+    lines, section, done = [], None, False
+    for line in open(config).read().splitlines():
+        t = line.strip()
+        if t.startswith("["):
+            if section == "evaluation" and not done:
+                lines.append(f"replicate_seed = {seed}")
+                done = True
+            section = t.strip("[]").strip()
+        if section == "evaluation" and t.split("=")[0].strip() == "replicate_seed":
+            line, done = f"replicate_seed = {seed}", True
+        lines.append(line)
+    if not done:
+        if section != "evaluation":
+            lines.append("[evaluation]")
+        lines.append(f"replicate_seed = {seed}")
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    return path
+
+
+def sensitivity(evals):
+    """From `modevo eval --replicates K --json` outputs: the spreads of dis, the spreads
+    over distinct outcomes (the nominal (dis, rem) bit for bit), and each distinct robot's
+    nominal dis relative to the median of its perturbed replicates, minus 1."""
+    spreads = [e["spread"]["dis"] for e in evals]
+    seen, distinct_spreads, excess = set(), [], []
+    for e in evals:
+        reps = e["replicates"]
+        key = (reps[0]["dis"], reps[0]["rem"])
+        if key in seen:
+            continue
+        seen.add(key)
+        distinct_spreads.append(e["spread"]["dis"])
+        others = statistics.median(r["dis"] for r in reps[1:])
+        if others > 0:
+            excess.append(reps[0]["dis"] / others - 1)
+    return spreads, distinct_spreads, excess
+
+
+def group(binary, name, runs, out, every, replicates, reference, sensitivity_seed=None):
     config = os.path.join(runs[0], "config.toml")
     root = os.path.join(out, name)
+    os.makedirs(root, exist_ok=True)
+    measure = config if sensitivity_seed is None else with_replicate_seed(
+        config, sensitivity_seed, os.path.join(root, "sensitivity.toml"))
     # 1. Diverse set: fronts of every EVERY-th generation, pooled.
     diverse = distinct(g for r in runs for g in fronts_every(r, every))
     cv = crossval(binary, write_genomes(diverse, os.path.join(root, "fronts")), config,
@@ -98,15 +147,16 @@ def group(binary, name, runs, out, every, replicates, reference):
                      for i in json.load(open(os.path.join(r, "final_front.json")))
                      if i["evaluation"]["stable"])
     paths = write_genomes(front, os.path.join(root, "final_front"))
-    spreads, topple, cost_new, cost_ref = [], 0, 0.0, 0.0
+    evals, topple, cost_new, cost_ref = [], 0, 0.0, 0.0
     for p in paths:
-        e = eval_json(binary, p, config, "--replicates", str(replicates), "--threads", "1")
-        spreads.append(e["spread"]["dis"])
+        evals.append(eval_json(binary, p, measure, "--replicates", str(replicates),
+                               "--threads", "1"))
         share, drop = fall_of(binary, p, config)
         topple += is_toppling(share, drop)
         if reference:
             cost_new += eval_json(binary, p, config, "--threads", "1")["wall_time_s"]
             cost_ref += eval_json(binary, p, reference, "--threads", "1")["wall_time_s"]
+    spreads, distinct_spreads, excess = sensitivity(evals)
     return {
         "name": name,
         "runs": runs,
@@ -122,6 +172,12 @@ def group(binary, name, runs, out, every, replicates, reference):
         "front_robots": len(front),
         "sensitivity_median": statistics.median(spreads) if spreads else None,
         "sensitivity_max": max(spreads) if spreads else None,
+        "sensitivity_seed": sensitivity_seed,
+        "front_distinct_outcomes": len(distinct_spreads),
+        "sensitivity_median_distinct": statistics.median(distinct_spreads) if spreads else None,
+        "nominal_excess_median": statistics.median(excess) if excess else None,
+        "nominal_above_perturbed": sum(1 for x in excess if x > 0),
+        "spreads": spreads,
         "toppling_on_front": topple,
         "cost_ratio": cost_new / cost_ref if cost_ref > 0 else None,
         "cost_s_per_robot": cost_new / len(front) if front else None,
@@ -143,13 +199,15 @@ def main():
     ap.add_argument("--every", type=int, default=5)
     ap.add_argument("--replicates", type=int, default=8)
     ap.add_argument("--cost-reference", help="config whose evaluation time is the cost's unit")
+    ap.add_argument("--sensitivity-seed", type=int,
+                    help="replicate_seed of the sensitivity replicates (default: the group's)")
     ap.add_argument("groups", nargs="+", metavar="NAME=RUN_DIR[,RUN_DIR...]")
     a = ap.parse_args()
     rows = []
     for spec in a.groups:
         name, dirs = spec.split("=", 1)
         rows.append(group(a.modevo, name, dirs.split(","), a.out, a.every, a.replicates,
-                          a.cost_reference))
+                          a.cost_reference, a.sensitivity_seed))
     with open(os.path.join(a.out, "study.json"), "w") as f:
         json.dump(rows, f, indent=1)
     cols = [("diverse robots", "diverse_robots", False), ("ρ(dis)", "spearman_dis", False),
@@ -160,6 +218,8 @@ def main():
             ("within 1 ± 0.30", "population_within_30pct", True),
             ("front robots", "front_robots", False),
             (f"sensitivity (median, K = {a.replicates})", "sensitivity_median", True),
+            ("over distinct outcomes", "sensitivity_median_distinct", True),
+            ("nominal above perturbed median", "nominal_above_perturbed", False),
             ("toppling on front", "toppling_on_front", False),
             ("cost ratio", "cost_ratio", False)]
     print("| config | " + " | ".join(c[0] for c in cols) + " |")

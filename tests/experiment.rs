@@ -178,6 +178,34 @@ fn both_checkpoints_corrupt_is_refused_clearly() {
     );
 }
 
+/// One process at a time continues a run: a second `Run::open` or `modevo resume` of a
+/// folder in use is refused, leaves the folder as it was, and works once the first ends.
+#[test]
+fn a_run_folder_in_use_is_refused_and_left_alone() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("run");
+    let run = Run::create(&tiny(), 0, &dir).unwrap();
+    let before = results(&dir);
+    let err = Run::open(&dir).err().expect("refused").to_string();
+    assert!(err.contains("in use by another modevo process"), "{err}");
+    let o = common::cli::modevo(&["resume", dir.to_str().unwrap(), "-q"]);
+    let (so, se) = common::cli::text(&o);
+    assert_eq!(o.status.code(), Some(1), "{so}{se}");
+    assert!(
+        se.contains("in use by another modevo process") && se.contains(dir.to_str().unwrap()),
+        "{se}"
+    );
+    assert!(
+        !se.contains("panicked") && !se.contains("backtrace"),
+        "{se}"
+    );
+    assert_eq!(before, results(&dir), "the refused resume changed nothing");
+    drop(run);
+    let (mut run, _) = Run::open(&dir).expect("free once the first run is dropped");
+    run.advance(&AtomicBool::new(false), |_| {}).unwrap();
+    assert!(run.is_finished());
+}
+
 #[test]
 fn a_folder_that_is_not_a_run_is_refused() {
     let t = tempfile::tempdir().unwrap();

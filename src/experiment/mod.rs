@@ -255,6 +255,32 @@ pub struct Run {
     pub config: Config,
     pub info: RunInfo,
     pub checkpoint: Checkpoint,
+    /// The folder's `lock` file, locked while this value lives (`lock_folder`).
+    _lock: Option<std::fs::File>,
+}
+
+/// Locks run folder `dir` for one process (an exclusive advisory lock on `dir/lock`,
+/// released when the process ends, however it ends): two processes continuing one run
+/// would truncate and append to the same files. A file system without locks (some network
+/// mounts) gives no lock rather than an error.
+fn lock_folder(dir: &Path) -> Result<Option<std::fs::File>, RunError> {
+    let p = dir.join("lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&p)
+        .map_err(io_err(&p))?;
+    match file.try_lock() {
+        Ok(()) => Ok(Some(file)),
+        Err(std::fs::TryLockError::WouldBlock) => Err(RunError::BadRunFolder {
+            path: dir.to_owned(),
+            reason: "is in use by another modevo process (it holds the folder's lock file): \
+                     wait for it to end or stop it first"
+                .into(),
+        }),
+        Err(std::fs::TryLockError::Error(_)) => Ok(None),
+    }
 }
 
 const CHECKPOINT: &str = "checkpoint.json";
@@ -297,6 +323,14 @@ impl Run {
             });
         }
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let lock = lock_folder(dir)?;
+        if dir.join("run.json").exists() {
+            // Another process created it between the check above and the lock.
+            return Err(RunError::BadRunFolder {
+                path: dir.to_owned(),
+                reason: "already holds a run: continue it with `modevo resume`".into(),
+            });
+        }
         let seed = derive_seed(config.experiment.seed, index);
         let info = RunInfo {
             experiment: config.experiment.name.clone(),
@@ -330,6 +364,7 @@ impl Run {
         let mut run = Run {
             dir: dir.to_owned(),
             config: config.clone(),
+            _lock: lock,
             info,
             checkpoint: Checkpoint {
                 format_version: CHECKPOINT_VERSION,
@@ -357,6 +392,7 @@ impl Run {
         if !dir.join("run.json").exists() {
             return Err(bad("is not a modevo run folder (no run.json)".into()));
         }
+        let lock = lock_folder(dir)?;
         let config = Config::load(&dir.join("config.toml"))?;
         let p = dir.join("run.json");
         let text = std::fs::read_to_string(&p).map_err(io_err(&p))?;
@@ -404,6 +440,7 @@ impl Run {
                 config,
                 info,
                 checkpoint,
+                _lock: lock,
             },
             warning,
         ))

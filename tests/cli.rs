@@ -3,6 +3,7 @@
 mod common;
 
 use common::cli::{assert_clean_failure, modevo, text};
+use modevo::config::Config;
 
 #[test]
 fn sim_steps_the_bench_snake() {
@@ -154,6 +155,49 @@ fn run_then_resume_from_the_command_line() {
         "{so}"
     );
     assert!(so.contains(&format!(" of {distinct}\n")), "{so}");
+    // scripts/study_stats.py (docs/crossval.md) on the same two runs: crossval of the
+    // fronts and final populations, and the front's sensitivity on held-out replicates.
+    let study = t.path().join("study");
+    let runs = format!(
+        "tiny={},{}",
+        out.join("run_000").display(),
+        out.join("run_001").display()
+    );
+    let stats = std::process::Command::new("python3")
+        .arg("scripts/study_stats.py")
+        .args(["--modevo", env!("CARGO_BIN_EXE_modevo"), "--out"])
+        .arg(&study)
+        .args([
+            "--every",
+            "1",
+            "--replicates",
+            "3",
+            "--sensitivity-seed",
+            "5",
+        ])
+        .arg(&runs)
+        .output()
+        .expect("python3 runs");
+    let (so, se) = text(&stats);
+    assert!(stats.status.success(), "{so}{se}");
+    assert!(
+        so.contains("| tiny |") && so.contains("over distinct outcomes"),
+        "{so}"
+    );
+    let measured = std::fs::read_to_string(study.join("tiny/sensitivity.toml")).unwrap();
+    let measured = Config::from_toml(&measured, "sensitivity.toml").unwrap();
+    assert_eq!(measured.evaluation.replicate_seed, 5);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(study.join("study.json")).unwrap()).unwrap();
+    let g = &v[0];
+    let front = g["front_robots"].as_u64().unwrap();
+    assert_eq!(g["spreads"].as_array().unwrap().len() as u64, front);
+    let outcomes = g["front_distinct_outcomes"].as_u64().unwrap();
+    assert!(outcomes >= 1 && outcomes <= front, "{g}");
+    assert!(
+        g["nominal_above_perturbed"].as_u64().unwrap() <= outcomes,
+        "{g}"
+    );
     // Two runs of one experiment get different seeds.
     let seed = |r: &str| {
         let v: serde_json::Value =

@@ -178,16 +178,15 @@ fn both_checkpoints_corrupt_is_refused_clearly() {
     );
 }
 
-/// One process at a time continues a run: a second `Run::open` or `modevo resume` of a
-/// folder in use is refused, leaves the folder as it was, and works once the first ends.
+/// One process at a time continues a run: `modevo resume` of a folder another process
+/// holds is refused and leaves it as it was. Within one process the newest handle wins
+/// (a notebook re-running `run = Run.open(dir)`): the older one refuses to write.
 #[test]
 fn a_run_folder_in_use_is_refused_and_left_alone() {
     let t = tempfile::tempdir().unwrap();
     let dir = t.path().join("run");
-    let run = Run::create(&tiny(), 0, &dir).unwrap();
+    let mut first = Run::create(&tiny(), 0, &dir).unwrap();
     let before = results(&dir);
-    let err = Run::open(&dir).err().expect("refused").to_string();
-    assert!(err.contains("in use by another modevo process"), "{err}");
     let o = common::cli::modevo(&["resume", dir.to_str().unwrap(), "-q"]);
     let (so, se) = common::cli::text(&o);
     assert_eq!(o.status.code(), Some(1), "{so}{se}");
@@ -200,10 +199,19 @@ fn a_run_folder_in_use_is_refused_and_left_alone() {
         "{se}"
     );
     assert_eq!(before, results(&dir), "the refused resume changed nothing");
-    drop(run);
-    let (mut run, _) = Run::open(&dir).expect("free once the first run is dropped");
-    run.advance(&AtomicBool::new(false), |_| {}).unwrap();
-    assert!(run.is_finished());
+    // A second handle in this process supersedes the first, which then writes nothing.
+    let (second, _) = Run::open(&dir).expect("the same process may open it again");
+    let err = first.advance(&AtomicBool::new(false), |_| {}).err();
+    let err = err.expect("the older handle refuses").to_string();
+    assert!(err.contains("opened again in this process"), "{err}");
+    assert_eq!(before, results(&dir), "the older handle changed nothing");
+    let o = common::cli::modevo(&["resume", dir.to_str().unwrap(), "-q"]);
+    assert_eq!(o.status.code(), Some(1), "still held by the newer handle");
+    // Released with the newest handle: another process continues the run.
+    drop(second);
+    let o = common::cli::modevo(&["resume", dir.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{:?}", common::cli::text(&o));
+    assert!(dir.join("final_front.json").is_file());
 }
 
 #[test]

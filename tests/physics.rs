@@ -413,7 +413,7 @@ fn channel_ranges<B: Backend>(backend: &B) -> usize {
         p.control.rate,
         |w, torques| {
             n += 1;
-            if n % 5 != 0 {
+            if !n.is_multiple_of(5) {
                 return;
             }
             w.read_sensors(&mut readings);

@@ -40,8 +40,13 @@ def test_run_driven_from_python_equals_cli(cli_run, tiny_config_path, tmp_path):
     assert len(run.population) == 4
     rows = run.advance(1)
     assert [r["generation"] for r in rows] == [1] and run.generation == 1
-    # A fresh handle on the folder continues it (a notebook restarted).
+    # A fresh handle on the folder continues it (a notebook restarted, or a cell run
+    # again): the older handle, superseded, refuses to write.
+    old = run
     run = modevo.Run.open(run.dir, threads=2)
+    with pytest.raises(modevo.RunError, match="opened again in this process"):
+        old.advance(1)
+    del old
     rest = run.resume()
     assert [r["generation"] for r in rest] == [2] and run.finished
     assert run.advance(1) == []

@@ -388,7 +388,7 @@ fn recorder<W: World>(t0: f64, every: usize, out: &mut Trajectory) -> impl FnMut
     let mut n = 0usize;
     move |w: &W, _| {
         n += 1;
-        if n % every == 0 {
+        if n.is_multiple_of(every) {
             let c = w.com();
             out.push([w.time() - t0, c[0], c[1], c[2]]);
         }

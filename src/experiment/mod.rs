@@ -8,8 +8,11 @@
 //! `final_front.json` and `robots/front_NN/{robot.xml,controller.json,genome.json}`.
 
 pub mod files;
+mod lock;
 mod racing;
 mod variation;
+
+use lock::FolderLock;
 
 pub use racing::{evaluate_offspring, stoppable, EvalStats};
 
@@ -255,32 +258,8 @@ pub struct Run {
     pub config: Config,
     pub info: RunInfo,
     pub checkpoint: Checkpoint,
-    /// The folder's `lock` file, locked while this value lives (`lock_folder`).
-    _lock: Option<std::fs::File>,
-}
-
-/// Locks run folder `dir` for one process (an exclusive advisory lock on `dir/lock`,
-/// released when the process ends, however it ends): two processes continuing one run
-/// would truncate and append to the same files. A file system without locks (some network
-/// mounts) gives no lock rather than an error.
-fn lock_folder(dir: &Path) -> Result<Option<std::fs::File>, RunError> {
-    let p = dir.join("lock");
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&p)
-        .map_err(io_err(&p))?;
-    match file.try_lock() {
-        Ok(()) => Ok(Some(file)),
-        Err(std::fs::TryLockError::WouldBlock) => Err(RunError::BadRunFolder {
-            path: dir.to_owned(),
-            reason: "is in use by another modevo process (it holds the folder's lock file): \
-                     wait for it to end or stop it first"
-                .into(),
-        }),
-        Err(std::fs::TryLockError::Error(_)) => Ok(None),
-    }
+    /// This handle's claim on the folder (lock.rs).
+    lock: FolderLock,
 }
 
 const CHECKPOINT: &str = "checkpoint.json";
@@ -323,7 +302,7 @@ impl Run {
             });
         }
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-        let lock = lock_folder(dir)?;
+        let lock = FolderLock::acquire(dir)?;
         if dir.join("run.json").exists() {
             // Another process created it between the check above and the lock.
             return Err(RunError::BadRunFolder {
@@ -364,7 +343,7 @@ impl Run {
         let mut run = Run {
             dir: dir.to_owned(),
             config: config.clone(),
-            _lock: lock,
+            lock,
             info,
             checkpoint: Checkpoint {
                 format_version: CHECKPOINT_VERSION,
@@ -392,7 +371,7 @@ impl Run {
         if !dir.join("run.json").exists() {
             return Err(bad("is not a modevo run folder (no run.json)".into()));
         }
-        let lock = lock_folder(dir)?;
+        let lock = FolderLock::acquire(dir)?;
         let config = Config::load(&dir.join("config.toml"))?;
         let p = dir.join("run.json");
         let text = std::fs::read_to_string(&p).map_err(io_err(&p))?;
@@ -440,7 +419,7 @@ impl Run {
                 config,
                 info,
                 checkpoint,
-                _lock: lock,
+                lock,
             },
             warning,
         ))
@@ -451,6 +430,7 @@ impl Run {
     /// generations only decides when a run stops, so a run of 15 generations extended to 25
     /// is bit-identical to a run of 25. Refuses a target below the generation already done.
     pub fn set_generations(&mut self, generations: usize) -> Result<(), RunError> {
+        self.lock.check()?;
         let done = self.checkpoint.generation;
         if generations < done {
             return Err(RunError::BadRunFolder {
@@ -477,6 +457,7 @@ impl Run {
         stop: &AtomicBool,
         mut on_generation: impl FnMut(&GenerationSummary),
     ) -> Result<RunStatus, RunError> {
+        self.lock.check()?;
         while !self.is_finished() {
             let t = Instant::now();
             let stats = self.step_generation();
@@ -556,6 +537,7 @@ impl Run {
         wall: f64,
         stats: &EvalStats,
     ) -> Result<GenerationSummary, RunError> {
+        self.lock.check()?;
         let ck = &self.checkpoint;
         let s = summarise(ck.generation, ck.evaluations, &ck.population, wall, stats);
         let p = self.dir.join("generations.csv");
@@ -607,6 +589,7 @@ impl Run {
 
     /// Final population and front (JSON) and the front's robots exported for other tools.
     fn write_final(&self) -> Result<(), RunError> {
+        self.lock.check()?;
         let pop = &self.checkpoint.population;
         let p = self.dir.join("final_population.json");
         let json = serde_json::to_string_pretty(pop).expect("population serialises");

@@ -43,7 +43,11 @@ fn child_of(first: &Genome, second: &Genome, points: &[usize], rng: &mut impl Rn
             second
         }
     };
-    let tail = if points.len() % 2 == 0 { first } else { second };
+    let tail = if points.len().is_multiple_of(2) {
+        first
+    } else {
+        second
+    };
     let len = tail.nodes.len();
     let mut nodes = Vec::with_capacity(len);
     let mut edges = Vec::new();

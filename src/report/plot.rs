@@ -113,7 +113,7 @@ pub fn palette(i: usize, n: usize) -> RGBColor {
     }
     // Hues around the circle, alternating two lightnesses so neighbours differ.
     let h = (i as f64 / n as f64) * 360.0;
-    let l = if i % 2 == 0 { 0.42 } else { 0.58 };
+    let l = if i.is_multiple_of(2) { 0.42 } else { 0.58 };
     hsl_to_rgb(h, 0.75, l)
 }
 

@@ -2,10 +2,11 @@
 """The figures of the trustworthy-physics study (docs/crossval.md, "The study"), from run
 folders: for each named group of runs (a configuration), on the same master seeds,
 
-- engines agree on a diverse set: the distinct robots of the first fronts of every
+- engines agree on a diverse set: the distinct genomes of the first fronts of every
   EVERY-th generation (fronts.jsonl), pooled over the group's runs, re-evaluated by
   `modevo crossval` in MuJoCo and Rapier: Spearman rho of dis and of the worst failure
   progress, intact headings within 45 degrees, MuJoCo's resilient half kept in Rapier's;
+  and rho over distinct robots (genomes that grow the same robot counted once);
 - engines agree on the final populations (narrow ranges): median Rapier/MuJoCo dis ratio
   and the share of robots within 1 +- 0.30;
 - sensitivity: (max - min) / median of dis over K perturbed replicates
@@ -80,6 +81,62 @@ def eval_json(binary, genome, config, *extra):
     p = subprocess.run([binary, "eval", genome, "--config", config, "--json", *extra],
                        check=True, capture_output=True, text=True)
     return json.loads(p.stdout)
+
+
+def ranks(v):
+    """Ranks of V from 0, ties at their average rank."""
+    order = sorted(range(len(v)), key=lambda i: v[i])
+    r, i = [0.0] * len(v), 0
+    while i < len(order):
+        j = i
+        while j + 1 < len(order) and v[order[j + 1]] == v[order[i]]:
+            j += 1
+        for k in range(i, j + 1):
+            r[order[k]] = (i + j) / 2
+        i = j + 1
+    return r
+
+
+def spearman(a, b):
+    """Spearman's rho (Pearson of average ranks), as `modevo crossval` computes it."""
+    ra, rb = ranks(a), ranks(b)
+    n = len(a)
+    ma, mb = sum(ra) / n, sum(rb) / n
+    c = sum((x - ma) * (y - mb) for x, y in zip(ra, rb))
+    va = sum((x - ma) ** 2 for x in ra)
+    vb = sum((y - mb) ** 2 for y in rb)
+    return c / (va * vb) ** 0.5 if va > 0 and vb > 0 else float("nan")
+
+
+def distinct_robots(rows):
+    """Crossval rows with one row per robot: genomes that grow the same robot get the same
+    MuJoCo (dis, rem) bit for bit, and count once (as reproduction_stats.py counts them).
+    Evolution copies a good robot into many genomes, and a block of copies weighs on a
+    rank correlation as many robots would."""
+    seen, out = set(), []
+    for r in rows:
+        key = (r["mujoco"]["dis"], r["mujoco"]["rem"])
+        if key not in seen:
+            seen.add(key)
+            out.append(r)
+    return out
+
+
+def agreement(rows):
+    """rho(dis), rho(worst failure progress) and the dis ratios of crossval rows stable in
+    both engines."""
+    both = [r for r in rows if r["mujoco"]["stable"] and r["rapier"]["stable"]]
+    m, r = [x["mujoco"] for x in both], [x["rapier"] for x in both]
+    ratios = [b["dis"] / a["dis"] for a, b in zip(m, r) if a["dis"] > 0]
+    return {
+        "robots": len(both),
+        "spearman_dis": spearman([x["dis"] for x in m], [x["dis"] for x in r]) if both else None,
+        "spearman_worst_progress": spearman([x["worst_progress"] for x in m],
+                                            [x["worst_progress"] for x in r]) if both else None,
+        "median_dis_ratio": statistics.median(ratios) if ratios else None,
+        "within_30pct": sum(1 for q in ratios if abs(q - 1) <= 0.30) / len(ratios)
+        if ratios else None,
+    }
 
 
 def with_replicate_seed(config, seed, path):
@@ -157,6 +214,8 @@ def group(binary, name, runs, out, every, replicates, reference, sensitivity_see
             cost_new += eval_json(binary, p, config, "--threads", "1")["wall_time_s"]
             cost_ref += eval_json(binary, p, reference, "--threads", "1")["wall_time_s"]
     spreads, distinct_spreads, excess = sensitivity(evals)
+    dv = agreement(distinct_robots(cv["robots"]))
+    dp = agreement(distinct_robots(cvp["robots"]))
     return {
         "name": name,
         "runs": runs,
@@ -166,7 +225,13 @@ def group(binary, name, runs, out, every, replicates, reference, sensitivity_see
         "heading_agreement": s["heading_agreement"],
         "resilient_kept": s["resilient_kept"],
         "stable_both": s["stable_both"],
+        "diverse_distinct_robots": dv["robots"],
+        "spearman_dis_distinct": dv["spearman_dis"],
+        "spearman_worst_progress_distinct": dv["spearman_worst_progress"],
         "population_robots": len(pop),
+        "population_distinct_robots": dp["robots"],
+        "population_median_dis_ratio_distinct": dp["median_dis_ratio"],
+        "population_within_30pct_distinct": dp["within_30pct"],
         "population_median_dis_ratio": statistics.median(ratios) if ratios else None,
         "population_within_30pct": within,
         "front_robots": len(front),
@@ -212,6 +277,9 @@ def main():
         json.dump(rows, f, indent=1)
     cols = [("diverse robots", "diverse_robots", False), ("ρ(dis)", "spearman_dis", False),
             ("ρ(worst progress)", "spearman_worst_progress", False),
+            ("distinct robots", "diverse_distinct_robots", False),
+            ("ρ(dis), distinct", "spearman_dis_distinct", False),
+            ("ρ(worst progress), distinct", "spearman_worst_progress_distinct", False),
             ("heading ≤ 45°", "heading_agreement", True), ("resilient half kept", "resilient_kept", True),
             ("population robots", "population_robots", False),
             ("median dis ratio R/M", "population_median_dis_ratio", False),

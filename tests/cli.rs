@@ -198,6 +198,9 @@ fn run_then_resume_from_the_command_line() {
         g["nominal_above_perturbed"].as_u64().unwrap() <= outcomes,
         "{g}"
     );
+    let (all, distinct) = (&g["diverse_robots"], &g["diverse_distinct_robots"]);
+    assert!(distinct.as_u64().unwrap() <= all.as_u64().unwrap(), "{g}");
+    assert!(so.contains("ρ(dis), distinct"), "{so}");
     // Two runs of one experiment get different seeds.
     let seed = |r: &str| {
         let v: serde_json::Value =

@@ -128,8 +128,17 @@ def agreement(rows):
     both = [r for r in rows if r["mujoco"]["stable"] and r["rapier"]["stable"]]
     m, r = [x["mujoco"] for x in both], [x["rapier"] for x in both]
     ratios = [b["dis"] / a["dis"] for a, b in zip(m, r) if a["dis"] > 0]
+    turn = [abs((a["heading_deg"] - b["heading_deg"] + 180) % 360 - 180) for a, b in zip(m, r)]
+    resilient, kept = [], 0
+    if both:
+        med_m = statistics.median(x["rem"] for x in m)
+        med_r = statistics.median(x["rem"] for x in r)
+        resilient = [(a, b) for a, b in zip(m, r) if a["rem"] < med_m]
+        kept = sum(1 for _, b in resilient if b["rem"] < med_r)
     return {
         "robots": len(both),
+        "heading_agreement": sum(1 for t in turn if t <= 45) / len(turn) if turn else None,
+        "resilient_kept": kept / len(resilient) if resilient else None,
         "spearman_dis": spearman([x["dis"] for x in m], [x["dis"] for x in r]) if both else None,
         "spearman_worst_progress": spearman([x["worst_progress"] for x in m],
                                             [x["worst_progress"] for x in r]) if both else None,
@@ -228,6 +237,8 @@ def group(binary, name, runs, out, every, replicates, reference, sensitivity_see
         "diverse_distinct_robots": dv["robots"],
         "spearman_dis_distinct": dv["spearman_dis"],
         "spearman_worst_progress_distinct": dv["spearman_worst_progress"],
+        "heading_agreement_distinct": dv["heading_agreement"],
+        "resilient_kept_distinct": dv["resilient_kept"],
         "population_robots": len(pop),
         "population_distinct_robots": dp["robots"],
         "population_median_dis_ratio_distinct": dp["median_dis_ratio"],

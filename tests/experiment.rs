@@ -282,13 +282,18 @@ fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_chan
     guard.experiment.name = paper.experiment.name.clone();
     assert_eq!(guard.to_toml(), paper.to_toml());
     // The recommended configuration: the paper + sticking friction + stiff contacts + the
-    // guard; the first study's (stick_guard.toml) without the stiff contacts.
+    // guard + robust evaluation (worst of 3); the first study's (stick_guard.toml)
+    // without the stiff contacts and the replicates.
     let mut robust = Config::load(Path::new("configs/robust.toml")).unwrap();
     let mut first = Config::load(Path::new("configs/stick_guard.toml")).unwrap();
     assert_eq!(
         robust.physics.contacts,
         modevo::physics::ContactModel::Stiff
     );
+    assert_eq!(robust.evaluation.replicates, 3);
+    assert_eq!(robust.evaluation.aggregate, modevo::eval::Aggregate::Worst);
+    robust.evaluation.replicates = paper.evaluation.replicates;
+    robust.evaluation.aggregate = paper.evaluation.aggregate;
     assert_eq!(first.physics.contacts, modevo::physics::ContactModel::Soft);
     for c in [&mut robust, &mut first] {
         assert_eq!(
@@ -310,6 +315,7 @@ fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_chan
     );
     assert_eq!(quick.physics.contacts, modevo::physics::ContactModel::Stiff);
     assert_eq!(quick.evaluation.max_com_drop, Some(0.05));
+    assert_eq!(quick.evaluation.replicates, 1, "make run stays quick");
 }
 
 #[test]

@@ -35,7 +35,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from reproduction_stats import fall_of, is_toppling  # noqa: E402
+from reproduction_stats import fall_of, is_toppling, spearman  # noqa: E402
 
 
 def distinct(genomes):
@@ -81,31 +81,6 @@ def eval_json(binary, genome, config, *extra):
     p = subprocess.run([binary, "eval", genome, "--config", config, "--json", *extra],
                        check=True, capture_output=True, text=True)
     return json.loads(p.stdout)
-
-
-def ranks(v):
-    """Ranks of V from 0, ties at their average rank."""
-    order = sorted(range(len(v)), key=lambda i: v[i])
-    r, i = [0.0] * len(v), 0
-    while i < len(order):
-        j = i
-        while j + 1 < len(order) and v[order[j + 1]] == v[order[i]]:
-            j += 1
-        for k in range(i, j + 1):
-            r[order[k]] = (i + j) / 2
-        i = j + 1
-    return r
-
-
-def spearman(a, b):
-    """Spearman's rho (Pearson of average ranks), as `modevo crossval` computes it."""
-    ra, rb = ranks(a), ranks(b)
-    n = len(a)
-    ma, mb = sum(ra) / n, sum(rb) / n
-    c = sum((x - ma) * (y - mb) for x, y in zip(ra, rb))
-    va = sum((x - ma) ** 2 for x in ra)
-    vb = sum((y - mb) ** 2 for y in rb)
-    return c / (va * vb) ** 0.5 if va > 0 and vb > 0 else float("nan")
 
 
 def distinct_robots(rows):

@@ -3,9 +3,10 @@
 //!
 //! Round 0 drops, settles and runs every robot intact; each later round runs one more
 //! failure of every robot still in the race (in every replicate of robust evaluation,
-//! `evaluation.replicates` > 1: the replicates advance together). Between rounds a judge sees what is known of
-//! each robot — its exact objectives once every run is done, otherwise the best point it
-//! can still reach (exact dis, a lower bound of rem) — and names the robots to stop.
+//! `evaluation.replicates` > 1: the replicates advance together). Between rounds a judge
+//! sees what is known of each robot — its exact objectives once every run is done,
+//! otherwise the best point it can still reach (exact dis, a lower bound of rem) — and
+//! names the robots to stop.
 //! Rounds are barriers and every (robot, run) pair of a round is a rayon task, so the
 //! results and the judge's decisions do not depend on the thread count. A robot that is
 //! never stopped gets exactly the evaluation `evaluate_with` gives it.
@@ -122,7 +123,7 @@ impl<W: World> Track<W> {
             .collect();
         match bounds {
             None => [0.0, UNSTABLE_REM],
-            Some(b) if b.len() == 1 => b[0],
+            // One replicate: its own point (the median or the worst of one value is it).
             Some(b) => combine(b.into_iter(), p.eval.aggregate),
         }
     }

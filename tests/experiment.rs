@@ -207,8 +207,13 @@ fn a_run_folder_in_use_is_refused_and_left_alone() {
     assert_eq!(before, results(&dir), "the older handle changed nothing");
     let o = common::cli::modevo(&["resume", dir.to_str().unwrap(), "-q"]);
     assert_eq!(o.status.code(), Some(1), "still held by the newer handle");
-    // Released with the newest handle: another process continues the run.
+    // Released with the newest handle and claimed again: the first stays superseded.
     drop(second);
+    let (third, _) = Run::open(&dir).unwrap();
+    let err = first.set_generations(5).expect_err("still superseded");
+    assert!(err.to_string().contains("opened again"), "{err}");
+    drop(third);
+    // Released: another process continues the run.
     let o = common::cli::modevo(&["resume", dir.to_str().unwrap(), "-q"]);
     assert!(o.status.success(), "{:?}", common::cli::text(&o));
     assert!(dir.join("final_front.json").is_file());

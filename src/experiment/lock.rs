@@ -9,12 +9,16 @@ use super::RunError;
 use std::collections::HashMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 /// Folders this process holds: the locked file (none where the file system has no
 /// locks) and the epoch of the newest handle.
 type Held = HashMap<PathBuf, (Option<File>, u64)>;
 static HELD: Mutex<Option<Held>> = Mutex::new(None);
+/// Epochs are never reused, so a superseded handle stays superseded after the folder is
+/// released and claimed again.
+static NEXT_EPOCH: AtomicU64 = AtomicU64::new(0);
 
 fn held() -> MutexGuard<'static, Option<Held>> {
     HELD.lock().unwrap_or_else(|e| e.into_inner())
@@ -34,12 +38,10 @@ impl FolderLock {
         let path = dir.canonicalize().map_err(super::io_err(dir))?;
         let mut held = held();
         let held = held.get_or_insert_with(HashMap::new);
-        if let Some((_, epoch)) = held.get_mut(&path) {
-            *epoch += 1;
-            return Ok(FolderLock {
-                path,
-                epoch: *epoch,
-            });
+        let epoch = NEXT_EPOCH.fetch_add(1, Ordering::Relaxed);
+        if let Some((_, newest)) = held.get_mut(&path) {
+            *newest = epoch;
+            return Ok(FolderLock { path, epoch });
         }
         let p = path.join("lock");
         let file = std::fs::OpenOptions::new()
@@ -60,8 +62,8 @@ impl FolderLock {
             }
             Err(std::fs::TryLockError::Error(_)) => None,
         };
-        held.insert(path.clone(), (file, 0));
-        Ok(FolderLock { path, epoch: 0 })
+        held.insert(path.clone(), (file, epoch));
+        Ok(FolderLock { path, epoch })
     }
 
     /// Whether this is still the newest handle on its folder; an error naming the folder

@@ -206,6 +206,7 @@ def group(binary, name, runs, out, every, replicates, reference, sensitivity_see
         "diverse_robots": len(diverse),
         "spearman_dis": s["spearman_dis"],
         "spearman_worst_progress": s["spearman_worst_progress"],
+        "spearman_failure_runs": s.get("spearman_failure_progress"),
         "heading_agreement": s["heading_agreement"],
         "resilient_kept": s["resilient_kept"],
         "stable_both": s["stable_both"],
@@ -263,6 +264,7 @@ def main():
         json.dump(rows, f, indent=1)
     cols = [("diverse robots", "diverse_robots", False), ("ρ(dis)", "spearman_dis", False),
             ("ρ(worst progress)", "spearman_worst_progress", False),
+            ("ρ(progress), failure runs", "spearman_failure_runs", False),
             ("distinct robots", "diverse_distinct_robots", False),
             ("ρ(dis), distinct", "spearman_dis_distinct", False),
             ("ρ(worst progress), distinct", "spearman_worst_progress_distinct", False),

@@ -76,6 +76,7 @@ fn crossval_of_genome_files_writes_table_summary_and_plots() {
     for k in [
         "spearman_dis",
         "spearman_rem",
+        "spearman_failure_progress",
         "heading_agreement",
         "resilient_kept",
     ] {

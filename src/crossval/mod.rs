@@ -106,6 +106,11 @@ pub struct Summary {
     pub moving_both: usize,
     /// Fraction of (robot, failed joint) runs whose progress has the same sign in both.
     pub progress_sign_agreement: Option<f64>,
+    /// Spearman ρ of the progress of every (robot, failed joint) run, pooled (the nominal
+    /// runs): whether the engines agree run by run, where the worst-progress ρ above
+    /// only sees each robot's minimum (docs/crossval.md, "What limits the damaged runs'
+    /// agreement").
+    pub spearman_failure_progress: Option<f64>,
     pub median_dis_mujoco: Option<f64>,
     pub median_dis_rapier: Option<f64>,
     pub median_rem_mujoco: Option<f64>,
@@ -212,10 +217,13 @@ pub fn summarise(rows: &[Row]) -> Summary {
         .filter(|r| r.mujoco.dis >= MOVING && r.rapier.dis >= MOVING)
         .collect();
     let (mut same_sign, mut failure_runs) = (0, 0);
+    let (mut runs_m, mut runs_r) = (vec![], vec![]);
     for r in &ok {
         for (a, b) in r.progress[0].iter().zip(&r.progress[1]) {
             failure_runs += 1;
             same_sign += usize::from((*a >= 0.0) == (*b >= 0.0));
+            runs_m.push(*a);
+            runs_r.push(*b);
         }
     }
     let (med_m, med_r) = (median(&rem_m), median(&rem_r));
@@ -242,6 +250,7 @@ pub fn summarise(rows: &[Row]) -> Summary {
         heading_agreement_moving: fraction(moving.iter().filter(agree).count(), moving.len()),
         moving_both: moving.len(),
         progress_sign_agreement: fraction(same_sign, failure_runs),
+        spearman_failure_progress: spearman(&runs_m, &runs_r),
         median_dis_mujoco: median(&dis_m),
         median_dis_rapier: median(&dis_r),
         median_rem_mujoco: med_m,
@@ -317,8 +326,9 @@ pub fn summary_lines(s: &Summary) -> Vec<String> {
             s.moving_both
         ),
         format!(
-            "failure runs whose progress has the same sign: {}",
-            pct(s.progress_sign_agreement)
+            "failure runs: progress of the same sign {}, Spearman ρ of progress run by run {}",
+            pct(s.progress_sign_agreement),
+            opt(s.spearman_failure_progress, 3)
         ),
         format!(
             "median dis: MuJoCo {} m, Rapier {} m (median ratio Rapier/MuJoCo {})",
@@ -425,5 +435,45 @@ mod tests {
         assert!((row(170.0, -170.0).heading_diff_deg() - 20.0).abs() < 1e-9);
         assert!((row(-90.0, 90.0).heading_diff_deg() - 180.0).abs() < 1e-9);
         assert!((row(10.0, 50.0).heading_diff_deg() - 40.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn failure_runs_are_compared_run_by_run_as_well_as_by_their_minimum() {
+        // Three robots whose failure runs agree one for one, but whose minima (one near-zero
+        // run each, a few millimetres apart) the engines order the other way round.
+        let e = |progress: &[f64]| EngineResult {
+            dis: 1.0,
+            rem: 1.0,
+            worst_progress: progress.iter().copied().fold(f64::INFINITY, f64::min),
+            heading_deg: 0.0,
+            stable: true,
+            note: None,
+            wall_s: 0.0,
+        };
+        let row = |m: Vec<f64>, r: Vec<f64>| Row {
+            label: String::new(),
+            modules: 3,
+            joints: 2,
+            mujoco: e(&m),
+            rapier: e(&r),
+            progress: [m, r],
+        };
+        let rows = [
+            row(vec![0.001, 0.5], vec![0.003, 0.5]),
+            row(vec![0.002, 0.3], vec![0.002, 0.3]),
+            row(vec![0.003, 0.1], vec![0.001, 0.1]),
+        ];
+        let s = summarise(&rows);
+        assert!((s.spearman_worst_progress.unwrap() + 1.0).abs() < 1e-12);
+        // Pooled: the three near-zero runs reverse, the three others agree.
+        let pooled = s.spearman_failure_progress.unwrap();
+        let expected = spearman(
+            &[0.001, 0.5, 0.002, 0.3, 0.003, 0.1],
+            &[0.003, 0.5, 0.002, 0.3, 0.001, 0.1],
+        )
+        .unwrap();
+        assert_eq!(pooled, expected);
+        assert!(pooled > 0.7, "{pooled}");
+        assert_eq!(s.progress_sign_agreement, Some(1.0));
     }
 }

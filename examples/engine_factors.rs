@@ -186,7 +186,7 @@ fn main() {
     for (name, f) in rapier.into_iter().filter(|(n, _)| wanted(n)) {
         row(name, &mj0, &results(&with(f), &robots, &base));
     }
-    let mujoco: [MjcfChange; 3] = [
+    let mujoco: [MjcfChange; 7] = [
         // "stick" already uses the elliptic cone: then the change is back to pyramidal.
         ("mujoco: the other friction cone", |x| {
             if x.contains("cone=\"elliptic\"") {
@@ -201,6 +201,23 @@ fn main() {
         ("mujoco: torsional friction (condim 4)", |x| {
             x.replace("condim=\"3\"", "condim=\"4\"")
         }),
+        // MuJoCo's joint limits are soft by default (solreflimit 0.02 s, like its floor):
+        // a hinge driven into its stop goes past it (tests/physics.rs). At 2 ms steps.
+        ("mujoco: stiff joint limits (solreflimit 4 dt)", |x| {
+            x.replace("<joint type=", "<joint solreflimit=\"0.008 1\" type=")
+        }),
+        ("mujoco: stiff joint limits (solreflimit 2 dt)", |x| {
+            x.replace("<joint type=", "<joint solreflimit=\"0.004 1\" type=")
+        }),
+        // MuJoCo 2.2's Euler step solves the constraints (contacts, dry friction, noslip)
+        // with M, then the velocities with M + h·diag(joint damping): the constraint
+        // forces no longer hold what they were solved for. RK4 has no implicit damping.
+        ("mujoco: RK4 integrator (no implicit damping)", |x| {
+            x.replace("integrator=\"Euler\"", "integrator=\"RK4\"")
+        }),
+        // The same damping made explicit: on a fixed tendon per hinge (2.2's Euler treats
+        // only joint damping implicitly), so the constraint solver sees it.
+        ("mujoco: explicit hinge damping (tendons)", explicit_damping),
     ];
     for (name, f) in mujoco.into_iter().filter(|(n, _)| wanted(n)) {
         row(name, &results(&EditedMujoco(f), &robots, &base), &ra0);
@@ -226,6 +243,35 @@ fn main() {
             &results(&with(rapier), &robots, &p),
         );
     }
+}
+
+/// Moves every hinge's viscous damping from the joint default onto a fixed tendon of that
+/// hinge alone (same −c·ω), which MuJoCo 2.2's Euler integrates explicitly.
+fn explicit_damping(xml: String) -> String {
+    let key = " damping=\"";
+    let Some(at) = xml.find("<joint type=\"hinge\"") else {
+        return xml;
+    };
+    let start = at + xml[at..].find(key).expect("a joint default damping") + key.len();
+    let end = start + xml[start..].find('"').expect("closing quote");
+    let c = xml[start..end].to_string();
+    let mut out = format!("{}0{}", &xml[..start], &xml[end..]);
+    let hinges: Vec<String> = out
+        .match_indices("<joint name=\"")
+        .map(|(i, m)| {
+            let rest = &out[i + m.len()..];
+            rest[..rest.find('"').unwrap()].to_string()
+        })
+        .collect();
+    let mut tendons = String::from("  <tendon>\n");
+    for h in &hinges {
+        tendons += &format!(
+            "    <fixed name=\"{h}_damping\" damping=\"{c}\"><joint joint=\"{h}\" coef=\"1\"/></fixed>\n"
+        );
+    }
+    tendons += "  </tendon>\n  <actuator>";
+    out = out.replacen("<actuator>", &tendons, 1);
+    out
 }
 
 /// Removes `flag` from `args`; whether it was there.

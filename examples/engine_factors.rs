@@ -202,7 +202,8 @@ fn main() {
             x.replace("condim=\"3\"", "condim=\"4\"")
         }),
         // MuJoCo's joint limits are soft by default (solreflimit 0.02 s, like its floor):
-        // a hinge driven into its stop goes past it (tests/physics.rs). At 2 ms steps.
+        // a hinge driven into its stop goes past it (docs/decisions.md, "Joint limits and
+        // damping stay at MuJoCo's defaults"). At 2 ms steps.
         ("mujoco: stiff joint limits (solreflimit 4 dt)", |x| {
             x.replace("<joint type=", "<joint solreflimit=\"0.008 1\" type=")
         }),
@@ -255,7 +256,7 @@ fn explicit_damping(xml: String) -> String {
     let start = at + xml[at..].find(key).expect("a joint default damping") + key.len();
     let end = start + xml[start..].find('"').expect("closing quote");
     let c = xml[start..end].to_string();
-    let mut out = format!("{}0{}", &xml[..start], &xml[end..]);
+    let out = format!("{}0{}", &xml[..start], &xml[end..]);
     let hinges: Vec<String> = out
         .match_indices("<joint name=\"")
         .map(|(i, m)| {
@@ -270,8 +271,7 @@ fn explicit_damping(xml: String) -> String {
         );
     }
     tendons += "  </tendon>\n  <actuator>";
-    out = out.replacen("<actuator>", &tendons, 1);
-    out
+    out.replacen("<actuator>", &tendons, 1)
 }
 
 /// Removes `flag` from `args`; whether it was there.

@@ -4,22 +4,24 @@
 //! prints how each engine's distances move (docs/crossval.md). With `--failures` every
 //! robot gets the config's whole protocol and each row adds the rank agreement of the
 //! worst failure progress; `--only TEXT[,TEXT…]` keeps the rows whose name contains one
-//! of the TEXTs (the baseline always runs).
+//! of the TEXTs (the baseline always runs); `--dump FILE` writes every row's per-robot
+//! (dis, worst failure progress) in both engines as JSON, for comparisons between rows
+//! (e.g. one step against a finer one).
 //!
 //! cargo run --release --example engine_factors -- ROBOTS.json [CONFIG.toml] [MAX_ROBOTS]
-//!     [--failures] [--only TEXT[,TEXT…]]
+//!     [--failures] [--only TEXT[,TEXT…]] [--dump FILE]
 
 // Tables of (label, change) pairs read best inline.
 #![allow(clippy::type_complexity)]
 
-use modevo::config::Config;
+mod common;
+
 use modevo::crossval::EngineResult;
 use modevo::crossval::{median, spearman};
 use modevo::eval::{evaluate, Protocol, Robot};
-use modevo::genome::Genome;
 use modevo::mjcf;
 use modevo::phenotype::Phenotype;
-use modevo::physics::{ContactModel, PhysicsConfig};
+use modevo::physics::{ContactModel, FrictionModel, PhysicsConfig};
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierSettings};
 use modevo::sim::{Backend, SimError};
@@ -70,24 +72,17 @@ fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let failures = take_flag(&mut args, "--failures");
     let only = take_value(&mut args, "--only");
-    let text = std::fs::read_to_string(&args[0]).expect("a JSON list of {genome, …}");
-    let list: Vec<serde_json::Value> = serde_json::from_str(&text).expect("a JSON list");
-    let config = args
-        .get(1)
-        .map(|c| Config::load(std::path::Path::new(c)).expect("config"))
-        .unwrap_or_default();
+    let dump = take_value(&mut args, "--dump");
+    let Some(robots_path) = args.first() else {
+        eprintln!("usage: engine_factors ROBOTS.json [CONFIG.toml] [MAX_ROBOTS] [--failures] [--only TEXT[,TEXT…]] [--dump FILE]");
+        std::process::exit(2);
+    };
+    let config = common::config(args.get(1));
     let max: usize = args
         .get(2)
         .and_then(|s| s.parse().ok())
         .unwrap_or(usize::MAX);
-    let robots: Vec<Robot> = list
-        .iter()
-        .take(max)
-        .map(|v| {
-            let genome = Genome::from_json_str(&v["genome"].to_string()).expect("genome");
-            Robot::develop(&genome, &config.develop())
-        })
-        .collect();
+    let robots = common::robots(robots_path, &config, max, false);
     let mut base = config.protocol();
     if !failures {
         base.eval.failure_modes.clear(); // intact runs only
@@ -106,7 +101,11 @@ fn main() {
     let ra0 = results(&default, &robots, &base);
     let dis = |r: &(f64, f64)| r.0;
     let worst = |r: &(f64, f64)| r.1;
+    let dumped = std::cell::RefCell::new(Vec::new());
     let row = |name: &str, mj: &[(f64, f64)], ra: &[(f64, f64)]| {
+        dumped
+            .borrow_mut()
+            .push(serde_json::json!({"name": name, "mujoco": mj, "rapier": ra}));
         let ratio: Vec<f64> = mj.iter().zip(ra).map(|(a, b)| b.0 / a.0).collect();
         let d = |r: &[(f64, f64)]| median(&r.iter().map(dis).collect::<Vec<_>>());
         let mut line = format!(
@@ -225,7 +224,7 @@ fn main() {
     }
     // Changes to both engines at once: physics, MuJoCo's MJCF and Rapier's settings
     // (stiffer contacts in both are the `contacts = "stiff"` rows above).
-    let combined: [CombinedChange; 1] = [
+    let combined: [CombinedChange; 5] = [
         // Both floors about as compliant: ~1 mm of sink when a module lands from 1 cm
         // (`friction_models --sink`: MuJoCo solref 0.005 0.83 mm, Rapier 15 Hz 1.09 mm).
         (
@@ -233,6 +232,36 @@ fn main() {
             |_| {},
             |x| x.replace("condim=\"3\"", "condim=\"3\" solref=\"0.005 1\""),
             |s| s.floor_contact_hz = 15.0,
+        ),
+        // `contacts = "stiff"` and `friction_model = "stick"` scale their stiffness with
+        // the step, so the "timestep" rows change the model as well as its
+        // discretisation. These hold the model at what it is at 2 ms (MuJoCo solref
+        // 0.008 s, solreffriction 0.004 s; Rapier's default contact frequencies) and
+        // only refine the step: a convergence test of the model the results come from.
+        // At 2 ms the row is the baseline exactly (the same MJCF, the same settings).
+        (
+            "both: the 2 ms model at 2 ms",
+            |p| hold_2ms_model(p, 0.002),
+            held_2ms_mjcf,
+            |_| {},
+        ),
+        (
+            "both: the 2 ms model at 1 ms",
+            |p| hold_2ms_model(p, 0.001),
+            held_2ms_mjcf,
+            |_| {},
+        ),
+        (
+            "both: the 2 ms model at 0.5 ms",
+            |p| hold_2ms_model(p, 0.0005),
+            held_2ms_mjcf,
+            |_| {},
+        ),
+        (
+            "both: the 2 ms model at 0.25 ms",
+            |p| hold_2ms_model(p, 0.00025),
+            held_2ms_mjcf,
+            |_| {},
         ),
     ];
     for (name, physics, mjcf, rapier) in combined.into_iter().filter(|(n, ..)| wanted(n)) {
@@ -244,6 +273,54 @@ fn main() {
             &results(&with(rapier), &robots, &p),
         );
     }
+    if let Some(path) = dump {
+        let json = serde_json::to_string_pretty(&dumped.into_inner()).expect("JSON");
+        common::or_exit(std::fs::write(&path, json).map_err(|e| format!("{path}: {e}")));
+    }
+}
+
+/// The physics side of the "2 ms model" rows: a finer step, and Rapier's contacts at its
+/// default frequencies (what `contacts = "stiff"` gives at 2 ms); MuJoCo's contact
+/// stiffness comes back in `held_2ms_mjcf`.
+fn hold_2ms_model(p: &mut PhysicsConfig, timestep: f64) {
+    assert_eq!(
+        p.contacts,
+        ContactModel::Stiff,
+        "the 2 ms model rows need contacts = \"stiff\""
+    );
+    p.contacts = ContactModel::Soft;
+    p.timestep = timestep;
+}
+
+/// MuJoCo's side of the "2 ms model" rows: the contact and joint-friction time constants
+/// that `contacts = "stiff"` and `friction_model = "stick"` give at 2 ms.
+fn held_2ms_mjcf(xml: String) -> String {
+    let held = 0.002;
+    let xml = xml.replacen(
+        "condim=\"3\" material=\"module\"",
+        &format!(
+            "condim=\"3\" material=\"module\" solref=\"{} 1\"",
+            ContactModel::Stiff.mujoco_solref(held).unwrap()
+        ),
+        1,
+    );
+    match FrictionModel::Stick.joint_solreffriction(held) {
+        Some(tc) if xml.contains("solreffriction=\"") => {
+            set_attr(&xml, "solreffriction", &format!("{tc} 1"))
+        }
+        _ => xml,
+    }
+}
+
+/// `xml` with the value of the first `name="…"` attribute replaced by `value`.
+fn set_attr(xml: &str, name: &str, value: &str) -> String {
+    let key = format!(" {name}=\"");
+    let Some(at) = xml.find(&key) else {
+        return xml.to_string();
+    };
+    let start = at + key.len();
+    let end = start + xml[start..].find('"').expect("closing quote");
+    format!("{}{value}{}", &xml[..start], &xml[end..])
 }
 
 /// Moves every hinge's viscous damping from the joint default onto a fixed tendon of that

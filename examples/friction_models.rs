@@ -17,6 +17,8 @@
 // Tables of (label, change) pairs read best inline.
 #![allow(clippy::type_complexity)]
 
+mod common;
+
 use modevo::eval::{evaluate, Protocol, Robot};
 use modevo::genome::Genome;
 use modevo::mjcf;
@@ -341,24 +343,11 @@ fn median(v: &mut [f64]) -> f64 {
 /// ({genome, ...} objects, e.g. a final_population.json) in MuJoCo soft, MuJoCo stick and
 /// Rapier, and the rank correlations between them (docs/crossval.md).
 fn crossval(path: &str, config: Option<&String>) {
-    use modevo::config::Config;
     use modevo::crossval::{median, spearman};
     use modevo::physics::FrictionModel;
     use modevo::sim::rapier::RapierBackend;
-    let text = std::fs::read_to_string(path).expect("a JSON list of {genome, …}");
-    let list: Vec<serde_json::Value> = serde_json::from_str(&text).expect("a JSON list");
-    let config = config
-        .map(|c| Config::load(std::path::Path::new(c)).expect("config"))
-        .unwrap_or_default();
-    let mut seen = std::collections::HashSet::new();
-    let robots: Vec<Robot> = list
-        .iter()
-        .filter(|v| seen.insert(v["genome"].to_string()))
-        .map(|v| {
-            let genome = Genome::from_json_str(&v["genome"].to_string()).expect("genome");
-            Robot::develop(&genome, &config.develop())
-        })
-        .collect();
+    let config = common::config(config);
+    let robots = common::robots(path, &config, usize::MAX, true);
     let mut soft = config.protocol();
     soft.eval.failure_modes.clear(); // intact runs only
     soft.physics.friction_model = FrictionModel::Soft;

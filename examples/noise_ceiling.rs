@@ -20,10 +20,10 @@
 //!     included) drawn from replicate_seed SEED (default 1000: not the seed evolution
 //!     selected on). Per-robot values go to stdout as JSON after the table.
 
-use modevo::config::Config;
+mod common;
+
 use modevo::crossval::{median, spearman};
-use modevo::eval::{evaluate, Evaluation, Robot};
-use modevo::genome::Genome;
+use modevo::eval::{evaluate, Evaluation};
 use modevo::sim::mujoco::MujocoBackend;
 use modevo::sim::rapier::RapierBackend;
 
@@ -89,19 +89,8 @@ fn main() {
     };
     let k: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(8);
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1000);
-    let config = Config::load(std::path::Path::new(config_path)).unwrap_or_else(|e| {
-        eprintln!("{e}");
-        std::process::exit(1)
-    });
-    let text = std::fs::read_to_string(robots_path).expect("a JSON list of {genome, …}");
-    let list: Vec<serde_json::Value> = serde_json::from_str(&text).expect("a JSON list");
-    let robots: Vec<Robot> = list
-        .iter()
-        .map(|v| {
-            let genome = Genome::from_json_str(&v["genome"].to_string()).expect("genome");
-            Robot::develop(&genome, &config.develop())
-        })
-        .collect();
+    let config = common::config(Some(config_path));
+    let robots = common::robots(robots_path, &config, usize::MAX, false);
     let mut p = config.protocol();
     p.eval.replicates = k;
     p.eval.replicate_seed = seed;

@@ -111,7 +111,11 @@ fn crossval_refuses_what_is_not_a_genome() {
     let o = modevo(&["crossval", p.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("not a genome"), "{err}");
+    // The file and the item: "notes.json: invalid genome: `[0]` is not a genome: …".
+    assert!(
+        err.contains("notes.json") && err.contains("`[0]` is not a genome"),
+        "{err}"
+    );
     let o = modevo(&["crossval", t.path().to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
 }

@@ -296,3 +296,56 @@ fn files_round_trip_and_errors_name_the_file() {
         .to_string();
     assert!(msg.contains("missing.json"), "{msg}");
 }
+
+#[test]
+fn genome_lists_load_and_errors_name_the_item() {
+    use modevo::genome::GenomeFile;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("front.json");
+    let (a, b) = (
+        Genome::random(&mut rng(6), &GenomeParams::default()),
+        Genome::random(&mut rng(7), &GenomeParams::default()),
+    );
+    let value =
+        |g: &Genome| serde_json::from_str::<serde_json::Value>(&g.to_json_pretty()).unwrap();
+    // A front's items are objects with a `genome`; bare genomes are accepted too.
+    let list = serde_json::json!([{"genome": value(&a), "evaluation": {"dis": 0.1}}, value(&b)]);
+    std::fs::write(&path, list.to_string()).unwrap();
+    assert_eq!(
+        Genome::load_file(&path).unwrap(),
+        GenomeFile::List(vec![a.clone(), b.clone()])
+    );
+    a.save(&path).unwrap();
+    assert_eq!(
+        Genome::load_file(&path).unwrap(),
+        GenomeFile::One(a.clone())
+    );
+    assert_eq!(Genome::load_list(&path).unwrap(), vec![a.clone()]);
+
+    let mut bad = value(&b);
+    bad["nodes"][0]["size"][0] = 0.01.into();
+    std::fs::write(
+        &path,
+        serde_json::json!([value(&a), {"genome": bad}]).to_string(),
+    )
+    .unwrap();
+    let e = Genome::load_list(&path).unwrap_err();
+    assert_eq!(e.field(), Some("[1].nodes[0].size[0]"), "{e}");
+    assert!(e.to_string().contains("front.json"), "{e}");
+
+    std::fs::write(
+        &path,
+        serde_json::json!([value(&a), {"genome": 3}]).to_string(),
+    )
+    .unwrap();
+    let e = Genome::load_list(&path).unwrap_err();
+    assert_eq!(e.field(), Some("[1]"), "{e}");
+    assert!(e.to_string().contains("is not a genome"), "{e}");
+
+    std::fs::write(&path, "[\n{\"genome\": }\n]").unwrap();
+    let msg = Genome::load_list(&path).unwrap_err().to_string();
+    assert!(
+        msg.contains("front.json") && msg.contains("line 2"),
+        "{msg}"
+    );
+}

@@ -5,7 +5,7 @@ use super::Outcome;
 use crate::config::Config;
 use crate::crossval::{self, plot};
 use crate::eval::Robot;
-use crate::genome::Genome;
+use crate::genome::{Genome, GenomeFile};
 use crate::phenotype::develop;
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -38,34 +38,23 @@ struct Inputs {
     config: Option<PathBuf>,
 }
 
-/// Genomes of a JSON file: a list of `{genome, evaluation}` (a front) or of genomes, or one
-/// genome.
+/// Genomes of a JSON file (`Genome::load_file`), labelled `prefix` + index for a list
+/// or `prefix` + file stem for one genome.
 fn genomes_in_file(path: &Path, prefix: &str) -> Result<Vec<(String, Genome)>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let value: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
-    let parse = |v: &serde_json::Value, what: String| -> Result<(String, Genome)> {
-        let g = v.get("genome").unwrap_or(v);
-        let genome = Genome::from_json_str(&g.to_string())
-            .map_err(|e| e.in_path(path))
-            .with_context(|| format!("{what} is not a genome"))?;
-        Ok((what, genome))
-    };
-    match &value {
-        serde_json::Value::Array(items) => items
-            .iter()
+    Ok(match Genome::load_file(path)? {
+        GenomeFile::List(list) => list
+            .into_iter()
             .enumerate()
-            .map(|(k, v)| parse(v, format!("{prefix}{k:02}")))
+            .map(|(k, g)| (format!("{prefix}{k:02}"), g))
             .collect(),
-        _ => {
+        GenomeFile::One(g) => {
             let stem = path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            Ok(vec![parse(&value, format!("{prefix}{stem}"))?])
+            vec![(format!("{prefix}{stem}"), g)]
         }
-    }
+    })
 }
 
 fn collect(inputs: &[PathBuf]) -> Result<Inputs> {

@@ -6,11 +6,25 @@ use serde::Deserialize;
 
 use super::{Genome, GenomeError, GENOME_FORMAT_VERSION};
 
+/// What a genome file held: one genome, or a list of them.
+#[derive(Clone, Debug, PartialEq)]
+pub enum GenomeFile {
+    One(Genome),
+    List(Vec<Genome>),
+}
+
 /// Only the version, read first so a file of another format says so instead of failing on
 /// some field that changed.
 #[derive(Deserialize)]
 struct VersionProbe {
     format_version: u32,
+}
+
+fn read(path: &Path) -> Result<String, GenomeError> {
+    std::fs::read_to_string(path).map_err(|source| GenomeError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 fn json_error(e: serde_json::Error) -> GenomeError {
@@ -31,7 +45,13 @@ impl Genome {
     /// Parses and validates a genome from JSON text. A wrong `format_version` is reported
     /// before any other field is looked at.
     pub fn from_json_str(text: &str) -> Result<Genome, GenomeError> {
-        let probe: VersionProbe = serde_json::from_str(text).map_err(json_error)?;
+        let probe: VersionProbe = serde_json::from_str(text).map_err(|e| {
+            let mut e = json_error(e);
+            if let GenomeError::Json { message, .. } = &mut e {
+                *message = message.replace("struct VersionProbe", "a genome object");
+            }
+            e
+        })?;
         if probe.format_version != GENOME_FORMAT_VERSION {
             return Err(GenomeError::Invalid {
                 path: None,
@@ -50,11 +70,38 @@ impl Genome {
     /// Reads, parses and validates a genome file; errors name the file.
     pub fn load(path: impl AsRef<Path>) -> Result<Genome, GenomeError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| GenomeError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = read(path)?;
         Genome::from_json_str(&text).map_err(|e| e.in_path(path))
+    }
+
+    /// Reads the genomes of a JSON file: a list whose items are genomes or objects with a
+    /// `genome` field (a front, a population, `modevo export` lists), or one such item.
+    /// Errors name the file, and the item's index for a list.
+    pub fn load_file(path: impl AsRef<Path>) -> Result<GenomeFile, GenomeError> {
+        let path = path.as_ref();
+        let text = read(path)?;
+        let value: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| json_error(e).in_path(path))?;
+        let parse = |v: &serde_json::Value| {
+            Genome::from_json_str(&v.get("genome").unwrap_or(v).to_string())
+        };
+        match &value {
+            serde_json::Value::Array(items) => items
+                .iter()
+                .enumerate()
+                .map(|(k, v)| parse(v).map_err(|e| e.in_item(k).in_path(path)))
+                .collect::<Result<_, _>>()
+                .map(GenomeFile::List),
+            _ => Ok(GenomeFile::One(parse(&value).map_err(|e| e.in_path(path))?)),
+        }
+    }
+
+    /// The genomes of [`Genome::load_file`], one or many.
+    pub fn load_list(path: impl AsRef<Path>) -> Result<Vec<Genome>, GenomeError> {
+        Ok(match Genome::load_file(path)? {
+            GenomeFile::One(g) => vec![g],
+            GenomeFile::List(list) => list,
+        })
     }
 
     /// Pretty-printed JSON; f64 values are written in shortest round-trip form.

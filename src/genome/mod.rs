@@ -16,6 +16,7 @@ mod random;
 mod validate;
 
 pub use crossover::{crossover, graft};
+pub use io::GenomeFile;
 pub use mlp::{Layer, Mlp};
 pub use mutate::mutate;
 pub use params::{GenomeParams, MutationParams};

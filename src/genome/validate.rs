@@ -73,6 +73,29 @@ impl GenomeError {
         }
     }
 
+    /// The same error, for item `index` of a list of genomes. A JSON error's line and
+    /// column would point into the item, not the file, so it becomes an `Invalid` error of
+    /// the item.
+    pub fn in_item(self, index: usize) -> GenomeError {
+        match self {
+            GenomeError::Invalid {
+                path,
+                field,
+                reason,
+            } => GenomeError::Invalid {
+                path,
+                field: format!("[{index}].{field}"),
+                reason,
+            },
+            GenomeError::Json { path, message, .. } => GenomeError::Invalid {
+                path,
+                field: format!("[{index}]"),
+                reason: format!("is not a genome: {message}"),
+            },
+            e @ GenomeError::Io { .. } => e,
+        }
+    }
+
     /// The field path of an `Invalid` error.
     pub fn field(&self) -> Option<&str> {
         match self {

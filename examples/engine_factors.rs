@@ -304,12 +304,9 @@ fn held_2ms_mjcf(xml: String) -> String {
         ),
         1,
     );
-    match FrictionModel::Stick.joint_solreffriction(held) {
-        Some(tc) if xml.contains("solreffriction=\"") => {
-            set_attr(&xml, "solreffriction", &format!("{tc} 1"))
-        }
-        _ => xml,
-    }
+    // Without "stick" there is no solreffriction to hold, and `set_attr` leaves it so.
+    let tc = FrictionModel::Stick.joint_solreffriction(held).unwrap();
+    set_attr(&xml, "solreffriction", &format!("{tc} 1"))
 }
 
 /// `xml` with the value of the first `name="…"` attribute replaced by `value`.

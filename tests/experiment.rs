@@ -3,33 +3,12 @@
 mod common;
 
 use common::in_pool;
-use common::run_folder::full_run;
+use common::run_folder::{full_run, tiny};
 
 use modevo::config::Config;
 use modevo::experiment::{Run, RunStatus};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
-
-/// A run small enough for the test suite: 4 robots of ≤ 4 modules, 1 s evaluations.
-fn tiny() -> Config {
-    Config::from_toml(
-        r#"
-[experiment]
-name = "tiny"
-seed = 7
-runs = 1
-population = 4
-generations = 3
-[evaluation]
-settle_time = 0.5
-duration = 1.0
-[development]
-max_modules = 4
-"#,
-        "tiny",
-    )
-    .unwrap()
-}
 
 /// The run folder's results, minus what legitimately differs (wall times, start time),
 /// and its resolved config.

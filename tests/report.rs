@@ -90,6 +90,32 @@ fn write_run(dir: &Path, index: usize, rows: &[(usize, f64, f64, f64, f64, f64)]
         ));
     }
     std::fs::write(dir.join("generations.csv"), csv).unwrap();
+    // The other history files, consistent with the rows (front_size 2).
+    let mut fronts = String::new();
+    let mut costs = String::new();
+    for &(g, ..) in rows {
+        for k in 0..2 {
+            fronts.push_str(&front_line(g, k, &individual(0.1, 0.05)));
+        }
+        costs.push_str(&format!(
+            "{{\"generation\":{g},\"robots\":4,\"runs_simulated\":40,\"runs_skipped\":10,\
+             \"reused_phenotype\":0,\"cut_after\":[],\"duplicates_replaced\":0}}\n"
+        ));
+    }
+    std::fs::write(dir.join("fronts.jsonl"), fronts).unwrap();
+    std::fs::write(dir.join("costs.jsonl"), costs).unwrap();
+}
+
+/// A `fronts.jsonl` line as the runner writes it.
+fn front_line(g: usize, k: usize, ind: &Individual) -> String {
+    format!(
+        "{{\"generation\":{g},\"index\":{k},\"dis\":{},\"rem\":{},\"worst_progress\":{},\
+         \"stable\":true,\"failures\":[],\"genome\":{}}}\n",
+        ind.evaluation.dis,
+        ind.evaluation.rem,
+        ind.worst_progress(),
+        serde_json::to_string(&ind.genome).unwrap()
+    )
 }
 
 /// An experiment folder: run_000 finished (final_front.json), run_001 still running (its
@@ -127,22 +153,13 @@ fn synthetic_experiment(root: &Path) {
         ],
     );
     // fronts.jsonl: generation 0's front, then generation 1's (the one the report uses).
-    let line = |g: usize, k: usize, ind: &Individual| {
-        format!(
-            "{{\"generation\":{g},\"index\":{k},\"dis\":{},\"rem\":{},\"worst_progress\":{},\
-             \"stable\":true,\"failures\":[],\"genome\":{}}}\n",
-            ind.evaluation.dis,
-            ind.evaluation.rem,
-            ind.worst_progress(),
-            serde_json::to_string(&ind.genome).unwrap()
-        )
-    };
-    let mut jsonl = line(0, 0, &individual(0.9, 0.9));
+    let mut jsonl = front_line(0, 0, &individual(0.9, 0.9));
+    jsonl.push_str(&front_line(0, 1, &individual(0.8, 0.8)));
     for (k, ind) in [individual(0.40, 0.24), individual(0.20, 0.02)]
         .iter()
         .enumerate()
     {
-        jsonl.push_str(&line(1, k, ind));
+        jsonl.push_str(&front_line(1, k, ind));
     }
     std::fs::write(r1.join("fronts.jsonl"), jsonl).unwrap();
 }

@@ -45,9 +45,10 @@ create_exception!(
     "A run or experiment folder that cannot be created, read or continued."
 );
 
-/// The CLI's message for an error: the whole cause chain on one line (`{:#}`).
+/// The CLI's message for an error: the whole cause chain on one line, each cause once,
+/// long echoes of the input cut.
 fn message(e: impl Into<anyhow::Error>) -> String {
-    format!("{:#}", e.into())
+    modevo::cli::error_message(&e.into())
 }
 
 fn config_error(e: impl Into<anyhow::Error>) -> PyErr {

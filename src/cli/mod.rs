@@ -111,10 +111,69 @@ pub fn main() -> ExitCode {
             if is_broken_pipe(&e) {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_message(&e));
             ExitCode::from(1)
         }
     }
+}
+
+/// Longest stretch of an input that an error message repeats (a bad value, a line of a
+/// file); the rest is cut, saying how much.
+pub const ECHO_LIMIT: usize = 200;
+
+/// An error as one paragraph: its causes joined by ": " like `{:#}`, but each said once
+/// (a cause whose text its parent already shows, e.g. an OS error a file error quotes, is
+/// not repeated), and any quoted stretch of input longer than [`ECHO_LIMIT`] characters cut
+/// to its start and end, so a 3 MB bad value does not make a 3 MB message.
+pub fn error_message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if text.is_empty() || out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    cut_echoes(&out)
+}
+
+/// Cuts every run of more than [`ECHO_LIMIT`] characters without a space or between
+/// quotes, keeping its first and last 80.
+fn cut_echoes(text: &str) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len().min(4096));
+    let mut i = 0;
+    while i < chars.len() {
+        // A quoted stretch (", ', `) or a stretch without whitespace.
+        let c = chars[i];
+        let end = if matches!(c, '"' | '`' | '\'') {
+            let mut j = i + 1;
+            while j < chars.len() && chars[j] != c {
+                j += if chars[j] == '\\' { 2 } else { 1 };
+            }
+            (j + 1).min(chars.len())
+        } else {
+            let mut j = i;
+            while j < chars.len() && !chars[j].is_whitespace() && !matches!(chars[j], '"' | '`') {
+                j += 1;
+            }
+            j.max(i + 1)
+        };
+        let run = &chars[i..end];
+        if run.len() > ECHO_LIMIT {
+            let keep = 80;
+            out.extend(&run[..keep]);
+            out.push_str(&format!("…[{} characters cut]…", run.len() - 2 * keep));
+            out.extend(&run[run.len() - keep..]);
+        } else {
+            out.extend(run);
+        }
+        i = end;
+    }
+    out
 }
 
 fn is_broken_pipe(e: &anyhow::Error) -> bool {
@@ -122,4 +181,54 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
         c.downcast_ref::<std::io::Error>()
             .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("{path}: {source}")]
+    struct FileError {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    }
+
+    #[test]
+    fn an_os_error_is_said_once() {
+        let io = std::io::Error::from_raw_os_error(28);
+        let os = io.to_string();
+        let e = anyhow::Error::new(FileError {
+            path: "run/generations.csv".into(),
+            source: io,
+        })
+        .context("cannot record generation 3");
+        let m = error_message(&e);
+        assert_eq!(m.matches(&os).count(), 1, "{m}");
+        assert!(
+            m.starts_with("cannot record generation 3: run/generations.csv: "),
+            "{m}"
+        );
+        // `{:#}` repeats it.
+        assert_eq!(format!("{e:#}").matches(&os).count(), 2);
+    }
+
+    #[test]
+    fn long_echoes_are_cut_and_short_ones_kept() {
+        let value = "x".repeat(3_000_000);
+        let e = anyhow::anyhow!("g.json: invalid type: string \"{value}\", expected f64 at line 1");
+        let m = error_message(&e);
+        assert!(m.len() < 400, "{} characters", m.len());
+        assert!(m.starts_with("g.json: invalid type: string \"xxx"), "{m}");
+        assert!(
+            m.contains("characters cut") && m.ends_with("expected f64 at line 1"),
+            "{m}"
+        );
+        let long_path = format!("/tmp/{}/a.toml", "d".repeat(500));
+        let m = error_message(&anyhow::anyhow!("{long_path}: missing field `seed`"));
+        assert!(m.len() < 300 && m.ends_with("missing field `seed`"), "{m}");
+        let short = "c.toml: `evaluation.duration` = 1e5 s is above the limit";
+        assert_eq!(error_message(&anyhow::anyhow!("{short}")), short);
+    }
 }

@@ -7,6 +7,7 @@
 
 use super::Outcome;
 use crate::config::Config;
+use crate::experiment::history::{self, History};
 use crate::experiment::{files, RunInfo};
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -85,29 +86,6 @@ fn run_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(v)
 }
 
-/// The last data row of generations.csv as (column name → text), columns found by header.
-fn last_row(path: &Path) -> Result<Option<Vec<(String, String)>>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-    let header: Vec<&str> = match lines.next() {
-        Some(h) => h.split(',').collect(),
-        None => return Err(format!("{} is empty (no header)", path.display())),
-    };
-    Ok(lines.next_back().map(|row| {
-        header
-            .iter()
-            .zip(row.split(','))
-            .map(|(h, x)| (h.to_string(), x.to_string()))
-            .collect()
-    }))
-}
-
-fn field<T: std::str::FromStr>(row: &[(String, String)], name: &str) -> Option<T> {
-    row.iter()
-        .find(|(h, _)| h == name)
-        .and_then(|(_, x)| x.trim().parse().ok())
-}
-
 fn read_run(dir: &Path, now: SystemTime) -> RunState {
     let mut s = RunState {
         dir: dir.display().to_string(),
@@ -131,18 +109,25 @@ fn fill(s: &mut RunState, dir: &Path, now: SystemTime) -> Result<(), String> {
         s.checkpoint_time = Some(files::utc_string(t));
         s.checkpoint_age_s = Some(now.duration_since(t).map_or(0.0, |d| d.as_secs_f64()));
     }
-    if let Some(row) = last_row(&dir.join("generations.csv"))? {
-        s.generation = field(&row, "generation");
-        s.evaluations = field(&row, "evaluations");
-        s.hypervolume = field(&row, "hypervolume");
-        s.best_dis = field(&row, "best_dis");
-        s.best_rem = field(&row, "best_rem");
-        if s.generation.is_none() {
-            return Err(format!(
-                "{}: the last row has no generation number",
-                dir.join("generations.csv").display()
-            ));
-        }
+    let h = History::scan(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    if let Some(row) = h.rows.last() {
+        s.generation = Some(row.generation);
+        s.evaluations = Some(row.evaluations);
+        s.hypervolume = Some(row.hypervolume);
+        s.best_dis = Some(row.best_dis);
+        s.best_rem = Some(row.best_rem);
+    }
+    if let Some(problem) = h.problem() {
+        return Err(format!("damaged history: {problem}"));
+    }
+    // The checkpoint is written after the rows, so the rows never lag behind it.
+    let ck = history::checkpoint_generation(&dir.join("checkpoint.json"));
+    if let Some(g) = ck.filter(|&g| h.whole() <= g) {
+        return Err(format!(
+            "{}: the history lacks generation {g}, which the checkpoint holds \
+             (`modevo resume` recomputes it)",
+            h.shortest().describe()
+        ));
     }
     s.finished = dir.join("final_front.json").exists()
         && s.generation == Some(config.experiment.generations);
@@ -248,20 +233,6 @@ pub(crate) fn run(a: StatusArgs) -> Result<Outcome> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn last_row_finds_columns_by_name() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("generations.csv");
-        std::fs::write(&p, "generation,best_rem,best_dis\n0,1.4,0.1\n1,1.2,0.3\n\n").unwrap();
-        let row = last_row(&p).unwrap().unwrap();
-        assert_eq!(field::<usize>(&row, "generation"), Some(1));
-        assert_eq!(field::<f64>(&row, "best_dis"), Some(0.3));
-        assert_eq!(field::<f64>(&row, "best_rem"), Some(1.2));
-        assert_eq!(field::<f64>(&row, "hypervolume"), None);
-        std::fs::write(&p, "generation,best_dis\n").unwrap();
-        assert_eq!(last_row(&p).unwrap(), None);
-    }
 
     #[test]
     fn ages_read_naturally() {

@@ -8,10 +8,12 @@
 //! `final_front.json` and `robots/front_NN/{robot.xml,controller.json,genome.json}`.
 
 pub mod files;
-mod lock;
+pub mod history;
+pub(crate) mod lock;
 mod racing;
 mod variation;
 
+use history::History;
 use lock::FolderLock;
 
 pub use racing::{evaluate_offspring, stoppable, EvalStats};
@@ -263,8 +265,6 @@ pub struct Run {
 }
 
 const CHECKPOINT: &str = "checkpoint.json";
-/// Per generation, what evaluation cost and what racing saved (docs/runs.md).
-const COSTS: &str = "costs.jsonl";
 /// Fresh variations tried for an offspring that duplicates a robot, before it is kept.
 const DUPLICATE_TRIES: usize = 16;
 
@@ -324,17 +324,35 @@ impl Run {
         let p = dir.join("run.json");
         let json = serde_json::to_string_pretty(&info).expect("run info serialises");
         files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))?;
+        Run::first_generation(config, dir, info, lock)
+    }
+
+    /// Writes the history files empty and evaluates the random initial population
+    /// (generation 0) into them and the first checkpoint.
+    fn first_generation(
+        config: &Config,
+        dir: &Path,
+        info: RunInfo,
+        lock: FolderLock,
+    ) -> Result<Run, RunError> {
+        for name in [CHECKPOINT, CHECKPOINT_PREV] {
+            let p = dir.join(name);
+            match std::fs::remove_file(&p) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io_err(&p)(e)),
+                _ => {}
+            }
+        }
         for (name, header) in [
-            ("generations.csv", Some(CSV_HEADER)),
-            ("fronts.jsonl", None),
-            (COSTS, None),
+            (history::GENERATIONS, Some(CSV_HEADER)),
+            (history::FRONTS, None),
+            (history::COSTS, None),
         ] {
             let p = dir.join(name);
             let text = header.map(|h| format!("{h}\n")).unwrap_or_default();
             files::write_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
         }
         let t = Instant::now();
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut rng = ChaCha8Rng::seed_from_u64(info.seed);
         let genomes: Vec<Genome> = (0..config.experiment.population)
             .map(|_| Genome::random(&mut rng, &config.genome))
             .collect();
@@ -357,9 +375,18 @@ impl Run {
         Ok(run)
     }
 
-    /// Opens a run folder to continue it from its last good checkpoint. Rows written after
-    /// that checkpoint (a kill between the two writes) are dropped, to be recomputed
-    /// identically.
+    /// Opens a run folder to continue it from its last good checkpoint, after checking
+    /// its history against it (history.rs; docs/runs.md, "Checkpoints and resume"):
+    /// - rows past the checkpoint (a kill between the appends and the checkpoint) and a
+    ///   torn last line are dropped, to be recomputed identically;
+    /// - history that lacks the checkpoint's own generation (its last rows cut or lost)
+    ///   continues from the previous checkpoint, which recomputes that generation;
+    /// - a run stopped before its first checkpoint starts over (generation 0 is
+    ///   deterministic);
+    /// - any other gap or broken line is refused, naming the file and the line; nothing is
+    ///   changed then.
+    ///
+    /// The warning says what was repaired.
     pub fn open(dir: &Path) -> Result<(Run, Option<String>), RunError> {
         let bad = |reason: String| RunError::BadRunFolder {
             path: dir.to_owned(),
@@ -379,40 +406,77 @@ impl Run {
             path: p.clone(),
             reason: format!("not a valid run.json: {e}"),
         })?;
-        let (checkpoint, warning) = match load_checkpoint(&dir.join(CHECKPOINT), &config) {
-            Ok(c) => (c, None),
-            Err(first) => match load_checkpoint(&dir.join(CHECKPOINT_PREV), &config) {
-                Ok(c) => {
-                    let w = format!(
-                        "{first}; continuing from {} (generation {})",
-                        dir.join(CHECKPOINT_PREV).display(),
-                        c.generation
-                    );
-                    (c, Some(w))
-                }
-                Err(_) => return Err(bad(format!("no usable checkpoint: {first}"))),
-            },
-        };
+        if !dir.join(CHECKPOINT).exists() && !dir.join(CHECKPOINT_PREV).exists() {
+            // Stopped during generation 0, before anything was checkpointed.
+            let run = Run::first_generation(&config, dir, info, lock)?;
+            let w = "no checkpoint yet (the run was stopped during generation 0): \
+                     started generation 0 over"
+                .to_owned();
+            return Ok((run, Some(w)));
+        }
+        let (mut checkpoint, mut warning, from_prev) =
+            match load_checkpoint(&dir.join(CHECKPOINT), &config) {
+                Ok(c) => (c, None, false),
+                Err(first) => match load_checkpoint(&dir.join(CHECKPOINT_PREV), &config) {
+                    Ok(c) => {
+                        let w = format!(
+                            "{first}; continuing from {} (generation {})",
+                            dir.join(CHECKPOINT_PREV).display(),
+                            c.generation
+                        );
+                        (c, Some(w), true)
+                    }
+                    Err(_) => return Err(bad(format!("no usable checkpoint: {first}"))),
+                },
+            };
+        let h = History::scan(dir).map_err(io_err(dir))?;
         let g = checkpoint.generation;
-        let keep = |l: &str| {
-            l.split(',')
-                .next()
-                .and_then(|x| x.parse::<usize>().ok())
-                .is_some_and(|x| x <= g)
-        };
-        let p = dir.join("generations.csv");
-        files::filter_lines(&p, 1, keep).map_err(io_err(&p))?;
-        let p = dir.join("fronts.jsonl");
-        let keep_json = |l: &str| {
-            l.strip_prefix("{\"generation\":")
-                .and_then(|r| r.split(',').next())
-                .and_then(|x| x.parse::<usize>().ok())
-                .is_some_and(|x| x <= g)
-        };
-        files::filter_lines(&p, 0, keep_json).map_err(io_err(&p))?;
-        let p = dir.join(COSTS);
-        files::filter_lines(&p, 0, keep_json).map_err(io_err(&p))?;
-        upgrade_csv_header(&dir.join("generations.csv")).map_err(io_err(&p))?;
+        let whole = h.whole();
+        if whole <= g {
+            // The history lacks generations the checkpoint has.
+            let short = h.shortest().describe();
+            let prev = (!from_prev && whole == g && g > 0)
+                .then(|| load_checkpoint(&dir.join(CHECKPOINT_PREV), &config).ok())
+                .flatten()
+                .filter(|c| c.generation + 1 == g);
+            if let Some(prev) = prev {
+                checkpoint = prev;
+                warning = Some(format!(
+                    "{short}: continuing from {} (generation {}), which recomputes \
+                     generation {g} identically",
+                    dir.join(CHECKPOINT_PREV).display(),
+                    g - 1
+                ));
+            } else if g == 0 {
+                let run = Run::first_generation(&config, dir, info, lock)?;
+                let w = format!("{short}: started generation 0 over");
+                return Ok((run, Some(w)));
+            } else {
+                return Err(bad(format!(
+                    "its history lacks what the checkpoint holds: {short}. Every history \
+                     file is whole through generation {} only, the checkpoint is at \
+                     generation {g}, and resume can rebuild only the checkpoint's own \
+                     generation. Restore the file from a backup, or delete the folder and \
+                     run it again (the same config and seed give the same results); \
+                     nothing was changed",
+                    whole as isize - 1
+                )));
+            }
+        }
+        let g = checkpoint.generation;
+        let row = &h.rows[g];
+        if row.evaluations != checkpoint.evaluations {
+            return Err(bad(format!(
+                "{}: generation {g}'s row counts {} evaluations, the checkpoint {}: the \
+                 history and the checkpoint are not of the same run; nothing was changed",
+                h.generations.path.display(),
+                row.evaluations,
+                checkpoint.evaluations
+            )));
+        }
+        h.truncate_to(g + 1).map_err(io_err(dir))?;
+        let p = dir.join(history::GENERATIONS);
+        upgrade_csv_header(&p).map_err(io_err(&p))?;
         Ok((
             Run {
                 dir: dir.to_owned(),
@@ -570,7 +634,7 @@ impl Run {
             generation: ck.generation,
             stats,
         };
-        let p = self.dir.join(COSTS);
+        let p = self.dir.join(history::COSTS);
         let line = serde_json::to_string(&line).expect("cost line serialises") + "\n";
         files::append(&p, &line).map_err(io_err(&p))?;
         self.save_checkpoint()?;

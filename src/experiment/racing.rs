@@ -15,11 +15,11 @@ use crate::eval::{
 use crate::genome::Genome;
 use crate::moo::dominates;
 use crate::sim::mujoco::MujocoBackend;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 /// How a generation's offspring were evaluated: the cost, and what racing saved.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EvalStats {
     /// Offspring not identical (by genome) to a parent: the `evaluations` count.
     pub robots: usize,

@@ -19,7 +19,8 @@ pub mod gp;
 
 use crate::config::Config;
 use crate::eval::{objectives, Failure, FailureMode, Robot, RunKind, TrialBench};
-use crate::experiment::files;
+use crate::experiment::lock::FolderLock;
+use crate::experiment::{files, RunError};
 use crate::genome::{Genome, Mlp};
 use crate::moo::map_elites::{Assessment, Grid, MapElites, MapElitesParams, QdProblem};
 use crate::report::plot::{self, Axes, Heatmap, Mark};
@@ -273,6 +274,15 @@ pub fn build_repertoire(
         path: dir.to_owned(),
         source,
     })?;
+    // One writer per folder, as for run folders (two would both append progress rows).
+    let lock = FolderLock::acquire(dir).map_err(|e| match e {
+        RunError::Io { path, source } => RecoveryError::Write { path, source },
+        RunError::BadRunFolder { path, reason } => RecoveryError::Folder { path, reason },
+        e => RecoveryError::Folder {
+            path: dir.to_owned(),
+            reason: e.to_string(),
+        },
+    })?;
     let config_toml = config.to_toml();
     let mut state = if dir.join(STATE).exists() {
         let s = RepertoireState::load(dir)?;
@@ -321,44 +331,20 @@ pub fn build_repertoire(
         layout,
         init_sigma: config.genome.mlp_init_sigma,
     };
-    // Rows of progress.csv past the checkpoint (a kill between the two writes) go.
-    let batch_done = state.search.evaluations / state.search.params.batch.max(1) as u64;
-    let row_batch = |line: &str| line.split(',').next().and_then(|b| b.parse::<u64>().ok());
-    files::filter_lines(&dir.join(PROGRESS), 1, |line| {
-        row_batch(line).is_some_and(|b| b <= batch_done)
-    })
-    .map_err(|source| RecoveryError::Write {
-        path: dir.join(PROGRESS),
-        source,
-    })?;
+    reconcile_progress(dir, &state)?;
     while state.search.evaluations < settings.evaluations {
         let t = Instant::now();
         state.search.step(&problem);
-        let s = &state.search;
-        let best = s
-            .archive
-            .values()
-            .map(|e| e.extra.distance)
-            .fold(0.0, f64::max);
-        checkpoint(dir, &state)?;
-        let batch = s.evaluations / s.params.batch as u64;
-        files::append(
-            &dir.join(PROGRESS),
-            &format!(
-                "{batch},{},{},{},{},{},{:.3}\n",
-                s.evaluations,
-                s.archive.len(),
-                s.coverage(),
-                s.qd_score(),
-                best,
-                t.elapsed().as_secs_f64()
-            ),
-        )
-        .map_err(|source| RecoveryError::Write {
+        // The row first, then the checkpoint: a kill in between leaves a row past the
+        // checkpoint, which the next start drops and recomputes identically.
+        let row = progress_row(&state.search, Some(t.elapsed().as_secs_f64()));
+        files::append(&dir.join(PROGRESS), &row).map_err(|source| RecoveryError::Write {
             path: dir.join(PROGRESS),
             source,
         })?;
-        on_batch(s.evaluations, s.archive.len());
+        lock_check(&lock)?;
+        checkpoint(dir, &state)?;
+        on_batch(state.search.evaluations, state.search.archive.len());
         if stop.load(Ordering::SeqCst) && state.search.evaluations < settings.evaluations {
             return Ok(RepertoireStatus::Interrupted);
         }
@@ -368,6 +354,119 @@ pub fn build_repertoire(
     write(&dir.join("genome.json"), genome.to_json_pretty().as_bytes())?;
     draw_archive(dir, &state, None)?;
     Ok(RepertoireStatus::Finished)
+}
+
+fn lock_check(lock: &FolderLock) -> Result<(), RecoveryError> {
+    lock.check().map_err(|e| RecoveryError::Folder {
+        path: PathBuf::from(STATE),
+        reason: e.to_string(),
+    })
+}
+
+/// The `progress.csv` row of the search as it stands; `wall` unknown (empty) for a row
+/// rebuilt from the checkpoint.
+fn progress_row(s: &MapElites<TrialInfo>, wall: Option<f64>) -> String {
+    let best = s
+        .archive
+        .values()
+        .map(|e| e.extra.distance)
+        .fold(0.0, f64::max);
+    format!(
+        "{},{},{},{},{},{},{}\n",
+        s.evaluations / s.params.batch.max(1) as u64,
+        s.evaluations,
+        s.archive.len(),
+        s.coverage(),
+        s.qd_score(),
+        best,
+        wall.map(|w| format!("{w:.3}")).unwrap_or_default()
+    )
+}
+
+/// Makes `progress.csv` hold exactly the batches of the checkpoint, each row whole (the
+/// rule of run folders' history, docs/recovery.md): rows past the checkpoint and a torn
+/// last row go; the checkpoint's own row, if missing, is rebuilt from it (its wall time
+/// left empty); any other gap or broken row is refused, changing nothing.
+fn reconcile_progress(dir: &Path, state: &RepertoireState) -> Result<(), RecoveryError> {
+    let path = dir.join(PROGRESS);
+    let io = |source| RecoveryError::Write {
+        path: path.clone(),
+        source,
+    };
+    let text = match std::fs::read(&path) {
+        Ok(b) => String::from_utf8_lossy(&b).into_owned(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        Err(e) => return Err(io(e)),
+    };
+    let done = state.search.evaluations;
+    let bad = |line: usize, reason: String| RecoveryError::Folder {
+        path: path.clone(),
+        reason: format!(
+            "line {line}: {reason}; the checkpoint has {done} evaluations. Restore the file \
+             from a backup or start the repertoire over in a new folder; nothing was changed"
+        ),
+    };
+    let total = text.split_inclusive('\n').count();
+    let mut kept = format!("{PROGRESS_HEADER}\n");
+    let mut last = 0u64; // evaluations of the last kept row
+    for (k, raw) in text.split_inclusive('\n').enumerate() {
+        let (n, whole) = (k + 1, raw.ends_with('\n'));
+        let line = raw.trim_end_matches(['\n', '\r']);
+        if n == 1 {
+            if !(whole && line == PROGRESS_HEADER) && done > 0 {
+                return Err(bad(1, "is not the header modevo writes".into()));
+            }
+            continue;
+        }
+        let evaluations = parse_progress_row(line);
+        match evaluations {
+            Ok(e) if whole && e > last && e <= done => {
+                kept.push_str(raw);
+                last = e;
+            }
+            // Past the checkpoint: written before a kill, recomputed identically.
+            Ok(e) if e > done => break,
+            Err(_) | Ok(_) if n == total && !whole => break, // torn last row
+            Ok(e) => return Err(bad(n, format!("{e} evaluations after a row with {last}"))),
+            Err(reason) => return Err(bad(n, reason)),
+        }
+    }
+    if last != done {
+        let batch = state.search.params.batch.max(1) as u64;
+        if done > 0 && last + batch < done {
+            return Err(bad(
+                total.max(1),
+                format!("the rows end at {last} evaluations"),
+            ));
+        }
+        if done > 0 {
+            kept.push_str(&progress_row(&state.search, None));
+        }
+    }
+    if kept != text {
+        files::write_atomic(&path, kept.as_bytes()).map_err(io)?;
+    }
+    Ok(())
+}
+
+/// The evaluations count of a whole, well-formed `progress.csv` row.
+fn parse_progress_row(line: &str) -> Result<u64, String> {
+    let f: Vec<&str> = line.split(',').collect();
+    if f.len() != 7 {
+        return Err(format!("{} fields, the header has 7", f.len()));
+    }
+    let names: Vec<&str> = PROGRESS_HEADER.split(',').collect();
+    for (k, x) in f.iter().enumerate() {
+        let ok = match k {
+            0..=2 => x.parse::<u64>().is_ok(),
+            6 => x.is_empty() || x.parse::<f64>().is_ok(),
+            _ => x.parse::<f64>().is_ok(),
+        };
+        if !ok {
+            return Err(format!("`{}` is not a number: {x:?}", names[k]));
+        }
+    }
+    Ok(f[1].parse().expect("checked above"))
 }
 
 /// Writes the checkpoint (`repertoire.json`) and `archive.csv`.

@@ -4,6 +4,7 @@
 
 use super::ReportError;
 use crate::config::Config;
+use crate::experiment::history::{CsvColumns, History};
 use crate::experiment::{GenerationSummary, Individual, RunInfo};
 use crate::genome::Genome;
 use serde::Deserialize;
@@ -142,12 +143,27 @@ pub fn load_run(dir: &Path) -> Result<RunData, ReportError> {
         reason: format!("not a valid run.json: {e}"),
     })?;
     let config = Config::load(&dir.join("config.toml"))?;
-    let p = dir.join("generations.csv");
-    let generations = parse_generations(&read(&p)?, &p)?;
-    if generations.is_empty() {
-        return Err(ReportError::NoGenerations { path: p });
+    let history = History::scan(dir).map_err(|source| ReportError::Read {
+        path: dir.to_owned(),
+        source,
+    })?;
+    if let Some(problem) = history.problem() {
+        return Err(ReportError::BadFile {
+            path: dir.to_owned(),
+            reason: format!(
+                "its history is damaged: {problem} (`modevo resume` repairs a cut last \
+                 generation and refuses other damage; docs/runs.md)"
+            ),
+        });
     }
-    let (front, front_source) = load_front(dir)?;
+    // Whole rows only: a run in progress may be appending its next one.
+    let generations = history.rows.clone();
+    if generations.is_empty() {
+        return Err(ReportError::NoGenerations {
+            path: history.generations.path.clone(),
+        });
+    }
+    let (front, front_source) = load_front(dir, &history)?;
     Ok(RunData {
         dir: dir.to_owned(),
         label: String::new(),
@@ -170,73 +186,15 @@ pub fn parse_generations(text: &str, path: &Path) -> Result<Vec<GenerationSummar
     let Some((_, header)) = lines.next() else {
         return Ok(vec![]);
     };
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
     let bad = |line: usize, reason: String| ReportError::Parse {
         path: path.to_owned(),
         line,
         reason,
     };
-    let idx = |name: &str| {
-        cols.iter()
-            .position(|c| *c == name)
-            .ok_or_else(|| bad(1, format!("no `{name}` column in the header")))
-    };
-    let names = crate::experiment::CSV_HEADER_V1.split(',');
-    let at: Vec<usize> = names.map(idx).collect::<Result<_, _>>()?;
-    let optional = ["runs_simulated", "runs_skipped"].map(|c| cols.iter().position(|h| *h == c));
-    let mut rows = Vec::new();
-    for (n, line) in lines {
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != cols.len() {
-            return Err(bad(
-                n + 1,
-                format!("{} fields, the header has {}", fields.len(), cols.len()),
-            ));
-        }
-        let num = |k: usize| -> Result<f64, ReportError> {
-            let s = fields[at[k]];
-            s.parse::<f64>()
-                .map_err(|_| bad(n + 1, format!("`{}` is not a number: {s:?}", cols[at[k]])))
-        };
-        let int = |k: usize| -> Result<u64, ReportError> {
-            let s = fields[at[k]];
-            s.parse::<u64>().map_err(|_| {
-                bad(
-                    n + 1,
-                    format!("`{}` is not a whole number: {s:?}", cols[at[k]]),
-                )
-            })
-        };
-        let opt_int = |k: Option<usize>| -> Result<Option<u64>, ReportError> {
-            match k.map(|k| fields[k]) {
-                None | Some("") => Ok(None),
-                Some(s) => s.parse::<u64>().map(Some).map_err(|_| {
-                    bad(
-                        n + 1,
-                        format!("`{}` is not a whole number: {s:?}", cols[k.unwrap_or(0)]),
-                    )
-                }),
-            }
-        };
-        rows.push(GenerationSummary {
-            generation: int(0)? as usize,
-            evaluations: int(1)?,
-            hypervolume: num(2)?,
-            front_size: int(3)? as usize,
-            best_dis: num(4)?,
-            best_dis_worst_progress: num(5)?,
-            best_dis_rem: num(6)?,
-            best_rem: num(7)?,
-            best_rem_dis: num(8)?,
-            best_rem_worst_progress: num(9)?,
-            median_dis: num(10)?,
-            median_rem: num(11)?,
-            wall_time_s: num(12)?,
-            runs_simulated: opt_int(optional[0])?,
-            runs_skipped: opt_int(optional[1])?,
-        });
-    }
-    Ok(rows)
+    let cols = CsvColumns::of(header).map_err(|r| bad(1, r))?;
+    lines
+        .map(|(n, line)| cols.parse(line).map_err(|r| bad(n + 1, r)))
+        .collect()
 }
 
 /// One line of `fronts.jsonl` (the fields the report needs).
@@ -286,7 +244,10 @@ pub fn read_fronts(dir: &Path) -> Result<Vec<(usize, FrontRobot)>, ReportError> 
         .collect()
 }
 
-fn load_front(dir: &Path) -> Result<(Vec<FrontRobot>, FrontSource), ReportError> {
+fn load_front(
+    dir: &Path,
+    history: &History,
+) -> Result<(Vec<FrontRobot>, FrontSource), ReportError> {
     let p = dir.join("final_front.json");
     if p.is_file() {
         let front: Vec<Individual> =
@@ -312,36 +273,32 @@ fn load_front(dir: &Path) -> Result<(Vec<FrontRobot>, FrontSource), ReportError>
     if !p.is_file() {
         return Ok((vec![], FrontSource::Missing));
     }
-    // Keep only the last generation's lines; the file can be large.
+    // Keep only the last whole generation's lines (a run in progress may be appending
+    // the next one); the file can be large.
+    let Some(last_whole) = history.fronts.whole().checked_sub(1) else {
+        return Ok((vec![], FrontSource::Missing));
+    };
     let file = std::fs::File::open(&p).map_err(|source| ReportError::Read {
         path: p.clone(),
         source,
     })?;
-    let mut last: Option<usize> = None;
+    let last = Some(last_whole);
     let mut kept: Vec<(usize, String)> = Vec::new();
     for (n, line) in std::io::BufReader::new(file).lines().enumerate() {
         let line = line.map_err(|source| ReportError::Read {
             path: p.clone(),
             source,
         })?;
-        if line.trim().is_empty() {
-            continue;
-        }
         let g = line
             .strip_prefix("{\"generation\":")
             .and_then(|r| r.split(',').next())
-            .and_then(|x| x.trim().parse::<usize>().ok())
-            .ok_or_else(|| ReportError::Parse {
-                path: p.clone(),
-                line: n + 1,
-                reason: "does not start with {\"generation\":N,".into(),
-            })?;
-        if last.is_none_or(|l| g > l) {
-            last = Some(g);
-            kept.clear();
-        }
-        if Some(g) == last {
-            kept.push((n + 1, line));
+            .and_then(|x| x.trim().parse::<usize>().ok());
+        match g {
+            Some(g) if g == last_whole => kept.push((n + 1, line)),
+            Some(g) if g > last_whole => break,
+            Some(_) => {}
+            // Past the whole prefix: a line being written.
+            None => break,
         }
     }
     let robots = kept

@@ -5,6 +5,27 @@ use modevo::experiment::{Run, RunStatus};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+/// A run small enough for the test suite: 4 robots of ≤ 4 modules, 1 s evaluations, 3
+/// generations.
+pub fn tiny() -> Config {
+    Config::from_toml(TINY_TOML, "tiny").unwrap()
+}
+
+/// [`tiny`] as TOML, for the CLI.
+pub const TINY_TOML: &str = r#"
+[experiment]
+name = "tiny"
+seed = 7
+runs = 1
+population = 4
+generations = 3
+[evaluation]
+settle_time = 0.5
+duration = 1.0
+[development]
+max_modules = 4
+"#;
+
 /// Creates run 0 of `config` in `dir` and runs it to the end.
 pub fn full_run(config: &Config, dir: &Path) {
     let mut run = Run::create(config, 0, dir).unwrap();

@@ -451,3 +451,16 @@ fn two_repertoires_in_one_folder_at_once_are_refused() {
     let _ = first.wait();
     common::cli::assert_clean_failure(&o, "in use by another modevo process");
 }
+
+#[test]
+fn an_empty_config_toml_is_named_not_the_checkpoint() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("run");
+    stopped_after(&dir, 1);
+    std::fs::write(dir.join("config.toml"), "\n").unwrap();
+    let before = snapshot(&dir);
+    let e = Run::open(&dir).err().expect("refused").to_string();
+    assert!(e.contains("config.toml: is empty"), "{e}");
+    assert!(!e.contains("checkpoint"), "{e}");
+    assert!(snapshot(&dir) == before);
+}

@@ -61,6 +61,8 @@ def test_missing_files(cli, tmp_path):
     with pytest.raises(modevo.GenomeError) as e:
         modevo.Genome.load(missing)
     assert str(e.value) == cli_error(cli, "eval", missing)
+    # The OS error once, not once per cause that quotes it.
+    assert str(e.value).count("No such file or directory") == 1, str(e.value)
     with pytest.raises(modevo.ConfigError) as e:
         modevo.Config.load(tmp_path / "nope.toml")
     assert str(e.value) == cli_error(cli, "eval", missing, "--config", tmp_path / "nope.toml")

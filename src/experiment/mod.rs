@@ -399,7 +399,17 @@ impl Run {
             return Err(bad("is not a modevo run folder (no run.json)".into()));
         }
         let lock = FolderLock::acquire(dir)?;
-        let config = Config::load(&dir.join("config.toml"))?;
+        let p = dir.join("config.toml");
+        // An empty file would load as the defaults, and then blame the checkpoint.
+        if std::fs::read(&p).is_ok_and(|t| t.iter().all(u8::is_ascii_whitespace)) {
+            return Err(RunError::BadRunFolder {
+                path: p,
+                reason: "is empty: it should hold the run's resolved config (restore it, e.g. \
+                         from the experiment's config with the run's seed)"
+                    .into(),
+            });
+        }
+        let config = Config::load(&p)?;
         let p = dir.join("run.json");
         let text = std::fs::read_to_string(&p).map_err(io_err(&p))?;
         let info: RunInfo = serde_json::from_str(&text).map_err(|e| RunError::BadRunFolder {
@@ -708,7 +718,8 @@ fn load_checkpoint(path: &Path, config: &Config) -> Result<Checkpoint, String> {
     }
     if c.population.len() != config.experiment.population {
         return Err(format!(
-            "{}: holds {} individuals, the config says {}",
+            "{}: holds {} individuals, the run's config.toml says {} (is config.toml this \
+             run's?)",
             path.display(),
             c.population.len(),
             config.experiment.population

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Reference driver for robots exported by modevo (`modevo export`): the executable form of
-docs/export.md (format 2). Depends only on the Python packages `mujoco` and `numpy`.
+docs/export.md (format 3; it reads format 2 too). Depends only on the Python packages `mujoco`
+and `numpy` (current MuJoCo, or MuJoCo 2.2.2, where its results are modevo's bit for bit).
 
     python3 python/modevo_drive.py EXPORT_DIR [--settle-time S] [--duration S]
                                               [--trajectory OUT.csv]
@@ -8,12 +9,16 @@ docs/export.md (format 2). Depends only on the Python packages `mujoco` and `num
 EXPORT_DIR holds `robot.xml` and `controller.json`. The driver runs the protocol of
 docs/export.md: reset, the passive settle, a snapshot, the intact run and every damaged run
 listed in `controller.json` (`protocol.failures`; the paper's single passive failures when
-the file has no protocol), each from that snapshot, then prints one JSON object with the
-keys of `modevo eval --json` (dis, rem, stable, note, start, intact_final, direction,
-target, modules, joints, failures, wall_time_s, engine) plus `driver` (MuJoCo version and
-when modules first touched each other, the point after which MuJoCo versions other than
-2.2.2 diverge from modevo). `--trajectory` writes the centre-of-mass paths in the CSV
-format of `modevo eval --trajectory`.
+the file has no protocol), each from that snapshot — once per replicate of a robust
+evaluation (`protocol.replicates`, each replicate's runs starting with its
+`protocol.replicate_joint_speeds` added to the joint speeds), dis and rem aggregated over
+them (`protocol.aggregate`) — then prints one JSON object with the keys of
+`modevo eval --json` (format 2: format, dis, rem, stable, note, start, intact_final,
+direction, target, modules, joints, failures, aggregate, nominal, replicates and spread
+when there are several, wall_time_s, engine) plus `driver` (MuJoCo version and when modules
+first touched each other in the settle and the nominal runs, the point after which MuJoCo
+versions other than 2.2.2 diverge from modevo). `--trajectory` writes the nominal runs'
+centre-of-mass paths in the CSV format of `modevo eval --trajectory`.
 
 Every arithmetic step below is written in the order modevo's Rust code performs it (plain
 Python floats, math.tanh / math.sin, sums left to right), so on the MuJoCo that modevo links
@@ -22,6 +27,7 @@ disagree, one of them is a bug.
 """
 
 import argparse
+import copy
 import json
 import math
 import struct
@@ -31,7 +37,9 @@ import time
 import mujoco
 import numpy as np
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
+READS_FORMATS = (2, 3)  # format 2: no robust evaluation (one replicate)
+EVAL_JSON_FORMAT = 2  # the shape of `modevo eval --json` this prints
 SANE_EXTENT = 100.0  # a centre of mass beyond this (m) is a blow-up
 UNSTABLE_REM = 1e9  # rem of a robot whose simulation blew up
 MIN_DIRECTION_DISTANCE = 1e-9  # below this intact distance the direction is +x
@@ -101,9 +109,11 @@ class Robot:
     def __init__(self, folder):
         with open(f"{folder}/controller.json") as f:
             c = json.load(f)
-        if c.get("format_version") != FORMAT_VERSION:
+        if c.get("format_version") not in READS_FORMATS:
             raise SystemExit(f"{folder}/controller.json: format_version "
-                             f"{c.get('format_version')}, this driver reads {FORMAT_VERSION}")
+                             f"{c.get('format_version')}, this driver reads "
+                             f"{' and '.join(map(str, READS_FORMATS))}")
+        self.file = f"{folder}/controller.json"
         self.c = c
         self.m = mujoco.MjModel.from_xml_path(f"{folder}/robot.xml")
         m = self.m
@@ -141,8 +151,10 @@ class Robot:
         self.joints = self.n - 1
         self.dof = [int(m.joint(f"m{j + 1}_hinge").dofadr[0]) for j in range(self.joints)]
         for j in range(self.joints):
-            act = m.actuator(f"m{j + 1}_motor")
-            assert act.id == j and int(act.trnid[0]) == m.joint(f"m{j + 1}_hinge").id
+            # Ids by mj_name2id: MuJoCo 2.2's named views have no `.id`.
+            act = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"m{j + 1}_motor")
+            hinge = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"m{j + 1}_hinge")
+            assert act == j and int(m.actuator_trnid[j][0]) == hinge
         # Every geom on a robot body: a contact between two of them is a self-contact.
         self.robot_geom = np.asarray(m.geom_bodyid) > 0
 
@@ -289,7 +301,11 @@ def unstable(d):
 def self_contact(r, d):
     if d.ncon == 0:
         return False
-    g = d.contact.geom[:d.ncon]
+    c = d.contact
+    if hasattr(c, "geom"):
+        g = np.asarray(c.geom)[:d.ncon]
+    else:  # MuJoCo 2.2: geom1 and geom2
+        g = np.stack([np.asarray(c.geom1), np.asarray(c.geom2)], axis=1)[:d.ncon]
     return bool(r.robot_geom[g].all(axis=1).any())
 
 
@@ -310,11 +326,24 @@ def settle(r, steps):
     return d, touch
 
 
-def run(r, snapshot, steps, scale, blind, record):
-    """One run from the snapshot: returns (final com, stable, trajectory, first self-contact)."""
+def fork(m, snapshot):
+    """A full copy of the snapshot's data (mj_copyData)."""
+    if hasattr(mujoco, "mj_copyData"):
+        d = mujoco.MjData(m)
+        mujoco.mj_copyData(d, m, snapshot)
+        return d
+    return copy.copy(snapshot)  # MuJoCo 2.2's package: mj_copyData into new data
+
+
+def run(r, snapshot, steps, scale, blind, record, dv=()):
+    """One run from the snapshot, its joint speeds changed by `dv` (rad/s per joint; empty:
+    none) right after the copy: returns (final com, stable, trajectory, first self-contact)."""
     m = r.m
-    d = mujoco.MjData(m)
-    mujoco.mj_copyData(d, m, snapshot)
+    d = fork(m, snapshot)
+    # The replicate's perturbation: qvel of each hinge dof += dv[j], nothing else (no
+    # mj_forward: the first tick reads the snapshot's sensors, the first torque the new qvel).
+    for j, v in enumerate(dv):
+        d.qvel[r.dof[j]] += v
     ctrl = Controller(r)
     dt = r.dt
     every = r.every
@@ -351,13 +380,76 @@ def objectives(i, f, ends, p):
     td = p["target_distance"]
     o = [i[0] + td * dvec[0], i[1] + td * dvec[1]]
     fails = []
-    for j, fj in enumerate(ends):
+    for fj in ends:
         a, b = o[0] - fj[0], o[1] - fj[1]
-        fails.append({"joint": j, "final": list(fj), "rem": math.sqrt(a * a + b * b),
+        fails.append({"final": list(fj), "rem": math.sqrt(a * a + b * b),
                       "progress": (fj[0] - i[0]) * dvec[0] + (fj[1] - i[1]) * dvec[1]})
     worst = max((x["rem"] for x in fails), default=td)
     rem = worst * p["penalty_factor"] if dis < p["penalty_below"] else worst
     return dis, rem, dvec, o, fails
+
+
+def replicate_plan(r, p):
+    """(K, aggregate, per replicate the joint-speed change of its runs) from the protocol
+    (docs/export.md §Replicates); one nominal replicate for format 2 or no protocol."""
+    k = p.get("replicates", 1)
+    how = p.get("aggregate", "median")
+    speeds = p.get("replicate_joint_speeds", [[]])
+    where = f"{r.file}: protocol"
+    if not isinstance(k, int) or k < 1:
+        raise SystemExit(f"{where}.replicates: {k!r}, expected an integer >= 1")
+    if how not in ("median", "worst"):
+        raise SystemExit(f"{where}.aggregate: {how!r}, expected \"median\" or \"worst\"")
+    if not isinstance(speeds, list) or len(speeds) != k:
+        raise SystemExit(f"{where}.replicate_joint_speeds: expected {k} lists (one per "
+                         f"replicate), got {speeds!r}")
+    for q, dv in enumerate(speeds):
+        if not isinstance(dv, list) or len(dv) not in (0, r.joints):
+            raise SystemExit(f"{where}.replicate_joint_speeds[{q}]: expected [] or "
+                             f"{r.joints} numbers (one per joint), got {dv!r}")
+    return k, how, [[float(v) for v in dv] for dv in speeds]
+
+
+def median(v):
+    """modevo's median: sorted ascending, the middle one, or the mean of the middle two."""
+    v = sorted(v)
+    n = len(v)
+    return v[n // 2] if n % 2 == 1 else 0.5 * (v[n // 2 - 1] + v[n // 2])
+
+
+def worst_failure_progress(e):
+    """Smallest forward progress over the failure runs (the intact distance if none)."""
+    ps = [f["progress"] for f in e["failures"]]
+    return min(ps) if ps else e["dis"]
+
+
+def aggregate(evals, how):
+    """docs/export.md §Replicates: the evaluation of K replicates (evals[0] the nominal)."""
+    if len(evals) == 1:
+        return dict(evals[0]), None
+    summary = [{"dis": e["dis"], "rem": e["rem"], "worst_progress": worst_failure_progress(e),
+                "stable": e["stable"]} for e in evals]
+    invalid = next((k for k, e in enumerate(evals) if not e["stable"]), None)
+    if invalid is not None:
+        # An invalid replicate makes the whole evaluation its own (worst values).
+        out = dict(evals[invalid])
+        out["note"] = f"replicate {invalid}: {out['note']}"
+    else:
+        dis = [e["dis"] for e in evals]
+        rem = [e["rem"] for e in evals]
+        out = dict(evals[0])
+        if how == "median":
+            out["dis"], out["rem"] = median(dis), median(rem)
+        else:
+            out["dis"], out["rem"] = min(dis), max(rem)
+    return out, summary
+
+
+def spread(v):
+    """(max - min) / |median| of the replicates' values; None where not finite."""
+    m = abs(median(v))
+    x = (max(v) - min(v)) / m if m != 0.0 else (math.nan if max(v) == min(v) else math.inf)
+    return x if math.isfinite(x) else None
 
 
 def evaluate(folder, settle_time=None, duration=None, record=False, tolerance=None):
@@ -369,6 +461,7 @@ def evaluate(folder, settle_time=None, duration=None, record=False, tolerance=No
     source = "controller.json" if r.c["protocol"] else "paper defaults"
     failures = (r.c["protocol"] or {}).get("failures") or [
         {"mode": "passive", "joints": [j]} for j in range(r.joints)]
+    reps, how, speeds = replicate_plan(r, p)
     settle_steps = p.get("settle_steps") if settle_time is None else None
     run_steps = p.get("run_steps") if duration is None else None
     if settle_steps is None:
@@ -377,31 +470,31 @@ def evaluate(folder, settle_time=None, duration=None, record=False, tolerance=No
     if run_steps is None:
         t = p["duration"] if duration is None else duration
         run_steps = rust_round(t / r.dt)
-    out = {"engine": f"modevo_drive.py on MuJoCo {mujoco.__version__}",
-           "modules": r.n, "joints": r.joints, "note": None}
+    out = {"format": EVAL_JSON_FORMAT, "engine": f"modevo_drive.py on MuJoCo {mujoco.__version__}",
+           "modules": r.n, "joints": r.joints}
     driver = {"mujoco_version": mujoco.__version__, "protocol": source,
               "settle_steps": settle_steps, "run_steps": run_steps}
     trajectories = []
 
     def worst(note, start=(0.0, 0.0)):
-        out.update(dis=0.0, rem=UNSTABLE_REM, start=list(start), intact_final=[0.0, 0.0],
-                   direction=[1.0, 0.0], target=[0.0, 0.0], failures=[], stable=False,
-                   note=note)
+        return {"dis": 0.0, "rem": UNSTABLE_REM, "start": list(start), "intact_final": [0.0, 0.0],
+                "direction": [1.0, 0.0], "target": [0.0, 0.0], "failures": [], "stable": False,
+                "note": note}
 
     try:
         snap, touch = settle(r, settle_steps)
     except (RuntimeError, mujoco.FatalError) as e:
-        worst(str(e))
         driver["first_self_contact"] = {"settle": None, "runs": []}
-        return finish(out, driver, t_wall), trajectories
+        # The settle is every replicate's: one invalid evaluation, no replicates.
+        return finish(out, [worst(str(e))], reps, how, driver, t_wall), trajectories
     start = snap.subtree_com[0].tolist()
     i = start[:2]
     driver["first_self_contact"] = {"settle": touch, "runs": []}
     if r.joints == 0:
         dis, rem, dvec, o, _ = objectives(i, i, [], p)
-        out.update(dis=0.0, rem=rem, start=i, intact_final=i, direction=dvec, target=o,
-                   failures=[], stable=True)
-        return finish(out, driver, t_wall), trajectories
+        e = {"dis": 0.0, "rem": rem, "start": i, "intact_final": i, "direction": dvec,
+             "target": o, "failures": [], "stable": True, "note": None}
+        return finish(out, [e] * reps, reps, how, driver, t_wall), trajectories
     runs = [("intact", "", [1.0] * r.joints, set())]
     for fl in failures:
         scale, blind = [1.0] * r.joints, set()
@@ -416,36 +509,46 @@ def evaluate(folder, settle_time=None, duration=None, record=False, tolerance=No
                 raise SystemExit(f"failure mode {fl['mode']!r} changes the body; this driver "
                                  "runs passive, weak and sensor_loss only (docs/export.md)")
         runs.append((fl["mode"], "+".join(str(j) for j in fl["joints"]), scale, blind))
-    ends, stable, note = [], True, None
-    for name, joints, scale, blind in runs:
-        try:
-            com, ok, traj, touch = run(r, snap, run_steps, scale, blind, record)
-        except mujoco.FatalError as e:
-            com, ok, traj, touch = [math.nan] * 3, False, None, None
-            note = note or f"{name} {joints} run failed: {e}"
-        if not ok:
-            stable = False
-            note = note or f"{name} {joints} run unstable".replace("  ", " ")
-        driver["first_self_contact"]["runs"].append(touch)
-        if traj is not None:
-            trajectories.append((name, joints, traj))
-        ends.append(com)
-    f = ends[0][:2]
-    dis, rem, dvec, o, fails = objectives(i, f, [e[:2] for e in ends[1:]], p)
-    for fo, fl in zip(fails, failures):
-        fo["joint"] = fl["joints"][0]
-    invalid = None
-    if not stable:
-        invalid = note or ""
-    elif p.get("max_com_drop") is not None and start[2] - ends[0][2] > p["max_com_drop"]:
-        invalid = (f"toppled: the centre of mass dropped {start[2] - ends[0][2]:.3f} m in the "
-                   f"intact run (evaluation.max_com_drop = {p['max_com_drop']} m)")
-    if invalid is not None:
-        worst(invalid, i)
-    else:
-        out.update(dis=dis, rem=rem, start=i, intact_final=f, direction=dvec, target=o,
-                   failures=fails, stable=True)
-    return finish(out, driver, t_wall), trajectories
+    evals = []
+    for k in range(reps):
+        # Replicate k: every run from the same snapshot, started with its speed change;
+        # only the nominal replicate's paths and contacts are recorded.
+        ends, stable, note = [], True, None
+        for name, joints, scale, blind in runs:
+            try:
+                com, ok, traj, touch = run(r, snap, run_steps, scale, blind,
+                                           record and k == 0, speeds[k])
+            except mujoco.FatalError as e:
+                com, ok, traj, touch = [math.nan] * 3, False, None, None
+                note = note or f"{name} {joints} run failed: {e}"
+            if not ok:
+                stable = False
+                note = note or f"{name} {joints} run unstable".replace("  ", " ")
+            if k == 0:
+                driver["first_self_contact"]["runs"].append(touch)
+                if traj is not None:
+                    trajectories.append((name, joints, traj))
+            ends.append(com)
+        f = ends[0][:2]
+        dis, rem, dvec, o, fails = objectives(i, f, [e[:2] for e in ends[1:]], p)
+        for fo, fl in zip(fails, failures):
+            js = list(fl["joints"])
+            # A single joint stays a number (as in eval --json format 1); a pair is "a+b".
+            fo.update(mode=fl["mode"], joints=js,
+                      joint=js[0] if len(js) == 1 else "+".join(map(str, js)))
+        invalid = None
+        if not stable:
+            invalid = note or ""
+        elif p.get("max_com_drop") is not None and start[2] - ends[0][2] > p["max_com_drop"]:
+            invalid = (f"toppled: the centre of mass dropped {start[2] - ends[0][2]:.3f} m in "
+                       f"the intact run (evaluation.max_com_drop = {p['max_com_drop']} m)")
+        if invalid is not None:
+            evals.append(worst(invalid, i))
+        else:
+            evals.append({"dis": dis, "rem": rem, "start": i, "intact_final": f,
+                          "direction": dvec, "target": o, "failures": fails, "stable": True,
+                          "note": note})
+    return finish(out, evals, reps, how, driver, t_wall), trajectories
 
 
 def replay(folder, log_path):
@@ -483,7 +586,27 @@ def replay(folder, log_path):
             "mismatched": mismatched, "first_mismatch": first}
 
 
-def finish(out, driver, t_wall):
+def finish(out, evals, reps, how, driver, t_wall):
+    """The output object: the aggregate of the replicates' evaluations `evals` (one, without
+    replicates, when the settle failed) of a protocol of `reps` replicates (docs/export.md,
+    `modevo eval --json`)."""
+    e, summary = aggregate(evals, how)
+    out.update(e)
+    nominal = summary[0] if summary else {
+        "dis": e["dis"], "rem": e["rem"], "worst_progress": worst_failure_progress(e),
+        "stable": e["stable"]}
+    out["nominal"] = dict(nominal, fields=["start", "intact_final", "direction", "target",
+                                           "failures"])
+    out["aggregate"] = None
+    if reps > 1:
+        out["aggregate"] = {
+            "how": how, "replicates": reps, "fields": ["dis", "rem", "stable", "note"],
+            "invalid_replicate": next((k for k, x in enumerate(summary or []) if not x["stable"]),
+                                      None)}
+    if summary:
+        out["replicates"] = summary
+        out["spread"] = {k: spread([x[k] for x in summary])
+                         for k in ("dis", "rem", "worst_progress")}
     out["driver"] = driver
     out["wall_time_s"] = time.perf_counter() - t_wall
     return out

@@ -53,6 +53,10 @@ if ! python3 -c "import mujoco, numpy" >/dev/null 2>&1; then
     || python3 -m pip install --quiet --break-system-packages mujoco numpy
 fi
 
+# MuJoCo 2.2.2's Python package (the engine modevo links), where an interpreter it installs
+# on exists, for the test that checks the reference driver bit for bit (tests/export.rs).
+bash "$(dirname "$0")/mujoco222-env.sh" || true
+
 if ! command -v cargo >/dev/null 2>&1; then
   echo "install-deps: cargo is not on PATH; install Rust (https://rustup.rs) and re-run." >&2
   exit 1

@@ -3,7 +3,7 @@
 //! format is specified in docs/export.md; python/modevo_drive.py is its reference driver.
 
 use crate::control::ControlConfig;
-use crate::eval::{EvalConfig, FailureMode, Protocol};
+use crate::eval::{Aggregate, EvalConfig, FailureMode, Protocol};
 use crate::genome::{Genome, Mlp, SensorChannel};
 use crate::mjcf;
 use crate::phenotype::{develop, DevelopConfig, Phenotype};
@@ -12,8 +12,9 @@ use serde::Serialize;
 use std::path::Path;
 
 /// Format version of `controller.json` (and of how `robot.xml` is written): 2 since the
-/// numbers of both read back exactly and the file states the protocol (docs/export.md).
-pub const CONTROLLER_FORMAT_VERSION: u32 = 2;
+/// numbers of both read back exactly and the file states the protocol, 3 since the
+/// protocol states the robust evaluation, its perturbations drawn (docs/export.md).
+pub const CONTROLLER_FORMAT_VERSION: u32 = 3;
 
 /// The specification of the exported files, relative to the repository root.
 pub const SPEC: &str = "docs/export.md";
@@ -70,6 +71,18 @@ struct ProtocolFile {
     max_com_drop: Option<f64>,
     /// Every damaged run, in the order of `modevo eval`'s `failures`.
     failures: Vec<FailureRun>,
+    /// Robust evaluation (docs/export.md §Replicates): how many times the protocol is
+    /// run (1: the paper's single evaluation) and how dis and rem are combined.
+    replicates: usize,
+    aggregate: Aggregate,
+    /// Half-width (rad/s) and seed of the joint-speed perturbations, for the record: the
+    /// drawn values are `replicate_joint_speeds`.
+    replicate_joint_speed: f64,
+    replicate_seed: u64,
+    /// Per replicate k, the speed change Δq̇_j (rad/s) added to joint j at the start of
+    /// every run of replicate k (`EvalConfig::replicate_speeds`): replicate 0, the
+    /// nominal one, is empty (nothing is added).
+    replicate_joint_speeds: Vec<Vec<f64>>,
 }
 
 #[derive(Serialize)]
@@ -92,7 +105,7 @@ struct ControllerFile<'a> {
     modules: Vec<ModuleController<'a>>,
 }
 
-const DESCRIPTION: &str = "modevo controller, format 2; the specification is docs/export.md. \
+const DESCRIPTION: &str = "modevo controller, format 3; the specification is docs/export.md. \
     Every control_every_steps physics steps (from step 0), run `global` on [root gravity x y z, \
     root linvel x y z / linvel_scale, root angvel x y z / angvel_scale, mean comm of all modules] \
     -> [broadcast, gain, frequency], then each module's `mlp` on [7 sensor slots, parent comm, \
@@ -100,7 +113,10 @@ const DESCRIPTION: &str = "modevo controller, format 2; the specification is doc
     tick; every layer tanh). Every physics step, for the motor of module m: \
     tau = torque_limit * (gain+1)/2 * (amplitude_m+1)/2 * sin(theta + pi*phase_m), then the \
     speed-torque curve, the clamp and the one-step speed cap; after mj_step, \
-    theta += 2*pi*f*timestep with f = lo + (hi-lo)*(frequency+1)/2.";
+    theta += 2*pi*f*timestep with f = lo + (hi-lo)*(frequency+1)/2. With protocol.replicates > 1 \
+    the protocol runs once per replicate k, every run of replicate k starting with \
+    protocol.replicate_joint_speeds[k][j] added to joint j's qvel, and dis and rem are the \
+    protocol.aggregate over the replicates.";
 
 fn sensor_for(module: usize, c: SensorChannel) -> Option<String> {
     use SensorChannel::*;
@@ -179,6 +195,13 @@ pub fn controller_json(
                 mode: f.mode,
                 joints: f.joints,
             })
+            .collect(),
+        replicates: e.replicates.max(1),
+        aggregate: e.aggregate,
+        replicate_joint_speed: e.replicate_joint_speed,
+        replicate_seed: e.replicate_seed,
+        replicate_joint_speeds: (0..e.replicates.max(1))
+            .map(|k| e.replicate_speeds(k, body.joints.len()))
             .collect(),
     });
     let file = ControllerFile {

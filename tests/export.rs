@@ -1,8 +1,11 @@
 //! The exported robot (`robot.xml` + `controller.json`, docs/export.md) can be driven from
 //! the files alone: its numbers read back exactly, the reference driver
 //! python/modevo_drive.py (Python `mujoco`, current MuJoCo) reproduces modevo's runs, its
-//! controller gives modevo's torques bit for bit on MuJoCo 2.2.2 states, and every
-//! `docs/*.md` that a doc or an emitted file names exists.
+//! controller gives modevo's torques bit for bit on MuJoCo 2.2.2 states, the whole driver
+//! on MuJoCo 2.2.2's Python package gives `modevo eval --json` bit for bit under the robust
+//! protocol (replicates and their aggregate, stated in controller.json), `eval --json` and
+//! `--trajectory` name their fields and runs, and every `docs/*.md` that a doc or an
+//! emitted file names exists.
 
 use modevo::control::Controller;
 use modevo::eval::{drive, evaluate_with, Damage, EvalConfig, Protocol, Robot};
@@ -674,4 +677,401 @@ fn driver_torques_are_bit_identical_on_mujoco_2_2_2_states() {
         }
     }
     assert!(checked > 1000, "only {checked} torques compared");
+}
+
+/// Runs the `modevo` binary this test suite builds.
+fn modevo_cli(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .args(args)
+        .output()
+        .expect("modevo runs")
+}
+
+/// `modevo eval GENOME --config CONFIG --json [extra]`: exit code and the printed object.
+fn eval_json(genome: &Path, config: &Path, extra: &[&str]) -> (Option<i32>, Value) {
+    let mut args = vec![
+        "eval",
+        genome.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--json",
+    ];
+    args.extend(extra);
+    let o = modevo_cli(&args);
+    let v = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{e}: {}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        )
+    });
+    (o.status.code(), v)
+}
+
+/// `configs/<name>.toml` with its lines `key = …` replaced by `key = value` (every key must
+/// be there, so a changed config fails here rather than silently testing something else),
+/// written into `dir`.
+fn config_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let text = std::fs::read_to_string(format!("configs/{name}.toml")).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for (key, value) in edits {
+        let line = lines
+            .iter_mut()
+            .find(|l| l.split('=').next().map(str::trim) == Some(*key))
+            .unwrap_or_else(|| panic!("configs/{name}.toml has no `{key} =` line"));
+        *line = format!("{key} = {value}");
+    }
+    let tag: String = edits.iter().map(|(k, v)| format!("_{k}{v}")).collect();
+    let tag: String = tag.chars().filter(char::is_ascii_alphanumeric).collect();
+    let path = dir.join(format!("{name}{tag}.toml"));
+    std::fs::write(&path, lines.join("\n")).unwrap();
+    path
+}
+
+/// A short settle and short runs: these tests need the protocol's logic, not 10 s gaits.
+const SHORT: [(&str, &str); 2] = [("settle_time", "0.5"), ("duration", "1.0")];
+
+/// `controller.json` states the robust evaluation of configs/robust.toml — K, the
+/// aggregate, the width and seed, and every drawn perturbation, exactly the values modevo
+/// adds (replicate 0: none) — so a driver needs no ChaCha8; the paper's protocol states one
+/// replicate without perturbation.
+#[test]
+fn controller_json_states_the_robust_protocol() {
+    let dir = tempfile::tempdir().unwrap();
+    let robust = modevo::config::Config::load(Path::new("configs/robust.toml")).unwrap();
+    assert_eq!(
+        robust.evaluation.replicates, 3,
+        "configs/robust.toml changed"
+    );
+    for (label, p) in [
+        ("robust", robust.protocol()),
+        ("paper", Protocol::default()),
+    ] {
+        for (name, g) in robots().into_iter().take(4) {
+            let out = dir.path().join(format!("{label}_{name}"));
+            let body =
+                export_robot_with_protocol(&g, &DevelopConfig::default(), &p, &out, &name).unwrap();
+            let text = std::fs::read_to_string(out.join("controller.json")).unwrap();
+            let c: Value = serde_json::from_str(&text).unwrap();
+            let proto = &c["protocol"];
+            let e = &p.eval;
+            assert_eq!(proto["replicates"], e.replicates, "{label} {name}");
+            assert_eq!(proto["aggregate"], json!(e.aggregate), "{label} {name}");
+            assert_eq!(
+                proto["replicate_joint_speed"].as_f64().map(f64::to_bits),
+                Some(e.replicate_joint_speed.to_bits())
+            );
+            assert_eq!(proto["replicate_seed"], e.replicate_seed);
+            let drawn: Vec<Vec<f64>> =
+                serde_json::from_value(proto["replicate_joint_speeds"].clone()).unwrap();
+            assert_eq!(drawn.len(), e.replicates, "{label} {name}");
+            assert!(drawn[0].is_empty(), "the nominal replicate adds nothing");
+            let joints = body.joints.len();
+            for (k, dv) in drawn.iter().enumerate().skip(1) {
+                let want = e.replicate_speeds(k, joints);
+                assert_eq!(dv.len(), joints);
+                assert!(bits_eq(dv, &want), "{label} {name} replicate {k}");
+                assert!(dv.iter().all(|v| v.abs() <= e.replicate_joint_speed));
+                assert!(dv.iter().any(|&v| v != 0.0));
+            }
+        }
+    }
+}
+
+/// A Python with MuJoCo 2.2.2's package — the engine modevo links — if there is one:
+/// `$MODEVO_MUJOCO222_PYTHON`, or the .venv-mujoco222 that scripts/mujoco222-env.sh makes
+/// (`make deps`) where PyPI has the package for an installed Python (3.8–3.10).
+fn mujoco_222_python() -> Option<PathBuf> {
+    let p = std::env::var_os("MODEVO_MUJOCO222_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(".venv-mujoco222/bin/python"));
+    let out = Command::new(&p)
+        .args(["-c", "import mujoco, numpy; print(mujoco.__version__)"])
+        .output()
+        .ok()?;
+    (out.status.success() && String::from_utf8_lossy(&out.stdout).trim() == "2.2.2").then_some(p)
+}
+
+/// The keys `modevo eval --json` and the driver share (not the timings, the engine's name
+/// or the driver's diagnostics), each as its JSON text: equal texts are equal bits.
+fn shared_fields(v: &Value) -> BTreeMap<String, String> {
+    v.as_object()
+        .unwrap()
+        .iter()
+        .filter(|(k, _)| !["wall_time_s", "engine", "driver"].contains(&k.as_str()))
+        .map(|(k, x)| (k.clone(), x.to_string()))
+        .collect()
+}
+
+/// The reference driver implements the robust evaluation from docs/export.md and
+/// controller.json alone: on MuJoCo 2.2.2 (Python 3.10's `mujoco==2.2.2`,
+/// scripts/mujoco222-env.sh) its output is `modevo eval --json`'s under configs/robust.toml's
+/// defaults (worst of 3 replicates, the toppling guard) bit for bit — every shared field:
+/// the aggregate dis and rem, the nominal run's positions and failures, each replicate —
+/// for a walker whose replicates differ, a hand-set snake and a robot that topples
+/// (invalid in replicate 0), and under the median of 3 too. Where no Python can load
+/// MuJoCo 2.2.2 it runs on current MuJoCo, where only the engine differs, and checks what
+/// holds there: the same shape and validity, the aggregation of its own replicates, and
+/// distances within 20 %.
+#[test]
+fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let worst = config_with(dir.path(), "robust", &SHORT);
+    let mut median_edits = SHORT.to_vec();
+    median_edits.push(("aggregate", "\"median\""));
+    let median = config_with(dir.path(), "robust", &median_edits);
+    let snake = dir.path().join("snake.json");
+    snake_genome().save(&snake).unwrap();
+    let golden = |n: &str| PathBuf::from(format!("tests/golden/{n}.json"));
+    let cases = [
+        ("walker worst", golden("walker_genome"), &worst),
+        ("snake worst", snake, &worst),
+        ("quick_front worst", golden("quick_front_genome"), &worst),
+        ("walker median", golden("walker_genome"), &median),
+    ];
+    let engine222 = mujoco_222_python();
+    let py = engine222
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("python3"));
+    if engine222.is_none() {
+        println!(
+            "no Python with MuJoCo 2.2.2 (scripts/mujoco222-env.sh): the driver runs on current \
+             MuJoCo, bit-identity is not checked"
+        );
+    }
+    let mut identical = 0;
+    let (mut perturbed, mut invalid) = (0, 0);
+    for (label, genome, config) in &cases {
+        let out = dir.path().join(label.replace(' ', "_"));
+        let o = modevo_cli(&[
+            "export",
+            genome.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--config",
+            config.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{label}: {o:?}");
+        let (code, m) = eval_json(genome, config, &[]);
+        let d = Command::new(&py)
+            .args([DRIVER, out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let dv: Value = serde_json::from_slice(&d.stdout)
+            .unwrap_or_else(|e| panic!("{label}: {e}: {}", String::from_utf8_lossy(&d.stderr)));
+        assert_eq!(d.status.code(), code, "{label}: exit codes");
+        let (mine, theirs) = (shared_fields(&m), shared_fields(&dv));
+        assert_eq!(
+            mine.keys().collect::<Vec<_>>(),
+            theirs.keys().collect::<Vec<_>>(),
+            "{label}"
+        );
+        let reps = m["replicates"].as_array().unwrap();
+        assert_eq!(reps.len(), 3, "{label}");
+        assert_eq!(m["aggregate"]["replicates"], 3);
+        if m["stable"] == true {
+            let dis: Vec<f64> = reps.iter().map(|r| r["dis"].as_f64().unwrap()).collect();
+            perturbed += usize::from(dis[1] != dis[0] || dis[2] != dis[0]);
+        } else {
+            invalid += 1;
+        }
+        if engine222.is_some() {
+            for (k, v) in &mine {
+                assert_eq!(v, &theirs[k], "{label}: `{k}` differs");
+            }
+            identical += 1;
+        } else {
+            for k in ["stable", "aggregate", "joints", "modules"] {
+                assert_eq!(m[k], dv[k], "{label}: `{k}`");
+            }
+            // The driver's aggregate is that of its own replicates.
+            let own: Vec<f64> = dv["replicates"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|r| r["dis"].as_f64().unwrap())
+                .collect();
+            let mut sorted = own.clone();
+            sorted.sort_by(f64::total_cmp);
+            let want = if m["aggregate"]["how"] == "worst" {
+                sorted[0]
+            } else {
+                sorted[1]
+            };
+            assert_eq!(dv["dis"].as_f64(), Some(want), "{label}");
+            // Close, as on current MuJoCo without replicates (docs/export.md, engine
+            // versions): the replicates' ±1e-3 rad/s move a gait by a few %.
+            for key in ["/dis", "/nominal/dis"] {
+                let a = m.pointer(key).and_then(Value::as_f64).unwrap();
+                let b = dv.pointer(key).and_then(Value::as_f64).unwrap();
+                assert!(
+                    a == b || (b / a - 1.0).abs() < 0.2,
+                    "{label} {key}: {a} vs {b}"
+                );
+            }
+        }
+    }
+    println!(
+        "driver vs modevo eval --json (robust.toml, 0.5 s settle, 1 s runs): {identical} of {} \
+         bit-identical on MuJoCo 2.2.2; {perturbed} valid with replicates that differ, {invalid} \
+         invalid",
+        cases.len()
+    );
+    assert!(
+        perturbed >= 2,
+        "the perturbation changed no valid robot's dis"
+    );
+    assert!(
+        invalid >= 1,
+        "no invalid robot: the invalid-replicate rule is untested"
+    );
+}
+
+/// `modevo eval --json` (format 2) says which fields are the aggregate over the replicates
+/// and which the nominal run's: under robust.toml dis is the worst of the 3 replicates
+/// while `intact_final` is the nominal run's (its distance from the start is
+/// `nominal.dis`, not `dis`); with one replicate there is no aggregate; a robot that
+/// topples in replicate 0 names it.
+#[test]
+fn eval_json_names_the_aggregate_and_the_nominal_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = config_with(dir.path(), "robust", &SHORT);
+    let walker = Path::new("tests/golden/walker_genome.json");
+    let (code, v) = eval_json(walker, &config, &[]);
+    assert_eq!(code, Some(0), "{v}");
+    assert_eq!(v["format"], 2);
+    let a = &v["aggregate"];
+    assert_eq!(a["how"], "worst");
+    assert_eq!(a["replicates"], 3);
+    assert_eq!(a["fields"], json!(["dis", "rem", "stable", "note"]));
+    assert_eq!(a["invalid_replicate"], Value::Null);
+    let n = &v["nominal"];
+    assert_eq!(
+        n["fields"],
+        json!(["start", "intact_final", "direction", "target", "failures"])
+    );
+    let reps = v["replicates"].as_array().unwrap();
+    let f = |x: &Value| x.as_f64().unwrap();
+    let worst_dis = reps
+        .iter()
+        .map(|r| f(&r["dis"]))
+        .fold(f64::INFINITY, f64::min);
+    let worst_rem = reps
+        .iter()
+        .map(|r| f(&r["rem"]))
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(f(&v["dis"]), worst_dis);
+    assert_eq!(f(&v["rem"]), worst_rem);
+    assert_eq!(n["dis"], reps[0]["dis"]);
+    assert_eq!(n["rem"], reps[0]["rem"]);
+    assert_ne!(
+        v["dis"], n["dis"],
+        "the walker's replicates differ (else vacuous)"
+    );
+    let (s, e) = (&v["start"], &v["intact_final"]);
+    let (dx, dy) = (f(&e[0]) - f(&s[0]), f(&e[1]) - f(&s[1]));
+    assert_eq!(
+        (dx * dx + dy * dy).sqrt(),
+        f(&n["dis"]),
+        "positions are nominal"
+    );
+    // One replicate: nothing aggregated, every field the nominal run's.
+    let (_, one) = eval_json(walker, &config, &["--replicates", "1"]);
+    assert_eq!(one["format"], 2);
+    assert_eq!(one["aggregate"], Value::Null);
+    assert_eq!(one["nominal"]["dis"], one["dis"]);
+    assert_eq!(one["dis"], n["dis"]);
+    assert!(one.get("replicates").is_none());
+    // Toppled in the nominal replicate: the evaluation is that replicate's.
+    let front = Path::new("tests/golden/quick_front_genome.json");
+    let (code, t) = eval_json(front, &config, &[]);
+    assert_eq!(code, Some(2));
+    assert_eq!(t["stable"], false);
+    assert_eq!(t["aggregate"]["invalid_replicate"], 0);
+    assert!(
+        t["note"]
+            .as_str()
+            .unwrap()
+            .starts_with("replicate 0: toppled"),
+        "{t}"
+    );
+}
+
+/// The run labels of a `--trajectory` CSV, in order of first appearance, with their rows.
+fn csv_runs(path: &Path) -> Vec<(String, usize)> {
+    let mut out: Vec<(String, usize)> = Vec::new();
+    for line in std::fs::read_to_string(path).unwrap().lines().skip(1) {
+        let mut f = line.splitn(3, ',');
+        let key = format!("{},{}", f.next().unwrap(), f.next().unwrap());
+        match out.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, n)) => *n += 1,
+            None => out.push((key, 1)),
+        }
+    }
+    out
+}
+
+/// `eval --trajectory` labels every row by its run — also for a robot the toppling guard
+/// invalidates, whose evaluation has no failures to name them by — and a pair failure's
+/// `joint` names both joints, in the JSON and in the CSV (a single joint stays a number).
+#[test]
+fn eval_names_every_run_and_every_joint_of_a_pair() {
+    let dir = tempfile::tempdir().unwrap();
+    let front = "tests/golden/quick_front_genome.json";
+    let body = develop(
+        &Genome::load(Path::new(front)).unwrap(),
+        &DevelopConfig::default(),
+    );
+    let joints = body.joints.len();
+    let run = |config: &Path, csv: &Path| -> Value {
+        let (_, v) = eval_json(
+            Path::new(front),
+            config,
+            &["--trajectory", csv.to_str().unwrap()],
+        );
+        v
+    };
+    // Toppled (robust.toml's guard): every run has its own rows.
+    let robust = config_with(dir.path(), "robust", &SHORT);
+    let csv = dir.path().join("toppled.csv");
+    let v = run(&robust, &csv);
+    assert_eq!(v["stable"], false, "{v}");
+    assert_eq!(v["failures"], json!([]));
+    let runs = csv_runs(&csv);
+    let mut want = vec!["intact,".to_string()];
+    want.extend((0..joints).map(|j| format!("passive,{j}")));
+    assert_eq!(
+        runs.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
+        want
+    );
+    assert!(
+        runs.iter().all(|(_, n)| *n == runs[0].1 && *n > 10),
+        "{runs:?}"
+    );
+    // Pairs: joint "a+b", joints [a, b], in the JSON and the CSV.
+    let mut edits = SHORT.to_vec();
+    edits.push(("pairs", "true"));
+    let pairs = config_with(dir.path(), "paper", &edits);
+    let csv = dir.path().join("pairs.csv");
+    let v = run(&pairs, &csv);
+    assert_eq!(v["stable"], true, "{v}");
+    let failures = v["failures"].as_array().unwrap();
+    assert_eq!(failures.len(), joints + joints * (joints - 1) / 2);
+    let labels: Vec<String> = csv_runs(&csv).into_iter().map(|(k, _)| k).collect();
+    for (k, f) in failures.iter().enumerate() {
+        let js: Vec<usize> = serde_json::from_value(f["joints"].clone()).unwrap();
+        assert_eq!(f["mode"], "passive");
+        let label = if js.len() == 1 {
+            assert_eq!(f["joint"], js[0], "a single joint stays a number");
+            js[0].to_string()
+        } else {
+            let l = format!("{}+{}", js[0], js[1]);
+            assert_eq!(f["joint"], l.as_str());
+            l
+        };
+        assert_eq!(labels[1 + k], format!("passive,{label}"));
+    }
+    assert!(failures
+        .iter()
+        .any(|f| f["joints"].as_array().unwrap().len() == 2));
 }

@@ -13,12 +13,21 @@ FIELDS = ["dis", "rem", "stable", "note", "start", "intact_final", "direction", 
 
 
 def as_cli(e: modevo.Evaluation) -> dict:
-    """An Evaluation in the shape of `modevo eval --json` (lists for pairs)."""
+    """An Evaluation in the shape of `modevo eval --json` (format 2: a failure names its mode
+    and every joint; `joint` is the joint's number, or "a+b" for a pair)."""
     d = {k: getattr(e, k) for k in FIELDS}
     for k in ["start", "intact_final", "direction", "target"]:
         d[k] = list(d[k])
     d["failures"] = [
-        {"joint": f.joint, "final": list(f.final_xy), "rem": f.rem, "progress": f.progress} for f in e.failures
+        {
+            "mode": f.mode,
+            "joints": list(f.joints),
+            "joint": f.joints[0] if len(f.joints) == 1 else "+".join(map(str, f.joints)),
+            "final": list(f.final_xy),
+            "rem": f.rem,
+            "progress": f.progress,
+        }
+        for f in e.failures
     ]
     return d
 

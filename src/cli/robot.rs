@@ -2,7 +2,7 @@
 
 use super::Outcome;
 use crate::config::Config;
-use crate::eval::{evaluate_with, Robot};
+use crate::eval::{damage::joints_label, evaluate_with_runs, Aggregate, Evaluation, Robot};
 use crate::export::export_robot_with_protocol;
 use crate::genome::Genome;
 use crate::mjcf;
@@ -158,6 +158,88 @@ pub(crate) fn export(a: ExportArgs) -> Result<Outcome> {
     Ok(Outcome::Ok)
 }
 
+/// Version of `modevo eval --json`'s shape (its `format` field, docs/export.md, "modevo
+/// eval --json"): 2 since it says which fields are the aggregate over the replicates and
+/// which the nominal run's, and names every joint of a failure. Without the field: 1.
+pub(crate) const EVAL_JSON_FORMAT: u32 = 2;
+
+/// The fields of `eval --json` that are the aggregate over the replicates (docs/export.md).
+const AGGREGATED_FIELDS: [&str; 4] = ["dis", "rem", "stable", "note"];
+
+/// The fields of `eval --json` that are the nominal run's (replicate 0), unless an invalid
+/// replicate decided the evaluation.
+const NOMINAL_FIELDS: [&str; 5] = ["start", "intact_final", "direction", "target", "failures"];
+
+/// `modevo eval --json`'s object (format [`EVAL_JSON_FORMAT`]), without the replicates'
+/// `replicates` and `spread`.
+fn eval_json(
+    e: &Evaluation,
+    cfg: &crate::eval::EvalConfig,
+    engine: &str,
+    robot: &Robot,
+    wall: f64,
+) -> serde_json::Value {
+    let reps = cfg.replicates.max(1);
+    // The replicate whose invalidity decided the evaluation (`aggregate` in src/eval).
+    let invalid = e.replicates.iter().position(|r| !r.stable);
+    let aggregate = (reps > 1).then(|| {
+        json!({
+            "how": match cfg.aggregate {
+                Aggregate::Median => "median",
+                Aggregate::Worst => "worst",
+            },
+            "replicates": reps,
+            "fields": AGGREGATED_FIELDS,
+            "invalid_replicate": invalid,
+        })
+    });
+    let (dis, rem, worst_progress, stable) = match e.replicates.first() {
+        Some(r) => (r.dis, r.rem, r.worst_progress, r.stable),
+        None => (e.dis, e.rem, e.worst_failure_progress(), e.stable),
+    };
+    let failures: Vec<serde_json::Value> = e
+        .failures
+        .iter()
+        .map(|f| {
+            let joints = if f.joints.is_empty() {
+                vec![f.joint]
+            } else {
+                f.joints.clone()
+            };
+            // A single joint stays a number, as in format 1; a pair is "a+b".
+            let joint = match joints.as_slice() {
+                [j] => json!(j),
+                js => json!(joints_label(js)),
+            };
+            json!({
+                "mode": f.mode.name(), "joints": joints, "joint": joint,
+                "final": f.final_xy, "rem": f.rem, "progress": f.progress,
+            })
+        })
+        .collect();
+    json!({
+        "format": EVAL_JSON_FORMAT,
+        "engine": engine,
+        "dis": e.dis,
+        "rem": e.rem,
+        "stable": e.stable,
+        "note": e.note,
+        "start": e.start,
+        "intact_final": e.intact_final,
+        "direction": e.direction,
+        "target": e.target,
+        "modules": robot.body.modules.len(),
+        "joints": robot.body.joints.len(),
+        "failures": failures,
+        "aggregate": aggregate,
+        "nominal": {
+            "dis": dis, "rem": rem, "worst_progress": worst_progress, "stable": stable,
+            "fields": NOMINAL_FIELDS,
+        },
+        "wall_time_s": wall,
+    })
+}
+
 /// (max − min) / |median| of a sample: the relative spread of replicates.
 fn spread(v: &[f64]) -> f64 {
     let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
@@ -187,14 +269,14 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         a.trajectory.is_some(),
     );
     let results = match a.engine {
-        Engine::Mujoco => pool.install(|| evaluate_with(&MujocoBackend, robots, &p, record)),
+        Engine::Mujoco => pool.install(|| evaluate_with_runs(&MujocoBackend, robots, &p, record)),
         #[cfg(feature = "rapier")]
         Engine::Rapier => {
             let rapier = crate::sim::rapier::RapierBackend::default();
             if let Some(why) = p.unsupported_by(&rapier) {
                 bail!("{}: {why}", a.config.label());
             }
-            pool.install(|| evaluate_with(&rapier, robots, &p, record))
+            pool.install(|| evaluate_with_runs(&rapier, robots, &p, record))
         }
         #[cfg(not(feature = "rapier"))]
         Engine::Rapier => bail!("this modevo was built without the `rapier` feature"),
@@ -205,16 +287,12 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         .expect("one robot in, one result out");
     let wall = t.elapsed().as_secs_f64();
     if let Some(path) = &a.trajectory {
-        // Trajectories come intact first, then in the order of `e.failures`.
+        // Every row is labelled by the run it belongs to (the nominal replicate's runs, in
+        // the protocol's order), also for an invalid robot, whose evaluation has no
+        // `failures` to name them by.
         let mut csv = String::from("run,joint,t,x,y,z\n");
-        for (k, traj) in trajectories.iter().enumerate() {
-            let (run, joint) = match k.checked_sub(1).and_then(|f| e.failures.get(f)) {
-                None => ("intact", String::new()),
-                Some(f) => {
-                    let j: Vec<String> = f.joints.iter().map(|j| j.to_string()).collect();
-                    (f.mode.name(), j.join("+"))
-                }
-            };
+        for (kind, traj) in &trajectories {
+            let (run, joint) = kind.label();
             for s in traj {
                 csv.push_str(&format!(
                     "{run},{joint},{},{},{},{}\n",
@@ -237,28 +315,10 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     });
     let mut out = std::io::stdout().lock();
     if a.json {
-        let v = json!({
-            "engine": a.engine.name(),
-            "dis": e.dis,
-            "rem": e.rem,
-            "stable": e.stable,
-            "note": e.note,
-            "start": e.start,
-            "intact_final": e.intact_final,
-            "direction": e.direction,
-            "target": e.target,
-            "modules": robot.body.modules.len(),
-            "joints": robot.body.joints.len(),
-            "failures": e.failures.iter().map(|f| json!({
-                "joint": f.joint, "final": f.final_xy, "rem": f.rem, "progress": f.progress,
-            })).collect::<Vec<_>>(),
-            "wall_time_s": wall,
-        });
-        let mut v = v;
+        let mut v = eval_json(&e, &config.evaluation, a.engine.name(), &robot, wall);
         if let Some([d, r, w]) = spreads {
             v["replicates"] = json!(e.replicates);
             v["spread"] = json!({ "dis": d, "rem": r, "worst_progress": w });
-            v["aggregate"] = json!(config.evaluation.aggregate);
         }
         writeln!(out, "{v}")?;
     } else {
@@ -294,10 +354,15 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         if !e.failures.is_empty() {
             writeln!(out, "joint  final x    final y    rem       progress")?;
             for f in &e.failures {
+                let joints = if f.joints.is_empty() {
+                    f.joint.to_string()
+                } else {
+                    joints_label(&f.joints)
+                };
                 writeln!(
                     out,
                     "{:>5}  {:>9.4}  {:>9.4}  {:>8.4}  {:>8.4}",
-                    f.joint, f.final_xy[0], f.final_xy[1], f.rem, f.progress
+                    joints, f.final_xy[0], f.final_xy[1], f.rem, f.progress
                 )?;
             }
         }

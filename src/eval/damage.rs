@@ -57,6 +57,20 @@ pub struct Failure {
     pub joints: Vec<usize>,
 }
 
+impl Failure {
+    /// The damaged joints as trajectory files and `modevo eval --json` name them: `2`, or
+    /// `1+3` for a pair.
+    pub fn joints_label(&self) -> String {
+        joints_label(&self.joints)
+    }
+}
+
+/// Joints joined by `+`: `2`, `1+3`.
+pub fn joints_label(joints: &[usize]) -> String {
+    let j: Vec<String> = joints.iter().map(|j| j.to_string()).collect();
+    j.join("+")
+}
+
 /// Which failures a robot is evaluated under (from `[evaluation]`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FailureSet {

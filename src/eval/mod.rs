@@ -320,11 +320,26 @@ fn is_true(b: &bool) -> bool {
 /// Centre-of-mass samples (t, x, y, z) of one run.
 pub type Trajectory = Vec<[f64; 4]>;
 
+/// A run's trajectory with the run it belongs to.
+pub type RunPath = (RunKind, Trajectory);
+
 /// Which run of a robot: the intact one or a damaged one.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum RunKind {
     Intact,
     Damaged(Failure),
+}
+
+impl RunKind {
+    /// The run's label in trajectory files (`modevo eval --trajectory`, docs/export.md):
+    /// `("intact", "")`, or the mode's name and the damaged joints joined by `+`
+    /// (`("passive", "2")`, `("passive", "2+5")`).
+    pub fn label(&self) -> (&'static str, String) {
+        match self {
+            RunKind::Intact => ("intact", String::new()),
+            RunKind::Damaged(f) => (f.mode.name(), f.joints_label()),
+        }
+    }
 }
 
 struct RunOutcome {
@@ -596,23 +611,42 @@ fn worst(note: String) -> Evaluation {
 }
 
 /// Evaluates robots in parallel on the current rayon pool. With `record`, also returns
-/// each run's centre-of-mass trajectory (intact first, then joint 0, 1, ...).
+/// each run's centre-of-mass trajectory (intact first, then joint 0, 1, ...). A run that
+/// could not be simulated leaves no trajectory, so the list may be shorter than the runs:
+/// [`evaluate_with_runs`] says which run each one is.
 pub fn evaluate_with<B: Backend>(
     backend: &B,
     robots: &[Robot],
     p: &Protocol,
     record: bool,
 ) -> Vec<(Evaluation, Vec<Trajectory>)> {
+    evaluate_runs(backend, robots, p, record)
+        .0
+        .into_iter()
+        .map(|(e, t)| (e, t.into_iter().map(|(_, t)| t).collect()))
+        .collect()
+}
+
+/// [`evaluate_with`], every trajectory with the run it belongs to (the nominal replicate's
+/// runs, in the protocol's order). The runs are the protocol's whether or not the robot is
+/// valid: an invalid robot's evaluation has no `failures`, its trajectories still name
+/// their runs.
+pub fn evaluate_with_runs<B: Backend>(
+    backend: &B,
+    robots: &[Robot],
+    p: &Protocol,
+    record: bool,
+) -> Vec<(Evaluation, Vec<RunPath>)> {
     evaluate_runs(backend, robots, p, record).0
 }
 
-/// [`evaluate_with`], and how many intact and failure runs it simulated.
+/// [`evaluate_with_runs`], and how many intact and failure runs it simulated.
 fn evaluate_runs<B: Backend>(
     backend: &B,
     robots: &[Robot],
     p: &Protocol,
     record: bool,
-) -> (Vec<(Evaluation, Vec<Trajectory>)>, usize) {
+) -> (Vec<(Evaluation, Vec<RunPath>)>, usize) {
     // Phase 1: drop and settle every robot.
     let settled: Vec<Result<Settled<B::World>, String>> = robots
         .par_iter()
@@ -737,12 +771,13 @@ fn combine(points: impl Iterator<Item = [f64; 2]>, how: Aggregate) -> [f64; 2] {
 }
 
 /// The evaluation of a settled robot from all its runs (intact first, then every failure
-/// of the configured set in its order), with the runs' trajectories when they were kept.
+/// of the configured set in its order), with the runs' trajectories when they were kept,
+/// each with the run it belongs to.
 fn finish<W: World>(
     s: &Settled<W>,
     runs: Vec<(RunKind, RunOutcome)>,
     p: &Protocol,
-) -> (Evaluation, Vec<Trajectory>) {
+) -> (Evaluation, Vec<RunPath>) {
     let params = p.eval.objective_params();
     let i = [s.start[0], s.start[1]];
     if runs.is_empty() {
@@ -782,7 +817,10 @@ fn finish<W: World>(
     } else {
         toppled(s, &runs[0].1, p)
     };
-    let trajectories = runs.into_iter().filter_map(|(_, r)| r.trajectory).collect();
+    let trajectories = runs
+        .into_iter()
+        .filter_map(|(kind, r)| r.trajectory.map(|t| (kind, t)))
+        .collect();
     if let Some(why) = invalid {
         let mut e = worst(why);
         e.start = i;

@@ -133,15 +133,15 @@ fn sigterm_checkpoints_and_the_continued_run_is_identical() {
 #[test]
 fn status_reads_run_folders_as_text_and_json() {
     let t = tempfile::tempdir().unwrap();
-    for i in ["0", "1"] {
-        ok(&run_tiny(t.path(), &["--run-index", i]));
-    }
-    // Run 1 as if stopped before its end: no final files, last generation not done.
+    ok(&run_tiny(t.path(), &["--run-index", "0"]));
+    // Run 1 as if stopped before its end: 2 of its 4 generations done, no final files.
+    ok(&run_tiny(t.path(), &["--run-index", "1", "--generations", "2"]));
     let d1 = t.path().join("run_001");
     std::fs::remove_file(d1.join("final_front.json")).unwrap();
-    let csv = std::fs::read_to_string(d1.join("generations.csv")).unwrap();
-    let kept: Vec<&str> = csv.lines().take(4).collect();
-    std::fs::write(d1.join("generations.csv"), kept.join("\n") + "\n").unwrap();
+    let p = d1.join("config.toml");
+    let config = std::fs::read_to_string(&p).unwrap();
+    assert!(config.contains("generations = 2\n"));
+    std::fs::write(&p, config.replace("generations = 2\n", "generations = 4\n")).unwrap();
 
     let text = ok(&modevo().arg("status").arg(t.path()).output().unwrap());
     assert!(

@@ -56,7 +56,7 @@ def main() -> int:
                 [e] = modevo.evaluate([g], config, threads=a.threads)
                 py_s += time.perf_counter() - t
                 cli_s += cli["wall_time_s"]
-                assert (e.dis, e.rem) == (cli["dis"], cli["rem"])
+                assert e.objectives == (cli["dis"], cli["rem"])  # invalid robots: NaN in dis, rem
     n = len(genomes) * a.repeats
     print(f"{len(genomes)} robots × {a.repeats}, {a.threads} thread(s): CLI {cli_s / n * 1e3:.1f} ms per evaluation, "
           f"Python {py_s / n * 1e3:.1f} ms; overhead {100 * (py_s / cli_s - 1):+.2f} %")

@@ -43,7 +43,7 @@ def main() -> int:
     )
     while not run.finished:
         for row in run.advance(1):
-            best = max(run.population, key=lambda i: i.evaluation.dis).evaluation
+            best = max(run.population, key=lambda i: i.evaluation.objectives[0]).evaluation
             print(
                 f"generation {row['generation']:>3}: HV {row['hypervolume']:.3f}, "
                 f"fastest dis {best.dis:.3f} m (worst failure {best.worst_progress:.3f} m), "

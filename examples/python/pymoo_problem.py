@@ -45,7 +45,9 @@ class RobotProblem(Problem):
 
     def _evaluate(self, X, out, *args, **kwargs):
         evals = modevo.evaluate(list(X[:, 0]), self.config, threads=self.threads)
-        out["F"] = np.array([[-e.dis, e.rem] for e in evals])
+        # `objectives`, not (dis, rem): an invalid robot's dis and rem are NaN, which
+        # pymoo cannot rank; its objectives are modevo's own worst values (0, 1e9).
+        out["F"] = np.array([[-d, r] for d, r in (e.objectives for e in evals)])
 
 
 class RandomGenomes(Sampling):
@@ -85,8 +87,9 @@ class SameGenome(ElementwiseDuplicateElimination):
         return a.X[0] == b.X[0]
 
 
-def solve(config: modevo.Config, population: int, generations: int, seed: int, threads=None):
-    """Runs pymoo's NSGA-II with modevo's operators; returns pymoo's Result."""
+def solve(config: modevo.Config, population: int, generations: int, seed: int, threads=None, **options):
+    """Runs pymoo's NSGA-II with modevo's operators; returns pymoo's Result. `options` go to
+    pymoo's `minimize` (e.g. `save_history=True`: Genomes and Configs deep-copy)."""
     algorithm = NSGA2(
         pop_size=population,
         sampling=RandomGenomes(),
@@ -100,6 +103,7 @@ def solve(config: modevo.Config, population: int, generations: int, seed: int, t
         ("n_gen", generations + 1),  # pymoo counts the initial population as generation 1
         seed=seed,
         verbose=False,
+        **options,
     )
 
 
@@ -110,9 +114,10 @@ def main() -> int:
     ap.add_argument("--generations", type=int, default=3)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int)
+    ap.add_argument("--save-history", action="store_true", help="keep pymoo's history (a copy per generation)")
     a = ap.parse_args()
     config = modevo.Config.load(a.config)
-    res = solve(config, a.population, a.generations, a.seed, a.threads)
+    res = solve(config, a.population, a.generations, a.seed, a.threads, save_history=a.save_history)
     F = np.atleast_2d(res.F)
     print(f"pymoo NSGA-II, {a.population} × {a.generations} generations: front of {len(F)} robots")
     for dis, rem in sorted((-f[0], f[1]) for f in F):

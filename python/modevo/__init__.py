@@ -12,6 +12,7 @@ readers that turn run folders into pandas DataFrames. docs/python.md is the guid
 
 from ._modevo import (
     MUJOCO_VERSION,
+    UNSTABLE_REM,
     Body,
     Config,
     ConfigError,
@@ -32,6 +33,7 @@ from .runs import ExperimentData, RunData, load_experiment, load_run
 
 __all__ = [
     "MUJOCO_VERSION",
+    "UNSTABLE_REM",
     "Body",
     "Config",
     "ConfigError",

@@ -80,7 +80,8 @@ def test_trajectory_arrays(genomes, quick_config_path):
     [e] = modevo.evaluate(g, config, trajectory=True)
     ts = e.trajectories
     assert len(ts) == 1 + len(e.failures)
-    intact = ts[0]
+    assert [(t["mode"], t["joints"]) for t in ts[1:]] == [(f.mode, f.joints) for f in e.failures]
+    intact = ts[0]["path"]
     assert isinstance(intact, np.ndarray) and intact.dtype == np.float64 and intact.shape[1] == 4
     # The intact run ends where the evaluation says it does.
     assert intact[-1, 1:3].tolist() == list(e.intact_final)
@@ -97,7 +98,8 @@ def test_trajectory_equals_cli_csv(cli, genomes, quick_config_path, tmp_path):
     cli("eval", path, "--config", quick_config_path, "--trajectory", csv)
     rows = [line.split(",") for line in csv.read_text().splitlines()[1:]]
     intact = np.array([[float(x) for x in r[2:]] for r in rows if r[0] == "intact"])
-    assert np.array_equal(intact, e.trajectories[0])
+    assert e.trajectories[0]["run"] == "intact"
+    assert np.array_equal(intact, e.trajectories[0]["path"])
 
 
 def test_rapier_engine(cli, genomes, quick_config_path):

@@ -6,7 +6,9 @@
 use super::plot::{self, Axes, Mark, PathSeries, PathsView, DAMAGED, INTACT};
 use super::ReportError;
 use crate::config::Config;
-use crate::eval::{evaluate_with, Evaluation, Failure, FailureOutcome, Robot, Trajectory};
+use crate::eval::{
+    evaluate_with_runs, Evaluation, Failure, FailureOutcome, Robot, RunKind, Trajectory,
+};
 use crate::genome::Genome;
 use crate::phenotype::develop;
 use crate::sim::mujoco::MujocoBackend;
@@ -23,8 +25,9 @@ pub struct Replay {
     pub evaluation: Evaluation,
     pub modules: usize,
     pub joints: usize,
-    /// The damaged runs written (all of the failure set, or those involving `--fail J`),
-    /// with their outcome (None for an unstable robot, whose outcomes are not kept).
+    /// The damaged runs written (those of the failure set that left a path, or of them
+    /// those involving `--fail J`), each found by its run label, with its outcome (None for
+    /// an invalid robot, whose outcomes are not kept).
     pub shown: Vec<(Failure, Option<FailureOutcome>)>,
     /// Why the damaged runs could not be shown, if so.
     pub note: Option<String>,
@@ -59,7 +62,7 @@ pub fn replay(
         genome: genome.clone(),
         body,
     };
-    let (evaluation, trajectories) = evaluate_with(
+    let (evaluation, paths) = evaluate_with_runs(
         &MujocoBackend,
         std::slice::from_ref(&robot),
         &config.protocol(),
@@ -69,46 +72,53 @@ pub fn replay(
     .next()
     .expect("one robot in, one result out");
     let e = &evaluation;
-    // The runs in task order: the intact one, then the failure set's (the order of
-    // `evaluate_with`'s trajectories and of `e.failures`).
-    let set = if joints > 0 {
-        config.evaluation.failure_set().failures(joints)
+    // Every path comes with the run it belongs to: a run that could not be simulated
+    // leaves none, and an invalid robot (blown up, toppled) has no `failures` to pair the
+    // paths with, so nothing is paired by position.
+    let runs = if joints > 0 {
+        1 + config.evaluation.failure_set().failures(joints).len()
     } else {
-        vec![]
+        0
     };
-    let mut note = None;
-    let damaged: Vec<(usize, &Failure)> = if trajectories.len() == 1 + set.len() {
-        set.iter()
-            .enumerate()
-            .filter(|(_, f)| fail.is_none_or(|j| f.joints.contains(&j)))
-            .collect()
-    } else {
-        if !set.is_empty() {
-            note = Some(format!(
-                "only {} of {} runs left a path (a simulation error): damaged runs not shown",
-                trajectories.len(),
-                1 + set.len()
-            ));
-        }
-        vec![]
+    let intact: Option<&Trajectory> = paths
+        .iter()
+        .find(|(kind, _)| *kind == RunKind::Intact)
+        .map(|(_, t)| t);
+    let damaged: Vec<(&Failure, &Trajectory)> = paths
+        .iter()
+        .filter_map(|(kind, t)| match kind {
+            RunKind::Damaged(f) if fail.is_none_or(|j| f.joints.contains(&j)) => Some((f, t)),
+            _ => None,
+        })
+        .collect();
+    let note = (paths.len() < runs).then(|| {
+        format!(
+            "only {} of {runs} runs left a path (a simulation error): the others are not shown",
+            paths.len()
+        )
+    });
+    // A damaged run's outcome, found by its damage (None for an invalid robot, whose
+    // outcomes are not kept).
+    let outcome = |f: &Failure| {
+        e.failures
+            .iter()
+            .filter(|_| e.stable)
+            .find(|o| o.mode == f.mode && o.joints == f.joints)
     };
-    let outcome = |k: usize| e.failures.get(k).filter(|_| e.stable);
     std::fs::create_dir_all(out).map_err(|source| ReportError::Write {
         path: out.to_owned(),
         source,
     })?;
     let mut files = Vec::new();
     let mut csv = String::from("run,mode,joint,t,x,y,z\n");
-    let rows = trajectories
-        .first()
-        .filter(|_| note.is_none())
+    let rows = intact
         .map(|t| ("intact".to_string(), String::new(), t))
         .into_iter()
-        .chain(damaged.iter().map(|&(k, f)| {
+        .chain(damaged.iter().map(|&(f, t)| {
             (
                 "damaged".to_string(),
                 format!("{},{}", f.mode.name(), joints_label(f)),
-                &trajectories[1 + k],
+                t,
             )
         }));
     for (run, what, traj) in rows {
@@ -133,8 +143,8 @@ pub fn replay(
         "modules": modules,
         "joints": joints,
         "duration_s": config.evaluation.duration,
-        "damaged_runs": damaged.iter().map(|&(k, f)| {
-            let o = outcome(k);
+        "damaged_runs": damaged.iter().map(|&(f, _)| {
+            let o = outcome(f);
             json!({
                 "mode": f.mode.name(),
                 "joints": f.joints,
@@ -146,17 +156,14 @@ pub fn replay(
     });
     let text = serde_json::to_string_pretty(&summary).expect("json serialises");
     files.push(super::write(&out.join("replay.json"), &text)?);
-    let intact = trajectories.first().filter(|_| note.is_none());
-    let runs: Vec<(&Failure, Option<&FailureOutcome>, &Trajectory)> = damaged
-        .iter()
-        .map(|&(k, f)| (f, outcome(k), &trajectories[1 + k]))
-        .collect();
+    let runs: Vec<(&Failure, Option<&FailureOutcome>, &Trajectory)> =
+        damaged.iter().map(|&(f, t)| (f, outcome(f), t)).collect();
     let view = paths_view(e, intact, &runs, config);
     files.extend(plot::save(&view, &out.join("paths"))?);
     Ok(Replay {
         shown: damaged
             .iter()
-            .map(|&(k, f)| (f.clone(), outcome(k).cloned()))
+            .map(|&(f, _)| (f.clone(), outcome(f).cloned()))
             .collect(),
         evaluation,
         modules,

@@ -1,0 +1,65 @@
+"""evaluate() answers Ctrl-C within about a second, reports progress, and gives the same
+results however its work is chunked."""
+
+import _thread
+import threading
+import time
+
+import pytest
+
+import modevo
+
+SHORT = "[evaluation]\nsettle_time = 0.5\nduration = 1.0\n[development]\nmax_modules = 8\n"
+
+
+def plain(evals):
+    out = []
+    for e in evals:
+        d = e.to_dict()
+        d.pop("wall_time_s")
+        out.append(d)
+    return out
+
+
+def test_progress_is_reported_and_results_do_not_depend_on_chunks():
+    config = modevo.Config.from_toml(SHORT)
+    gs = modevo.Genome.random_many(10, 4, config)
+    calls = []
+    evals = modevo.evaluate(gs, config, threads=2, progress=lambda done, total: calls.append((done, total)))
+    assert calls and calls[-1] == (10, 10)
+    assert all(t == 10 for _, t in calls)
+    assert [d for d, _ in calls] == sorted({d for d, _ in calls})  # increasing
+    one_by_one = [modevo.evaluate(g, config, threads=1)[0] for g in gs]
+    assert plain(evals) == plain(one_by_one)
+
+
+def test_progress_exception_stops_the_evaluation():
+    config = modevo.Config.from_toml(SHORT)
+    gs = modevo.Genome.random_many(6, 4, config)
+
+    def stop(done, total):
+        raise RuntimeError(f"stop at {done}/{total}")
+
+    with pytest.raises(RuntimeError, match="stop at"):
+        modevo.evaluate(gs, config, progress=stop)
+
+
+@pytest.mark.skipif(threading.current_thread() is not threading.main_thread(), reason="signals go to the main thread")
+def test_ctrl_c_interrupts_within_a_second():
+    config = modevo.Config.from_toml(SHORT)
+    gs = modevo.Genome.random_many(60, 9, config)
+    timer = threading.Timer(1.0, _thread.interrupt_main)
+    t0 = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            modevo.evaluate(gs, config, threads=2)
+            # Without the check the whole batch finishes first; then the interrupt
+            # arrives here (or later), far too late for the assertion below.
+            time.sleep(5)
+        elapsed = time.perf_counter() - t0
+    finally:
+        timer.cancel()
+    assert elapsed < 2.0, f"KeyboardInterrupt after {elapsed:.2f} s (interrupt sent at 1.0 s)"
+    # The module still works afterwards.
+    assert modevo.evaluate(gs[0], config)[0].stable in (True, False)

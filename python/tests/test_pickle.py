@@ -1,0 +1,100 @@
+"""Genome, Config and Evaluation pickle and copy exactly; Config takes numpy scalars and
+keyword overrides; the pymoo example keeps its history."""
+
+import copy
+import pickle
+import sys
+
+import numpy as np
+import pytest
+
+import modevo
+from conftest import ROOT
+
+SHORT = "[evaluation]\nsettle_time = 0.5\nduration = 1.0\n"
+
+
+def roundtrips(x):
+    return [pickle.loads(pickle.dumps(x, protocol=p)) for p in (2, pickle.HIGHEST_PROTOCOL)] + [
+        copy.copy(x),
+        copy.deepcopy(x),
+    ]
+
+
+def test_genome_pickles_bit_for_bit():
+    for g in modevo.Genome.random_many(5, 11):
+        for h in roundtrips(g):
+            assert type(h) is modevo.Genome and h == g and h.to_json() == g.to_json()
+    # Inside containers (pymoo keeps genomes in object arrays).
+    X = np.empty((3, 1), dtype=object)
+    X[:, 0] = modevo.Genome.random_many(3, 2)
+    Y = copy.deepcopy(X)
+    assert all(Y[k, 0] == X[k, 0] for k in range(3))
+
+
+def test_config_pickles_exactly():
+    c = modevo.Config.load(ROOT / "configs" / "quick.toml").replace(
+        **{"evaluation.duration": 0.1 + 0.2, "experiment.seed": 2**64 - 1, "evaluation.max_com_drop": 1 / 3}
+    )
+    for d in roundtrips(c):
+        assert type(d) is modevo.Config and d == c and d.to_dict() == c.to_dict()
+    assert pickle.loads(pickle.dumps(c)).to_dict()["evaluation"]["duration"] == 0.1 + 0.2
+
+
+def test_evaluation_pickles_with_its_trajectories():
+    config = modevo.Config.from_toml(SHORT)
+    [e] = modevo.evaluate(modevo.Genome.load(ROOT / "tests" / "golden" / "walker_genome.json"), config, trajectory=True)
+    [plain] = modevo.evaluate(modevo.Genome.load(ROOT / "tests" / "golden" / "walker_genome.json"), config)
+    for x in [e, plain]:
+        for y in roundtrips(x):
+            assert type(y) is modevo.Evaluation and y == x
+            assert y.to_dict() == x.to_dict() and y.dis == x.dis and y.rem == x.rem
+    y = pickle.loads(pickle.dumps(e))
+    for a, b in zip(y.trajectories, e.trajectories):
+        assert a["label"] == b["label"] and a["path"].tobytes() == b["path"].tobytes()
+    assert plain != e  # trajectories are part of it
+
+
+def test_config_takes_numpy_scalars():
+    d = modevo.Config.default().to_dict()
+    d["experiment"]["population"] = np.int64(6)
+    d["experiment"]["seed"] = np.uint64(2**63 + 5)
+    d["evaluation"]["duration"] = np.float32(2.5)
+    d["evaluation"]["pairs"] = np.bool_(True)
+    c = modevo.Config.from_dict(d)
+    got = c.to_dict()
+    assert got["experiment"]["population"] == 6 and got["experiment"]["seed"] == 2**63 + 5
+    assert got["evaluation"]["duration"] == 2.5 and got["evaluation"]["pairs"] is True
+    assert modevo.Config(**{"evaluation.settle_time": np.float64(0.25)}).to_dict()["evaluation"]["settle_time"] == 0.25
+
+
+def test_config_keyword_overrides(tmp_path):
+    path = ROOT / "configs" / "quick.toml"
+    base = modevo.Config.load(path)
+    c = modevo.Config.load(path, **{"evaluation.duration": 2.0})
+    assert c.to_dict()["evaluation"]["duration"] == 2.0
+    assert c == base.replace(evaluation__duration=2.0)
+    assert base.to_dict()["evaluation"]["duration"] != 2.0 or base == c  # base unchanged
+    assert modevo.Config(experiment__generations=3).to_dict()["experiment"]["generations"] == 3
+    with pytest.raises(modevo.ConfigError, match=r"quick\.toml.*evaluation\.durration"):
+        modevo.Config.load(path, **{"evaluation.durration": 2.0})
+    with pytest.raises(modevo.ConfigError, match=r"no section \[evalution\]"):
+        base.replace(**{"evalution.duration": 2.0})
+    with pytest.raises(modevo.ConfigError, match=r"duration"):
+        base.replace(evaluation__duration=-1.0)
+    with pytest.raises(modevo.ConfigError, match="section"):
+        base.replace(duration=1.0)
+
+
+def test_pymoo_example_keeps_history():
+    pytest.importorskip("pymoo")
+    sys.path.insert(0, str(ROOT / "examples" / "python"))
+    try:
+        import pymoo_problem
+    finally:
+        sys.path.pop(0)
+    config = modevo.Config.from_toml(SHORT + "[development]\nmax_modules = 4\n")
+    res = pymoo_problem.solve(config, population=4, generations=2, seed=3, save_history=True)
+    assert len(res.history) == 3
+    assert all(isinstance(x, modevo.Genome) for algo in res.history for x in algo.pop.get("X")[:, 0])
+    assert np.all(np.isfinite(res.F))

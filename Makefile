@@ -5,7 +5,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 MODEVO := target/release/modevo
 
-.PHONY: all deps build run test test-python python test-cluster lint bench clean
+.PHONY: all deps build run test test-python python test-cluster lint bench fuzz clean
 
 all: build
 
@@ -53,6 +53,19 @@ test-cluster: deps
 
 bench: build
 	$(MODEVO) bench
+
+# The seeded structure-aware fuzzer (docs/fuzz.md) against the release binary: genomes,
+# configs, MJCF, CLI values and corrupted run folders, 10 minutes by default. Fails on a
+# crash, panic or hang; FUZZ_ARGS=--fail-on-silent also on silent acceptance of a
+# corrupted run folder. Findings: target/fuzz/findings/.
+FUZZ_SECONDS ?= 600
+FUZZ_SEED ?= 1
+FUZZ_JOBS ?= 1
+# The binary and the example in one build (the example's dev-dependencies unify features,
+# so building them apart would compile the crate twice).
+fuzz: deps
+	$(CARGO) build --release --bin modevo --example fuzz
+	$(abspath $(or $(CARGO_TARGET_DIR),target))/release/examples/fuzz --seconds $(FUZZ_SECONDS) --seed $(FUZZ_SEED) --jobs $(FUZZ_JOBS) --keep $(FUZZ_ARGS)
 
 clean:
 	$(CARGO) clean

@@ -10,6 +10,46 @@ use crate::physics::PhysicsConfig;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// Longest simulated time modevo accepts for one settle or one run (`evaluation.settle_time`,
+/// `evaluation.duration`), in seconds: 60× the paper's 10 s runs. One evaluation simulates
+/// the settle, the intact run and one run per failure (21 runs for a 20-module robot), so
+/// at 600 s it is already about 6 million steps at 2 ms; i64::MAX seconds would never end.
+pub const MAX_SIMULATED_SECONDS: f64 = 600.0;
+
+/// Largest `experiment.population` (μ = λ): 1250× the paper's 80. A generation holds
+/// μ + λ genomes with their evaluations in memory and the checkpoint writes them all.
+pub const MAX_POPULATION: usize = 100_000;
+/// Largest `experiment.generations`: 2500× the paper's 400 (a paper run takes about a day
+/// on 2 cores; a run can always be extended with `modevo resume --generations`).
+pub const MAX_GENERATIONS: usize = 1_000_000;
+/// Largest `experiment.runs`: 400× the paper's 25.
+pub const MAX_RUNS: usize = 10_000;
+
+/// Largest `evaluation.replicates`: every robot is evaluated this many times (robust.toml
+/// uses 3); 1000 already multiplies a generation's cost by 1000.
+pub const MAX_REPLICATES: usize = 1_000;
+
+/// Most worker threads modevo starts: 16 per core the machine has, at least 64. Results do
+/// not depend on the thread count and more threads than cores only add switching; the OS
+/// needs seconds merely to start thousands of threads (2 000 take 8.6 s), and 100 000 exhaust
+/// its limits.
+pub fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    (16 * cores).max(64)
+}
+
+/// Checks a worker-thread count (0 = one per core) against [`max_threads`]; the error is
+/// the reason, for the caller to put after the name of the setting.
+pub fn check_threads(threads: usize) -> Result<(), String> {
+    let max = max_threads();
+    if threads > max {
+        return Err(format!(
+            "must be at most {max} (16 per core, at least 64; 0 = one per core), got {threads}"
+        ));
+    }
+    Ok(())
+}
+
 /// A configuration problem: which file, which key, why.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -49,7 +89,7 @@ pub struct ExperimentConfig {
     pub mutation_rate: f64,
     /// Of the crossed pairs, the fraction recombined by grafting instead of Sims crossover.
     pub graft_fraction: f64,
-    /// Worker threads (0 = one per core).
+    /// Worker threads (0 = one per core; at most [`max_threads`]).
     pub threads: usize,
     /// Run the runs side by side on the thread pool instead of one after another.
     pub parallel_runs: bool,
@@ -130,7 +170,7 @@ impl Config {
     pub fn from_toml(text: &str, label: &str) -> Result<Config, ConfigError> {
         let c: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: label.to_owned(),
-            message: e.to_string().trim().to_owned(),
+            message: toml_error(text, &e),
         })?;
         c.validate(label)?;
         Ok(c)
@@ -174,6 +214,16 @@ impl Config {
         if e.runs == 0 {
             return Err(bad("experiment.runs", "must be at least 1".into()));
         }
+        for (k, v, max) in [
+            ("experiment.population", e.population, MAX_POPULATION),
+            ("experiment.generations", e.generations, MAX_GENERATIONS),
+            ("experiment.runs", e.runs, MAX_RUNS),
+        ] {
+            if v > max {
+                return Err(bad(k, format!("must be at most {max}, got {v}")));
+            }
+        }
+        check_threads(e.threads).map_err(|r| bad("experiment.threads", r))?;
         for (k, v) in [
             ("experiment.crossover_rate", e.crossover_rate),
             ("experiment.mutation_rate", e.mutation_rate),
@@ -213,6 +263,20 @@ impl Config {
             }
         }
         for (k, x) in [
+            ("evaluation.settle_time", v.settle_time),
+            ("evaluation.duration", v.duration),
+        ] {
+            if x > MAX_SIMULATED_SECONDS {
+                return Err(bad(
+                    k,
+                    format!(
+                        "must be at most {MAX_SIMULATED_SECONDS} s of simulated time, got {}",
+                        crate::mjcf::num(x)
+                    ),
+                ));
+            }
+        }
+        for (k, x) in [
             ("evaluation.duration", v.duration),
             ("evaluation.target_distance", v.target_distance),
             ("evaluation.penalty_factor", v.penalty_factor),
@@ -233,6 +297,12 @@ impl Config {
             return Err(bad(
                 "evaluation.replicates",
                 "must be at least 1 (1 = the single nominal evaluation)".into(),
+            ));
+        }
+        if v.replicates > MAX_REPLICATES {
+            return Err(bad(
+                "evaluation.replicates",
+                format!("must be at most {MAX_REPLICATES}, got {}", v.replicates),
             ));
         }
         let x = v.replicate_joint_speed;
@@ -257,6 +327,43 @@ impl Config {
             .map_err(|(f, r)| bad(&format!("genome.{f}"), r))?;
         Ok(())
     }
+}
+
+/// A TOML error as one line: where (line, column and, when the line assigns a key, the key
+/// as `section.key`) and why. toml's own text quotes the offending source line under a
+/// caret, which for a long line (an array of thousands of numbers) is kilobytes.
+fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    let why = e.message().trim().replace('\n', " ");
+    let Some(span) = e.span() else {
+        return why;
+    };
+    let at = span.start.min(text.len());
+    let before = &text.as_bytes()[..at];
+    let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+    let line_start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    let column = 1 + String::from_utf8_lossy(&before[line_start..])
+        .chars()
+        .count();
+    let this_line = text[line_start..].lines().next().unwrap_or("");
+    let section = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('[') && !l.starts_with("[["))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_owned());
+    let key = this_line
+        .split_once('=')
+        .map(|(k, _)| k.trim())
+        .filter(|k| !k.is_empty() && k.len() <= 64 && !k.contains(['[', '"', '#']));
+    let field = match (section, key) {
+        (Some(s), Some(k)) => format!(" (`{s}.{k}`)"),
+        (None, Some(k)) => format!(" (`{k}`)"),
+        _ => String::new(),
+    };
+    format!("line {line}, column {column}{field}: {why}")
 }
 
 #[cfg(test)]
@@ -288,6 +395,99 @@ mod tests {
         let c = Config::default();
         let back = Config::from_toml(&c.to_toml(), "resolved").unwrap();
         assert_eq!(back, c);
+    }
+
+    #[test]
+    fn values_no_user_means_are_refused_naming_the_key() {
+        let cases = [
+            (
+                "[evaluation]\nsettle_time = 1e5\n",
+                "evaluation.settle_time",
+                "at most 600",
+            ),
+            (
+                "[evaluation]\nsettle_time = 9223372036854775807\n",
+                "evaluation.settle_time",
+                "at most 600",
+            ),
+            (
+                "[evaluation]\nduration = 1e5\n",
+                "evaluation.duration",
+                "at most 600",
+            ),
+            (
+                "[evaluation]\nduration = 9223372036854775807\n",
+                "evaluation.duration",
+                "at most 600",
+            ),
+            (
+                "[physics]\ntimestep = 1e-300\n",
+                "physics.timestep",
+                "too fine",
+            ),
+            (
+                "[physics]\ntimestep = 1e-6\n",
+                "physics.timestep",
+                "too fine",
+            ),
+            (
+                "[experiment]\nthreads = 100000\n",
+                "experiment.threads",
+                "at most",
+            ),
+            (
+                "[experiment]\npopulation = 1000000\n",
+                "experiment.population",
+                "at most 100000",
+            ),
+            (
+                "[experiment]\ngenerations = 9223372036854775807\n",
+                "experiment.generations",
+                "at most 1000000",
+            ),
+            (
+                "[experiment]\nruns = 100000\n",
+                "experiment.runs",
+                "at most 10000",
+            ),
+            (
+                "[evaluation]\nreplicates = 100000\n",
+                "evaluation.replicates",
+                "at most 1000",
+            ),
+        ];
+        for (text, key, reason) in cases {
+            let e = Config::from_toml(text, "x.toml").unwrap_err().to_string();
+            assert!(
+                e.starts_with("x.toml: ") && e.contains(key) && e.contains(reason),
+                "{text}: {e}"
+            );
+        }
+        // The bounds themselves are allowed.
+        let ok = "[evaluation]\nsettle_time = 600\nduration = 600\n[physics]\ntimestep = 1e-5\n";
+        Config::from_toml(ok, "ok.toml").unwrap();
+    }
+
+    #[test]
+    fn threads_are_bounded_by_a_multiple_of_the_cores() {
+        let max = max_threads();
+        assert!(max >= 64);
+        assert!(check_threads(0).is_ok() && check_threads(max).is_ok());
+        let e = check_threads(max + 1).unwrap_err();
+        assert!(e.contains(&format!("at most {max}")), "{e}");
+    }
+
+    #[test]
+    fn toml_errors_are_one_line_naming_the_key() {
+        let long = format!("[genome]\nnodes = [{}]\n", vec!["-1"; 2000].join(", "));
+        let e = Config::from_toml(&long, "x.toml").unwrap_err().to_string();
+        assert!(!e.contains('\n'), "{e}");
+        assert!(e.len() < 300, "{e}");
+        assert!(e.contains("line 2") && e.contains("`genome.nodes`"), "{e}");
+        let e = Config::from_toml("[evaluation]\nduration = 1\nduration = 2\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3") && e.contains("duplicate key"), "{e}");
     }
 
     #[test]

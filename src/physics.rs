@@ -3,6 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Smallest physics timestep modevo accepts (s), in configs, `modevo sim --timestep` and
+/// an MJCF's `<option timestep>`: 10 µs, 200× finer than the paper's 2 ms and 25× finer
+/// than the finest step modevo's studies used (0.25 ms). Below it a simulated second costs
+/// more than 100 000 steps, and `1e-300` would never end.
+pub const MIN_TIMESTEP: f64 = 1e-5;
+
 /// Physical parameters of the world and the robots.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -198,6 +204,16 @@ impl PhysicsConfig {
                     format!("must be a number ≥ 0, got {v}"),
                 ));
             }
+        }
+        if self.timestep < MIN_TIMESTEP {
+            return Err((
+                "physics.timestep".into(),
+                format!(
+                    "{} s is too fine (min {}: a simulated second would take more than 100000 steps)",
+                    crate::mjcf::num(self.timestep),
+                    crate::mjcf::num(MIN_TIMESTEP)
+                ),
+            ));
         }
         if self.timestep > 0.05 {
             return Err((

@@ -503,3 +503,112 @@ fn the_toppling_guard_catches_a_falling_tower_and_spares_a_walker() {
         "evaluation.max_com_drop",
     );
 }
+
+/// `--threads` far above any machine's cores is refused before any thread starts, by
+/// every command that takes it (100 000 threads take minutes to start, if the OS allows
+/// them at all).
+#[test]
+fn absurd_thread_counts_are_refused_by_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let genome = "tests/golden/walker_genome.json";
+    let out = d.join("out");
+    let out = out.to_str().unwrap();
+    let commands: Vec<Vec<&str>> = vec![
+        vec![
+            "run",
+            "--config",
+            "configs/quick.toml",
+            "--out",
+            out,
+            "--threads",
+            "100000",
+        ],
+        vec!["damage", genome, "--threads", "100000"],
+        vec!["replay", genome, "--out", out, "--threads", "100000"],
+        vec![
+            "repertoire",
+            genome,
+            "--out",
+            out,
+            "--threads",
+            "100000",
+            "-q",
+        ],
+        vec!["crossval", genome, "--out", out, "--threads", "100000"],
+    ];
+    for args in commands {
+        let o = modevo(&args);
+        assert_clean_failure(&o, "100000");
+        assert_clean_failure(&o, "at most");
+    }
+    // A config's experiment.threads too, naming the key.
+    let cfg = d.join("threads.toml");
+    std::fs::write(&cfg, "[experiment]\nthreads = 100000\n").unwrap();
+    let o = modevo(&["run", "--config", cfg.to_str().unwrap(), "--out", out]);
+    assert_clean_failure(&o, "experiment.threads");
+}
+
+/// Durations and steps with no end are refused, naming the key or flag.
+#[test]
+fn endless_durations_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let genome = "tests/golden/walker_genome.json";
+    for (text, key) in [
+        (
+            "[evaluation]\nsettle_time = 1e5\n",
+            "evaluation.settle_time",
+        ),
+        (
+            "[evaluation]\nduration = 9223372036854775807\n",
+            "evaluation.duration",
+        ),
+        ("[physics]\ntimestep = 1e-300\n", "physics.timestep"),
+    ] {
+        let cfg = dir.path().join("endless.toml");
+        std::fs::write(&cfg, text).unwrap();
+        let o = modevo(&["eval", genome, "--config", cfg.to_str().unwrap()]);
+        assert_clean_failure(&o, key);
+        assert_clean_failure(&o, "endless.toml");
+    }
+}
+
+/// The repertoire's batch sizes are bounded: `--batch 2147483647` asked for 51 GB at once
+/// and aborted.
+#[test]
+fn repertoire_batch_sizes_are_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rep");
+    for (flag, value) in [
+        ("--batch", "2147483647"),
+        ("--initial", "2147483647"),
+        ("--bins", "65536"),
+        ("--evaluations", "18446744073709551615"),
+    ] {
+        let o = modevo(&[
+            "repertoire",
+            "tests/golden/walker_genome.json",
+            "--out",
+            out.to_str().unwrap(),
+            flag,
+            value,
+            "-q",
+        ]);
+        assert_clean_failure(&o, &format!("{flag} must be at most"));
+    }
+}
+
+/// `bench --steps` is bounded: the controls of every step are drawn up front, and
+/// `--steps 2147483648` aborted asking for 64 GiB.
+#[test]
+fn bench_steps_are_bounded() {
+    let o = modevo(&[
+        "bench",
+        "--steps",
+        "2147483648",
+        "--stepping-only",
+        "--no-rapier",
+        "--no-stick",
+    ]);
+    assert_clean_failure(&o, "--steps must be at most 10000000");
+}

@@ -135,7 +135,10 @@ fn status_reads_run_folders_as_text_and_json() {
     let t = tempfile::tempdir().unwrap();
     ok(&run_tiny(t.path(), &["--run-index", "0"]));
     // Run 1 as if stopped before its end: 2 of its 4 generations done, no final files.
-    ok(&run_tiny(t.path(), &["--run-index", "1", "--generations", "2"]));
+    ok(&run_tiny(
+        t.path(),
+        &["--run-index", "1", "--generations", "2"],
+    ));
     let d1 = t.path().join("run_001");
     std::fs::remove_file(d1.join("final_front.json")).unwrap();
     let p = d1.join("config.toml");

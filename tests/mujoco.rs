@@ -260,3 +260,227 @@ fn state_snapshot_restores_the_future_exactly() {
     // Continuing the original run gives the same future as the restored copies.
     assert_eq!(run(&mut d), ra);
 }
+
+/// Writes `xml` as `name` in `dir` and runs `modevo sim` (and, where `render` is built,
+/// `modevo render`) on it: both must refuse it with exit 1, a message naming the file and
+/// every needle, and no panic. On MuJoCo 2.2 itself each of these crashes the process
+/// (SIGSEGV) or compiles for minutes.
+fn refused_by_sim_and_render(dir: &Path, name: &str, xml: &str, needles: &[&str]) {
+    let path = dir.join(name);
+    std::fs::write(&path, xml).unwrap();
+    let p = path.to_str().unwrap();
+    let out = dir.join("out.png");
+    let runs = [
+        modevo(&["sim", p, "--seconds", "0.01"]),
+        modevo(&[
+            "render",
+            p,
+            "--out",
+            out.to_str().unwrap(),
+            "--width",
+            "32",
+            "--height",
+            "24",
+        ]),
+    ];
+    for o in &runs {
+        assert_clean_failure(o, name);
+        for n in needles {
+            assert_clean_failure(o, n);
+        }
+    }
+}
+
+const FLOOR_64K: &str = r#"<mujoco>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" width="65536" height="65536"/>
+  </asset>
+  <worldbody><geom type="plane" size="1 1 0.1"/></worldbody>
+</mujoco>"#;
+
+#[test]
+fn a_texture_too_large_for_mujoco_is_refused_naming_element_and_attribute() {
+    let dir = tempfile::tempdir().unwrap();
+    refused_by_sim_and_render(
+        dir.path(),
+        "floor.xml",
+        FLOOR_64K,
+        &[
+            "<texture name=\"grid\"> (line 3)",
+            "width×height = 65536×65536",
+            "exceeds modevo's limit of 16777216",
+        ],
+    );
+    let huge = FLOOR_64K.replace("65536", "99999999999");
+    refused_by_sim_and_render(
+        dir.path(),
+        "floor2.xml",
+        &huge,
+        &["99999999999×99999999999"],
+    );
+    // A builtin cube has six width² faces whatever its height: 46341 × 16 crashed MuJoCo.
+    let cube = FLOOR_64K.replace("type=\"2d\"", "type=\"cube\"").replace(
+        "width=\"65536\" height=\"65536\"",
+        "width=\"46341\" height=\"16\"",
+    );
+    refused_by_sim_and_render(
+        dir.path(),
+        "cube.xml",
+        &cube,
+        &["6 faces × width² = 6×46341²"],
+    );
+    let small_cube = cube.replace("46341", "1024");
+    Model::from_xml_str(&small_cube, "small cube").unwrap();
+    let fine = FLOOR_64K.replace("65536", "2048");
+    Model::from_xml_str(&fine, "fine").unwrap();
+}
+
+#[test]
+fn a_texture_in_an_included_file_is_checked_and_the_message_names_that_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("assets.xml"),
+        FLOOR_64K.replace(
+            "<worldbody><geom type=\"plane\" size=\"1 1 0.1\"/></worldbody>",
+            "",
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("middle.xml"),
+        "<mujoco><include file=\"assets.xml\"/></mujoco>",
+    )
+    .unwrap();
+    refused_by_sim_and_render(
+        d,
+        "main.xml",
+        "<mujoco><include file=\"middle.xml\"/><worldbody/></mujoco>",
+        &["assets.xml", "<texture name=\"grid\">"],
+    );
+}
+
+#[test]
+fn a_height_field_too_large_is_refused_in_the_xml_and_in_its_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let xml = r#"<mujoco><asset><hfield name="terrain" nrow="65536" ncol="65536" size="1 1 1 1"/></asset><worldbody/></mujoco>"#;
+    refused_by_sim_and_render(
+        d,
+        "hf.xml",
+        xml,
+        &["<hfield name=\"terrain\">", "nrow×ncol = 65536×65536"],
+    );
+    // MuJoCo's own binary format: int32 nrow, ncol, then the floats. An 8-byte header
+    // claiming 65536 × 65536 passes MuJoCo 2.2's size check (4·nrow·ncol wraps to 0).
+    let mut header = 65536i32.to_le_bytes().to_vec();
+    header.extend(65536i32.to_le_bytes());
+    std::fs::write(d.join("terrain.bin"), header).unwrap();
+    let xml = r#"<mujoco><asset><hfield name="terrain" file="terrain.bin" size="1 1 1 1"/></asset><worldbody/></mujoco>"#;
+    refused_by_sim_and_render(
+        d,
+        "hf_file.xml",
+        xml,
+        &["file \"terrain.bin\" holds 65536×65536 points"],
+    );
+}
+
+#[test]
+fn a_mesh_face_past_its_vertices_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let xml = r#"<mujoco><asset><mesh name="tet" vertex="0 0 0 1 0 0 0 1 0 0 0 1" face="0 1 2147483647"/></asset>
+<worldbody><geom type="mesh" mesh="tet"/></worldbody></mujoco>"#;
+    refused_by_sim_and_render(
+        dir.path(),
+        "mesh.xml",
+        xml,
+        &[
+            "<mesh name=\"tet\">",
+            "face names vertex 2147483647",
+            "4 vertices",
+        ],
+    );
+    // A flat point set: qhull would fill stderr with pages of diagnostics.
+    let flat = xml
+        .replace("0 0 1\"", "1 1 0\"")
+        .replace(" face=\"0 1 2147483647\"", "");
+    refused_by_sim_and_render(dir.path(), "flat.xml", &flat, &["do not span a volume"]);
+    let fine = xml.replace("2147483647", "3");
+    Model::from_xml_str(&fine, "tet").unwrap();
+}
+
+#[test]
+fn counts_that_make_mujocos_compiler_run_for_minutes_are_refused() {
+    let cases = [
+        (
+            "<mujoco><size nkey=\"100000\"/><worldbody/></mujoco>".to_owned(),
+            "nkey = 100000 exceeds modevo's limit of 10000",
+        ),
+        (
+            "<mujoco><worldbody><body><composite type=\"particle\" count=\"30 30 30\" spacing=\"0.01\"><geom size=\"0.001\"/></composite></body></worldbody></mujoco>".to_owned(),
+            "makes 27000 bodies",
+        ),
+        (
+            format!(
+                "<mujoco><worldbody>{}</worldbody></mujoco>",
+                "<geom size=\"0.1\"/>".repeat(10_001)
+            ),
+            "more than modevo's limit of 10000 <geom> elements",
+        ),
+        (
+            format!(
+                "<mujoco><worldbody>{}{}</worldbody></mujoco>",
+                "<body>".repeat(120),
+                "</body>".repeat(120)
+            ),
+            "elements nest 101 deep",
+        ),
+        (
+            "<mujoco><option timestep=\"1e-300\"/><worldbody/></mujoco>".to_owned(),
+            "timestep = 1e-300 s is below modevo's limit",
+        ),
+        (
+            "<mujoco><option iterations=\"1000000000\" tolerance=\"0\"/><worldbody/></mujoco>".to_owned(),
+            "iterations = 1000000000 exceeds",
+        ),
+        (
+            "<mujoco><visual><quality shadowsize=\"1000000\"/></visual><worldbody/></mujoco>".to_owned(),
+            "shadowsize = 1000000 exceeds",
+        ),
+    ];
+    for (xml, needle) in cases {
+        let err = Model::from_xml_str(&xml, "big.xml").unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, MujocoError::Refused { .. }), "{msg}");
+        assert!(
+            msg.starts_with("big.xml: <") && msg.contains(needle),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn sim_refuses_endless_seconds_and_timesteps_naming_the_flag() {
+    for (flag, value, needle) in [
+        ("--seconds", "1e308", "--seconds must be at most 3600"),
+        ("--seconds", "1e5", "--seconds must be at most 3600"),
+        ("--timestep", "1e-300", "--timestep must be at least"),
+        ("--timestep", "1e-7", "--timestep must be at least"),
+    ] {
+        let o = modevo(&["sim", SNAKE, flag, value]);
+        assert_clean_failure(&o, needle);
+        assert!(o.stdout.is_empty(), "nothing is stepped");
+    }
+}
+
+#[test]
+fn mujocos_multi_line_messages_become_one_paragraph() {
+    let msg = Model::from_xml_str(
+        "<mujoco>\n<worldbody>\n<geom siz=\"1\"/>\n</worldbody>\n</mujoco>",
+        "x.xml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(!msg.contains('\n'), "{msg}");
+    assert!(msg.contains("siz") && msg.contains("line 3"), "{msg}");
+}

@@ -24,15 +24,23 @@ use std::time::Instant;
 /// The benchmark model shipped with modevo.
 pub(crate) const DEFAULT_MODEL: &str = "benches/models/snake5.xml";
 
+/// Largest `--steps`: 500× the default. The controls of every step are drawn before the
+/// timing starts (`--steps 2147483648` asked for 64 GiB at once).
+const MAX_STEPS: u64 = 10_000_000;
+/// Largest `--repeats`.
+const MAX_REPEATS: u32 = 1_000;
+/// Most pre-drawn control values (steps × actuators): 10⁸ numbers, 800 MB.
+const MAX_CONTROLS: u64 = 100_000_000;
+
 #[derive(Args, Debug)]
 pub(crate) struct BenchArgs {
     /// MJCF model to step (default: the 5-module snake of benches/models/).
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Steps per measurement.
+    /// Steps per measurement, at most 10⁷ (and 10⁸ steps × actuators).
     #[arg(long, default_value_t = 20_000)]
     steps: u64,
-    /// Measurements per side; the best of each side is compared.
+    /// Measurements per side, at most 1000; the best of each side is compared.
     #[arg(long, default_value_t = 3)]
     repeats: u32,
     /// Uniform control noise amplitude (testspeed's `ctrlnoise`).
@@ -108,15 +116,24 @@ fn rapier_bench(_repeats: u32) -> Result<Option<super::bench_eval::RapierBench>>
 }
 
 fn testspeed(model: &Path, steps: u64, noise: f64) -> Result<f64> {
+    // In a folder of its own: on an error MuJoCo's default handler (testspeed installs no
+    // other) writes MUJOCO_LOG.TXT into the working folder, which is the user's.
+    let cwd = std::env::temp_dir().join(format!("modevo-testspeed-{}", std::process::id()));
+    std::fs::create_dir_all(&cwd).with_context(|| format!("cannot create {}", cwd.display()))?;
+    let model = std::path::absolute(model).unwrap_or_else(|_| model.to_owned());
     let out = Command::new("mujoco-testspeed")
-        .arg(model)
+        .arg(&model)
         .arg(steps.to_string())
         .arg("1")
         .arg(noise.to_string())
-        .output()
-        .context(
-            "cannot run mujoco-testspeed: install Debian's libmujoco-samples (scripts/install-deps.sh)",
-        )?;
+        .current_dir(&cwd)
+        .stdin(std::process::Stdio::null())
+        .output();
+    let log = std::fs::read_to_string(cwd.join("MUJOCO_LOG.TXT")).unwrap_or_default();
+    let _ = std::fs::remove_dir_all(&cwd);
+    let out = out.context(
+        "cannot run mujoco-testspeed: install Debian's libmujoco-samples (scripts/install-deps.sh)",
+    )?;
     let text = String::from_utf8_lossy(&out.stdout);
     text.lines()
         .find_map(|l| {
@@ -125,7 +142,25 @@ fn testspeed(model: &Path, steps: u64, noise: f64) -> Result<f64> {
                 .map(|r| r.trim_start_matches([' ', ':']))
         })
         .and_then(|v| v.trim().parse::<f64>().ok())
-        .with_context(|| format!("mujoco-testspeed printed no 'Steps per second' line:\n{text}"))
+        .with_context(|| {
+            // One line of why: MuJoCo's log, else testspeed's last words.
+            let last = |t: &str| {
+                t.lines()
+                    .map(str::trim)
+                    .rfind(|l| !l.is_empty())
+                    .unwrap_or("")
+                    .to_owned()
+            };
+            let why = match last(&log) {
+                l if !l.is_empty() => l,
+                _ => last(&text),
+            };
+            format!(
+                "mujoco-testspeed printed no 'Steps per second' line for {} ({}): {why}",
+                model.display(),
+                out.status
+            )
+        })
 }
 
 pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
@@ -136,7 +171,22 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
         .model
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_MODEL));
+    if a.steps > MAX_STEPS || a.repeats > MAX_REPEATS {
+        bail!(
+            "--steps must be at most {MAX_STEPS} and --repeats at most {MAX_REPEATS}, got {} and {}",
+            a.steps,
+            a.repeats
+        );
+    }
     let model = Arc::new(Model::from_xml_file(&path)?);
+    if a.steps.saturating_mul(model.nu() as u64) > MAX_CONTROLS {
+        bail!(
+            "--steps {} × {} actuators of {} is more than {MAX_CONTROLS} pre-drawn controls (800 MB)",
+            a.steps,
+            model.nu(),
+            path.display()
+        );
+    }
     let mut data = Data::new(model.clone())?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let ctrl: Vec<f64> = (0..a.steps as usize * model.nu())

@@ -24,7 +24,7 @@ pub(crate) struct CrossvalArgs {
     /// config.toml, else the paper's).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Worker threads (0 = one per core).
+    /// Worker threads (0 = one per core; at most 16 per core, at least 64).
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// Print the summary as one JSON object.
@@ -118,10 +118,7 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
             (label, Robot { genome, body })
         })
         .unzip();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
-        .build()
-        .context("cannot start worker threads")?;
+    let pool = super::run::pool(a.threads)?;
     let rows = pool.install(|| crossval::cross_evaluate(&robots, &labels, &protocol));
     let summary = crossval::summarise(&rows);
     let source = a

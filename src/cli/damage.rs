@@ -27,7 +27,7 @@ pub(crate) struct DamageArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-    /// Worker threads (0 = one per core).
+    /// Worker threads (0 = one per core; at most 16 per core, at least 64).
     #[arg(long, default_value_t = 0)]
     threads: usize,
 }
@@ -57,10 +57,7 @@ pub(crate) fn run(a: DamageArgs) -> Result<Outcome> {
     config.evaluation.pairs = pairs;
     let genome = Genome::load(&a.genome)?;
     let body = develop(&genome, &config.develop());
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
-        .build()
-        .context("cannot start worker threads")?;
+    let pool = super::run::pool(a.threads)?;
     let robot = Robot { genome, body };
     let e = pool
         .install(|| {

@@ -16,6 +16,15 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// Largest `--evaluations`: 10⁴× the default (the search shows progress and stops on
+/// Ctrl-C, and a finished repertoire can be continued with more).
+const MAX_EVALUATIONS: u64 = 100_000_000;
+/// Largest `--bins`: a 1000 × 1000 grid (a million cells; the default is 20 × 20).
+const MAX_BINS: u64 = 1_000;
+/// Largest `--batch` and `--initial`: candidates are drawn and held a batch at a time
+/// (`--batch 2147483647` asked for 51 GB at once).
+const MAX_BATCH: u64 = 100_000;
+
 #[derive(Args, Debug)]
 pub(crate) struct RepertoireArgs {
     /// Genome file (JSON) of the robot.
@@ -25,25 +34,25 @@ pub(crate) struct RepertoireArgs {
     out: PathBuf,
     #[command(flatten)]
     config: ConfigArg,
-    /// Total evaluations (intact trials).
+    /// Total evaluations (intact trials), at most 10⁸.
     #[arg(long, default_value_t = 10_000)]
     evaluations: u64,
-    /// Cells per side of the (Δx, Δy) grid.
+    /// Cells per side of the (Δx, Δy) grid, at most 1000.
     #[arg(long, default_value_t = 20)]
     bins: usize,
     /// The grid spans [−RANGE, RANGE]² metres.
     #[arg(long, default_value_t = 1.0)]
     range: f64,
-    /// Candidates per batch (one checkpoint per batch).
+    /// Candidates per batch (one checkpoint per batch), at most 100000.
     #[arg(long, default_value_t = 64)]
     batch: usize,
-    /// Candidates drawn at random before variation starts.
+    /// Candidates drawn at random before variation starts, at most 100000.
     #[arg(long, default_value_t = 128)]
     initial: usize,
     /// Seed of the search.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Worker threads (0 = one per core).
+    /// Worker threads (0 = one per core; at most 16 per core, at least 64).
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// No progress output.
@@ -56,6 +65,16 @@ pub(crate) fn repertoire(a: RepertoireArgs) -> Result<Outcome> {
     let genome = load_genome(&a.genome)?;
     if a.bins == 0 || a.batch == 0 {
         bail!("--bins and --batch must be at least 1");
+    }
+    for (flag, v, max) in [
+        ("--evaluations", a.evaluations, MAX_EVALUATIONS),
+        ("--bins", a.bins as u64, MAX_BINS),
+        ("--batch", a.batch as u64, MAX_BATCH),
+        ("--initial", a.initial as u64, MAX_BATCH),
+    ] {
+        if v > max {
+            bail!("{flag} must be at most {max}, got {v}");
+        }
     }
     if !(a.range.is_finite() && a.range > 0.0) {
         bail!(

@@ -5,7 +5,7 @@ use super::Outcome;
 use crate::config::Config;
 use crate::genome::Genome;
 use crate::report::{replay, write_report_with};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -39,7 +39,7 @@ pub(crate) struct ReplayArgs {
     /// config.toml beside the genome or in its run folder, else the paper's).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Worker threads (0 = one per core).
+    /// Worker threads (0 = one per core; at most 16 per core, at least 64).
     #[arg(long, default_value_t = 0)]
     threads: usize,
 }
@@ -92,10 +92,7 @@ pub(crate) fn replay_cmd(a: ReplayArgs) -> Result<Outcome> {
     };
     let genome = Genome::load(&genome_path)?;
     let (config, from) = replay_config(&a, &genome_path)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
-        .build()
-        .context("cannot start worker threads")?;
+    let pool = super::run::pool(a.threads)?;
     let r = pool.install(|| replay(&genome, &config, a.fail, &a.out))?;
     let e = &r.evaluation;
     let mut o = std::io::stdout().lock();

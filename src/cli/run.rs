@@ -136,7 +136,12 @@ impl Progress {
     }
 }
 
+/// A pool of `threads` workers (0 = one per core), refused above
+/// [`crate::config::max_threads`] so a typo cannot start 100 000 threads.
 pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    if let Err(reason) = crate::config::check_threads(threads) {
+        bail!("worker threads (--threads or experiment.threads) {reason}");
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

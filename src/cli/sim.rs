@@ -1,11 +1,15 @@
-//! `modevo sim FILE.xml --seconds S`: load, step, report speed and stability.
+//! `modevo sim FILE.xml --seconds S`: load, step, report speed and stability. Ctrl-C stops
+//! the stepping and reports what was stepped so far.
 
 use super::Outcome;
+use crate::mjcf::num;
 use crate::mujoco::{Data, Model};
+use crate::physics::MIN_TIMESTEP;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -13,34 +17,72 @@ use std::time::Instant;
 pub(crate) struct SimArgs {
     /// MJCF model file.
     file: PathBuf,
-    /// Simulated time to run (s).
+    /// Simulated time to run (s), at most 3600 (as `render --time`).
     #[arg(long, default_value_t = 10.0)]
     seconds: f64,
-    /// Physics timestep override (s); default: the model's.
+    /// Physics timestep override (s), at least 1e-5 (10 µs, 25× finer than modevo's finest
+    /// studies); default: the model's.
     #[arg(long)]
     timestep: Option<f64>,
 }
 
+/// Longest `--seconds` (s): an hour of simulated time, `render --time`'s bound; at the
+/// finest step allowed that is already 3.6·10⁸ steps (Ctrl-C stops early).
+const MAX_SECONDS: f64 = 3600.0;
+
 pub(crate) fn run(a: SimArgs) -> Result<Outcome> {
     if !(a.seconds.is_finite() && a.seconds > 0.0) {
-        bail!("--seconds must be a positive number, got {}", a.seconds);
+        bail!(
+            "--seconds must be a positive number, got {}",
+            num(a.seconds)
+        );
+    }
+    if a.seconds > MAX_SECONDS {
+        bail!(
+            "--seconds must be at most {MAX_SECONDS} s of simulated time, got {}",
+            num(a.seconds)
+        );
+    }
+    if let Some(dt) = a.timestep {
+        if !(dt.is_finite() && dt > 0.0) {
+            bail!("--timestep must be a positive number, got {}", num(dt));
+        }
+        if dt < MIN_TIMESTEP {
+            bail!(
+                "--timestep must be at least {} s, got {}: a simulated second would take more than 100000 steps",
+                num(MIN_TIMESTEP),
+                num(dt)
+            );
+        }
     }
     let mut model = Model::from_xml_file(&a.file)?;
     if let Some(dt) = a.timestep {
-        if !(dt.is_finite() && dt > 0.0) {
-            bail!("--timestep must be a positive number, got {dt}");
-        }
         model.set_timestep(dt);
     }
-    let steps = (a.seconds / model.timestep()).round().max(1.0) as u64;
+    if model.timestep() < MIN_TIMESTEP {
+        bail!(
+            "{}: the model's timestep {} s is below modevo's limit of {} s",
+            a.file.display(),
+            num(model.timestep()),
+            num(MIN_TIMESTEP)
+        );
+    }
+    let planned = (a.seconds / model.timestep()).round().max(1.0) as u64;
     let model = Arc::new(model);
     let mut data = Data::new(model.clone())?;
     let mut contacts = 0u64;
+    let stop = super::run::stop_flag();
     let start = Instant::now();
-    for _ in 0..steps {
+    let mut steps = 0u64;
+    while steps < planned {
+        // Checking the flag costs nothing next to a step; every 1024 steps is plenty.
+        if steps.is_multiple_of(1024) && stop.load(Ordering::Relaxed) {
+            break;
+        }
         data.step()
             .with_context(|| format!("simulating {}", a.file.display()))?;
         contacts += data.contact_count() as u64;
+        steps += 1;
     }
     let wall = start.elapsed().as_secs_f64();
     let inst = data.instability();
@@ -62,13 +104,23 @@ pub(crate) fn run(a: SimArgs) -> Result<Outcome> {
         model.timestep(),
         wall,
         steps as f64 / wall,
-        contacts as f64 / steps as f64
+        contacts as f64 / steps.max(1) as f64
     )?;
+    if steps < planned {
+        writeln!(
+            out,
+            "interrupted after {steps} of {planned} steps ({:.3} s simulated)",
+            data.time()
+        )?;
+    }
     writeln!(
         out,
         "centre of mass at end: ({:.4}, {:.4}, {:.4}) m",
         com[0], com[1], com[2]
     )?;
+    if steps < planned {
+        return Ok(Outcome::Problem);
+    }
     if inst.any() {
         let text = Data::take_warning_text().unwrap_or_default();
         writeln!(

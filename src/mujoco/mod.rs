@@ -8,10 +8,15 @@
 //!   `MUJOCO_LOG.TXT` and exits). [`init`] installs handlers so that an error inside MuJoCo
 //!   unwinds back into Rust as [`MujocoError::Runtime`] and warnings are recorded, never
 //!   written to a log file (DESIGN §7).
+//! * Before MuJoCo compiles a model from a user's file or text, [`guard`] scans it and
+//!   refuses what MuJoCo 2.2 cannot survive (sizes that overflow its buffers and crash the
+//!   process, counts that make its compiler run for minutes), naming the element, the
+//!   attribute and the limit ([`MujocoError::Refused`]).
 //! * [`Renderer`] (feature `render`) draws a data's scene headless, into an OSMesa context.
 
 mod data;
 mod ffi;
+pub mod guard;
 mod handlers;
 mod model;
 #[cfg(feature = "render")]
@@ -33,6 +38,10 @@ pub enum MujocoError {
     /// The MJCF did not compile; `message` is MuJoCo's text (element, attribute, line).
     #[error("MuJoCo could not load {model}: {message}")]
     Load { model: String, message: String },
+    /// The MJCF asks for more than modevo lets MuJoCo 2.2 compile (it would crash or run
+    /// for minutes); `message` names the element, its line, the attribute and the limit.
+    #[error("{model}: {message}")]
+    Refused { model: String, message: String },
     /// An MJCF file could not be read.
     #[error("cannot read MJCF file {path}")]
     Read {

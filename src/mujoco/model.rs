@@ -1,6 +1,6 @@
 //! Compiled MuJoCo models.
 
-use super::{ffi, handlers, init, MujocoError};
+use super::{ffi, guard, handlers, init, MujocoError};
 use std::ffi::{c_char, CStr, CString};
 use std::path::Path;
 use std::ptr::NonNull;
@@ -90,10 +90,7 @@ impl std::fmt::Debug for Model {
 fn error_text(buf: &[c_char]) -> String {
     // SAFETY: MuJoCo writes a NUL-terminated string into the zero-initialised buffer; the
     // last byte is never written, so a terminator exists.
-    let s = unsafe { CStr::from_ptr(buf.as_ptr()) }
-        .to_string_lossy()
-        .trim()
-        .to_owned();
+    let s = one_paragraph(&unsafe { CStr::from_ptr(buf.as_ptr()) }.to_string_lossy());
     if s.is_empty() {
         String::from("unknown error (MuJoCo gave no message)")
     } else {
@@ -101,11 +98,24 @@ fn error_text(buf: &[c_char]) -> String {
     }
 }
 
+/// MuJoCo's message on one line: its parser puts the element and line after a blank line
+/// ("XML Error: …\n\nElement 'geom', line 3"), its compiler the object on a line of its
+/// own; modevo's errors are one paragraph.
+fn one_paragraph(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 impl Model {
     /// Compiles MJCF text, read through an in-memory VFS (no temporary files). `label`
-    /// names the model in error messages (e.g. the file it came from).
+    /// names the model in error messages (e.g. the file it came from). The text is first
+    /// checked against modevo's limits ([`super::guard`]).
     pub fn from_xml_str(xml: &str, label: &str) -> Result<Model, MujocoError> {
         init()?;
+        guard::check_str(xml, label)?;
         let bytes = xml.as_bytes();
         let size = i32::try_from(bytes.len()).map_err(|_| MujocoError::Load {
             model: label.to_owned(),
@@ -158,6 +168,8 @@ impl Model {
     }
 
     /// Compiles an MJCF file (relative includes and assets resolve against its folder).
+    /// The file and what it includes are first checked against modevo's limits
+    /// ([`super::guard`]).
     pub fn from_xml_file(path: &Path) -> Result<Model, MujocoError> {
         init()?;
         let label = path.display().to_string();
@@ -173,6 +185,7 @@ impl Model {
                 path: path.to_owned(),
                 source,
             })?;
+        guard::check_file(path)?;
         let cpath =
             CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| MujocoError::Load {
                 model: label.clone(),

@@ -536,12 +536,18 @@ fn absurd_thread_counts_are_refused_by_every_command() {
             "-q",
         ],
         vec!["crossval", genome, "--out", out, "--threads", "100000"],
+        vec!["eval", genome, "--threads", "100000"],
     ];
     for args in commands {
         let o = modevo(&args);
         assert_clean_failure(&o, "100000");
         assert_clean_failure(&o, "at most");
     }
+    // Other counts that ran until killed.
+    let o = modevo(&["eval", genome, "--replicates", "65535"]);
+    assert_clean_failure(&o, "--replicates must be between 1 and 1000, got 65535");
+    let o = modevo(&["random", "--count", "99999999999", "--out", out]);
+    assert_clean_failure(&o, "--count must be at most 100000");
     // A config's experiment.threads too, naming the key.
     let cfg = d.join("threads.toml");
     std::fs::write(&cfg, "[experiment]\nthreads = 100000\n").unwrap();

@@ -196,8 +196,26 @@ fn damaged_history_is_repaired_exactly_or_refused_without_change() {
         }
         damage(&dir);
         let before = snapshot(&dir);
+        if expect == Repaired {
+            // Until resume repairs it, the report refuses a history that lacks what the
+            // checkpoint holds (rows past the checkpoint are what a run being written has).
+            let report = modevo::report::load_run(&dir);
+            if name.contains("past the checkpoint") {
+                assert!(report.is_ok(), "{name}: {:?}", report.err());
+            } else {
+                let e = report.err().expect("report refuses").to_string();
+                assert!(e.contains("lacks generation 2"), "{name}: {e}");
+            }
+        }
         match (Run::open(&dir), expect) {
-            (Ok((mut run, _)), Repaired) => {
+            (Ok((mut run, warning)), Repaired) => {
+                if warning.is_some() {
+                    // What it continues from is on disk too.
+                    let ck = modevo::experiment::history::checkpoint_generation(
+                        &dir.join("checkpoint.json"),
+                    );
+                    assert_eq!(ck, Some(run.checkpoint.generation), "{name}");
+                }
                 let status = run.advance(&AtomicBool::new(false), |_| {}).unwrap();
                 assert_eq!(status, RunStatus::Finished, "{name}");
                 assert!(
@@ -457,6 +475,10 @@ fn an_empty_config_toml_is_named_not_the_checkpoint() {
     let t = tempfile::tempdir().unwrap();
     let dir = t.path().join("run");
     stopped_after(&dir, 1);
+    let (mut run, _) = Run::open(&dir).unwrap();
+    let e = run.set_generations(usize::MAX).unwrap_err().to_string();
+    assert!(e.contains("above modevo's limit"), "{e}");
+    drop(run);
     std::fs::write(dir.join("config.toml"), "\n").unwrap();
     let before = snapshot(&dir);
     let e = Run::open(&dir).err().expect("refused").to_string();

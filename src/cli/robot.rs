@@ -47,7 +47,7 @@ pub(crate) struct RandomArgs {
     /// Output folder: genome_NNN.json and robot_NNN.xml.
     #[arg(long)]
     out: PathBuf,
-    /// Number of genomes.
+    /// Number of genomes, at most 100000.
     #[arg(long, default_value_t = 1)]
     count: usize,
     #[command(flatten)]
@@ -113,6 +113,12 @@ pub(crate) fn load_genome(path: &Path) -> Result<Genome> {
 
 pub(crate) fn random(a: RandomArgs) -> Result<Outcome> {
     let config = a.config.load()?;
+    if a.count > MAX_RANDOM_COUNT {
+        bail!(
+            "--count must be at most {MAX_RANDOM_COUNT}, got {}",
+            a.count
+        );
+    }
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(a.seed);
@@ -247,21 +253,24 @@ fn spread(v: &[f64]) -> f64 {
     (hi - lo) / crate::eval::damage::median(v.to_vec()).abs()
 }
 
+/// Largest `random --count`: a hundred thousand genomes and robots (two files each).
+const MAX_RANDOM_COUNT: usize = 100_000;
+
 pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     let mut config = a.config.load()?;
     if let Some(k) = a.replicates {
-        if k == 0 {
-            bail!("--replicates must be at least 1, got 0");
+        if k == 0 || k > crate::config::MAX_REPLICATES {
+            bail!(
+                "--replicates must be between 1 and {}, got {k}",
+                crate::config::MAX_REPLICATES
+            );
         }
         config.evaluation.replicates = k;
     }
     let genome = load_genome(&a.genome)?;
     let body = develop(&genome, &config.develop());
     let robot = Robot { genome, body };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
-        .build()
-        .context("cannot start worker threads")?;
+    let pool = super::run::pool(a.threads)?;
     let t = Instant::now();
     let (robots, p, record) = (
         std::slice::from_ref(&robot),

@@ -485,6 +485,14 @@ impl Run {
             )));
         }
         h.truncate_to(g + 1).map_err(io_err(dir))?;
+        if warning.is_some() {
+            // Continuing from checkpoint.prev.json: make it checkpoint.json too, so the
+            // folder says what this handle continues from even if nothing else is written
+            // (e.g. `resume --generations` ending the run at this generation).
+            let p = dir.join(CHECKPOINT);
+            let json = serde_json::to_vec(&checkpoint).expect("checkpoint serialises");
+            files::write_atomic(&p, &json).map_err(io_err(&p))?;
+        }
         let p = dir.join(history::GENERATIONS);
         upgrade_csv_header(&p).map_err(io_err(&p))?;
         Ok((
@@ -506,6 +514,15 @@ impl Run {
     pub fn set_generations(&mut self, generations: usize) -> Result<(), RunError> {
         self.lock.check()?;
         let done = self.checkpoint.generation;
+        if generations > crate::config::MAX_GENERATIONS {
+            return Err(RunError::BadRunFolder {
+                path: self.dir.clone(),
+                reason: format!(
+                    "--generations {generations} is above modevo's limit of {} (docs/config.md)",
+                    crate::config::MAX_GENERATIONS
+                ),
+            });
+        }
         if generations < done {
             return Err(RunError::BadRunFolder {
                 path: self.dir.clone(),

@@ -156,6 +156,18 @@ pub fn load_run(dir: &Path) -> Result<RunData, ReportError> {
             ),
         });
     }
+    // The checkpoint is written after the rows, so they never lag behind it.
+    let ck = crate::experiment::history::checkpoint_generation(&dir.join("checkpoint.json"));
+    if let Some(g) = ck.filter(|&g| history.whole() <= g) {
+        return Err(ReportError::BadFile {
+            path: dir.to_owned(),
+            reason: format!(
+                "its history lacks generation {g}, which its checkpoint holds: {} \
+                 (`modevo resume` recomputes it)",
+                history.shortest().describe()
+            ),
+        });
+    }
     // Whole rows only: a run in progress may be appending its next one.
     let generations = history.rows.clone();
     if generations.is_empty() {

@@ -203,7 +203,7 @@ fn damaged_history_is_repaired_exactly_or_refused_without_change() {
             if name.contains("past the checkpoint") {
                 assert!(report.is_ok(), "{name}: {:?}", report.err());
             } else {
-                let e = report.err().expect("report refuses").to_string();
+                let e = report.expect_err("report refuses").to_string();
                 assert!(e.contains("lacks generation 2"), "{name}: {e}");
             }
         }

@@ -131,7 +131,7 @@ fn eval_replicates_prints_the_spread() {
     assert!(v["spread"]["dis"].as_f64().unwrap() >= 0.0);
     common::cli::assert_clean_failure(
         &modevo(&["eval", g, "--config", c, "--replicates", "0"]),
-        "--replicates must be at least 1",
+        "--replicates must be between 1 and 1000, got 0",
     );
     std::fs::write(&cfg, "[evaluation]\nreplicates = 0\n").unwrap();
     common::cli::assert_clean_failure(

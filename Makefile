@@ -56,11 +56,12 @@ bench: build
 
 # The seeded structure-aware fuzzer (docs/fuzz.md) against the release binary: genomes,
 # configs, MJCF, CLI values and corrupted run folders, 10 minutes by default. Fails on a
-# crash, panic or hang; FUZZ_ARGS=--fail-on-silent also on silent acceptance of a
-# corrupted run folder. Findings: target/fuzz/findings/.
+# crash, panic, hang or silent acceptance of a corrupted run folder (FUZZ_ARGS=
+# to report silent acceptance without failing). Findings: target/fuzz/findings/.
 FUZZ_SECONDS ?= 600
 FUZZ_SEED ?= 1
 FUZZ_JOBS ?= 1
+FUZZ_ARGS ?= --fail-on-silent
 # The binary and the example in one build (the example's dev-dependencies unify features,
 # so building them apart would compile the crate twice).
 fuzz: deps

@@ -155,6 +155,9 @@ fn both_checkpoints_corrupt_is_refused_clearly() {
         err.contains("no usable checkpoint") && err.contains("checkpoint.json"),
         "{err}"
     );
+    // The report says so too, instead of drawing a run that cannot be continued.
+    let err = modevo::report::load_run(&dir).unwrap_err().to_string();
+    assert!(err.contains("checkpoint.json: is corrupt"), "{err}");
 }
 
 /// One process at a time continues a run: `modevo resume` of a folder another process

@@ -156,6 +156,24 @@ pub fn load_run(dir: &Path) -> Result<RunData, ReportError> {
             ),
         });
     }
+    // A run whose checkpoints are both unreadable cannot be continued: its record is
+    // damaged even when its results files are whole.
+    let readable = |name: &str| {
+        std::fs::read(dir.join(name))
+            .ok()
+            .is_some_and(|b| serde_json::from_slice::<serde::de::IgnoredAny>(&b).is_ok())
+    };
+    if dir.join("checkpoint.json").exists()
+        && !readable("checkpoint.json")
+        && !readable("checkpoint.prev.json")
+    {
+        return Err(ReportError::BadFile {
+            path: dir.join("checkpoint.json"),
+            reason: "is corrupt, and so is checkpoint.prev.json (or it is missing): the \
+                     run's record is damaged and `modevo resume` cannot continue it"
+                .into(),
+        });
+    }
     // The checkpoint is written after the rows, so they never lag behind it.
     let ck = crate::experiment::history::checkpoint_generation(&dir.join("checkpoint.json"));
     if let Some(g) = ck.filter(|&g| history.whole() <= g) {

@@ -19,7 +19,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 #[test]
-fn a_short_seeded_pass_finds_no_crash_panic_or_hang() {
+fn a_short_seeded_pass_finds_no_crash_panic_hang_or_silent_acceptance() {
     let work = tempfile::tempdir().unwrap();
     let opts = harness::Options {
         bin: PathBuf::from(env!("CARGO_BIN_EXE_modevo")),
@@ -61,9 +61,9 @@ fn a_short_seeded_pass_finds_no_crash_panic_or_hang() {
         assert!(n > 0, "no {} case ran", kind.name());
     }
     assert_eq!(
-        report.failures(false),
+        report.failures(true),
         0,
-        "crashes, panics or hangs (see the cases above)"
+        "crashes, panics, hangs or silent acceptance (see the cases above)"
     );
 }
 

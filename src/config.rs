@@ -163,15 +163,33 @@ impl Config {
             path: path.to_owned(),
             source,
         })?;
-        Config::from_toml(&text, &path.display().to_string())
+        Config::from_toml_in(&text, &path.display().to_string(), path.parent())
     }
 
-    /// Parses and validates TOML text; `label` names it in errors.
+    /// Parses and validates TOML text; `label` names it in errors. A relative
+    /// `genome.fixed_body` is taken from the current directory.
     pub fn from_toml(text: &str, label: &str) -> Result<Config, ConfigError> {
-        let c: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        Config::from_toml_in(text, label, None)
+    }
+
+    /// [`Config::from_toml`] with a relative `genome.fixed_body` taken from `base` (the
+    /// config file's folder; `None`: the current directory).
+    pub fn from_toml_in(
+        text: &str,
+        label: &str,
+        base: Option<&Path>,
+    ) -> Result<Config, ConfigError> {
+        let mut c: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: label.to_owned(),
             message: toml_error(text, &e),
         })?;
+        c.genome
+            .load_fixed_body(base)
+            .map_err(|(f, reason)| ConfigError::BadValue {
+                path: label.to_owned(),
+                field: format!("genome.{f}"),
+                reason,
+            })?;
         c.validate(label)?;
         Ok(c)
     }
@@ -325,6 +343,36 @@ impl Config {
         self.genome
             .validate()
             .map_err(|(f, r)| bad(&format!("genome.{f}"), r))?;
+        self.check_fixed_body()
+            .map_err(|r| bad("genome.fixed_body", r))?;
+        Ok(())
+    }
+}
+
+impl Config {
+    /// Fixed-body mode: the body must be loaded and have a joint to move under this
+    /// config's development.
+    fn check_fixed_body(&self) -> Result<(), String> {
+        let g = &self.genome;
+        let (Some(given), body) = (&g.fixed_body, &g.fixed_body_genome) else {
+            return Ok(());
+        };
+        let shown = format!("is {:?}", given.display().to_string());
+        let Some(body) = body else {
+            return Err(format!(
+                "{shown}, but the body was not loaded (GenomeParams::load_fixed_body; \
+                 Config::load and Config::from_toml do it)"
+            ));
+        };
+        let p = crate::phenotype::develop(body, &self.develop());
+        if p.joints.is_empty() {
+            return Err(format!(
+                "{shown}: that genome develops into a body without joints ({} module, \
+                 development.max_modules = {}): there is no controller to evolve",
+                p.modules.len(),
+                self.development.max_modules
+            ));
+        }
         Ok(())
     }
 }

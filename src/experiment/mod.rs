@@ -319,6 +319,16 @@ impl Run {
             mujoco_version: crate::mujoco::version_string(),
             started: files::utc_now(),
         };
+        // Fixed-body mode: the folder keeps its own copy of the body and its config.toml
+        // names that copy, so resume, status and report need nothing outside the folder.
+        let mut config = config.clone();
+        if let Some(body) = &config.genome.fixed_body_genome {
+            let p = dir.join(crate::genome::FIXED_BODY_FILE);
+            files::write_atomic(&p, format!("{}\n", body.to_json_pretty()).as_bytes())
+                .map_err(io_err(&p))?;
+            config.genome.fixed_body = Some(crate::genome::FIXED_BODY_FILE.into());
+        }
+        let config = &config;
         let p = dir.join("config.toml");
         files::write_atomic(&p, config.to_toml().as_bytes()).map_err(io_err(&p))?;
         let p = dir.join("run.json");
@@ -354,7 +364,7 @@ impl Run {
         let t = Instant::now();
         let mut rng = ChaCha8Rng::seed_from_u64(info.seed);
         let genomes: Vec<Genome> = (0..config.experiment.population)
-            .map(|_| Genome::random(&mut rng, &config.genome))
+            .map(|_| Genome::random_initial(&mut rng, &config.genome))
             .collect();
         // The initial population survives whole: nobody can be stopped.
         let (population, stats) = racing::evaluate_offspring(config, genomes, &[], usize::MAX);

@@ -7,6 +7,7 @@
 
 pub mod crossover;
 pub mod examples;
+pub mod fixed_body;
 mod gc;
 mod io;
 pub mod mlp;
@@ -16,10 +17,11 @@ mod random;
 mod validate;
 
 pub use crossover::{crossover, graft};
+pub use fixed_body::{crossover_controllers, mutate_controllers};
 pub use io::GenomeFile;
 pub use mlp::{Layer, Mlp};
 pub use mutate::mutate;
-pub use params::{GenomeParams, MutationParams};
+pub use params::{GenomeParams, MutationParams, FIXED_BODY_FILE};
 pub use validate::GenomeError;
 
 use serde::{Deserialize, Serialize};

@@ -161,7 +161,7 @@ fn step_int(rng: &mut impl Rng, x: u8, lo: u8, hi: u8) -> u8 {
 }
 
 /// A uniform value of `all` other than `x` (enums are redrawn, never kept).
-fn redraw<T: Copy + PartialEq>(rng: &mut impl Rng, x: T, all: &[T]) -> T {
+pub(crate) fn redraw<T: Copy + PartialEq>(rng: &mut impl Rng, x: T, all: &[T]) -> T {
     let others: Vec<T> = all.iter().copied().filter(|&y| y != x).collect();
     if others.is_empty() {
         x

@@ -1,10 +1,12 @@
 //! Bounds and rates of the variation operators (config `[genome]`, `[genome.mutation]`).
 
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use super::{
-    MAX_HIDDEN_LAYERS, MAX_HIDDEN_NEURONS, MAX_JOINT_RANGE, MAX_RECURSION, MIN_HIDDEN_NEURONS,
-    MIN_RECURSION,
+    Genome, GenomeFile, MAX_HIDDEN_LAYERS, MAX_HIDDEN_NEURONS, MAX_JOINT_RANGE, MAX_RECURSION,
+    MIN_HIDDEN_NEURONS, MIN_RECURSION,
 };
 
 /// Bounds of random genomes and caps that keep variation from bloating them.
@@ -38,8 +40,20 @@ pub struct GenomeParams {
     pub hidden_neurons: [usize; 2],
     /// Standard deviation of random MLP weights and biases (default 1).
     pub mlp_init_sigma: f64,
+    /// Fixed-body mode (docs/config.md, `src/genome/fixed_body.rs`): the genome file whose
+    /// body every individual of a run has; only the controller genes evolve. A relative
+    /// path is taken from the config file's folder. Absent (the default): bodies evolve.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fixed_body: Option<PathBuf>,
+    /// The genome `fixed_body` names, as [`GenomeParams::load_fixed_body`] read it
+    /// (`Config::load` and `Config::from_toml` do). Never written to TOML.
+    #[serde(skip)]
+    pub fixed_body_genome: Option<Arc<Genome>>,
     pub mutation: MutationParams,
 }
+
+/// The copy of the fixed body in a run folder, which the folder's `config.toml` names.
+pub const FIXED_BODY_FILE: &str = "fixed_body.json";
 
 impl Default for GenomeParams {
     fn default() -> Self {
@@ -56,6 +70,8 @@ impl Default for GenomeParams {
             hidden_layers: [0, 3],
             hidden_neurons: [3, 10],
             mlp_init_sigma: 1.0,
+            fixed_body: None,
+            fixed_body_genome: None,
             mutation: MutationParams::default(),
         }
     }
@@ -103,6 +119,40 @@ impl Default for MutationParams {
 }
 
 impl GenomeParams {
+    /// Reads the genome `fixed_body` names into `fixed_body_genome` (clears it when
+    /// `fixed_body` is absent). A relative path is taken from `base` (the config file's
+    /// folder; `None`: the current directory). The file holds one genome, or one object
+    /// with a `genome` field (a line of `fronts.jsonl`, an item of `final_front.json`).
+    /// On error returns the key (`fixed_body`) and the reason, which names the file.
+    pub fn load_fixed_body(&mut self, base: Option<&Path>) -> Result<(), (String, String)> {
+        self.fixed_body_genome = None;
+        let Some(given) = &self.fixed_body else {
+            return Ok(());
+        };
+        let bad = |r: String| Err(("fixed_body".to_owned(), r));
+        if given.as_os_str().is_empty() {
+            return bad("is empty: it must be the path of a genome file".into());
+        }
+        let path = match base {
+            Some(b) if given.is_relative() => b.join(given),
+            _ => given.clone(),
+        };
+        let shown = format!("is {:?}", given.display().to_string());
+        match Genome::load_file(&path) {
+            Ok(GenomeFile::One(g)) => {
+                self.fixed_body_genome = Some(Arc::new(g));
+                Ok(())
+            }
+            Ok(GenomeFile::List(list)) => bad(format!(
+                "{shown}: {} holds a list of {} genomes, the body must be one genome (e.g. a \
+                 run's robots/front_NN/genome.json)",
+                path.display(),
+                list.len()
+            )),
+            Err(e) => bad(format!("{shown}: {e}")),
+        }
+    }
+
     /// Checks the bounds; on error returns the key (relative to `[genome]`, e.g.
     /// `mutation.add_node_prob`) and the reason.
     pub fn validate(&self) -> Result<(), (String, String)> {

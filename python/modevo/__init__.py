@@ -26,10 +26,23 @@ from ._modevo import (
     RunError,
     __version__,
     evaluate,
+    evaluation_arrays,
     export,
     render,
 )
 from .runs import ExperimentData, RunData, load_experiment, load_run
+
+
+
+def __getattr__(name):
+    # The Gymnasium environment needs gymnasium, an optional dependency: imported when
+    # first named, so that `import modevo` works without it.
+    if name in ("Env", "ModevoPolicy", "rollout"):
+        from . import env
+
+        return getattr(env, name)
+    raise AttributeError(f"module 'modevo' has no attribute {name!r}")
+
 
 __all__ = [
     "MUJOCO_VERSION",
@@ -49,6 +62,7 @@ __all__ = [
     "RunError",
     "__version__",
     "evaluate",
+    "evaluation_arrays",
     "export",
     "load_experiment",
     "load_run",

@@ -2,7 +2,7 @@
 
 import os
 import pathlib
-from typing import Any, Callable, Dict, Iterable, List, Optional, Tuple, Union
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -177,7 +177,10 @@ def evaluate(
     trajectory: bool = False,
     engine: str = "mujoco",
     progress: Optional[Callable[[int, int], Any]] = None,
-) -> List[Evaluation]: ...
+    failures: Union[None, str, Sequence[Any], Callable[[int], Sequence[Any]]] = None,
+    arrays: bool = False,
+) -> Union[List[Evaluation], Tuple[List[Evaluation], Dict[str, Any]]]: ...
+def evaluation_arrays(evaluations: Iterable[Evaluation]) -> Dict[str, Any]: ...
 def export(genome: Genome, dir: PathLike, config: Optional[Config] = None, name: str = "robot") -> Body: ...
 def render(
     genome: Genome,

@@ -6,22 +6,32 @@
 //! Long work (evaluation, generations) runs with the GIL released, on a rayon pool.
 
 use modevo::config::Config;
+use modevo::control::ModuleReading;
+use modevo::eval::episode::{
+    failure_problem, reading_from, GLOBAL_OBSERVATION, MODULE_OBSERVATION, RAW_READINGS,
+};
 use modevo::eval::{
     damage::{joints_label, median},
-    evaluate_with_runs, Aggregate, EvalConfig, Evaluation, Failure, FailureMode, FailureOutcome,
-    Replicate, Robot, RunKind, RunPath, Trajectory, UNSTABLE_REM,
+    evaluate_with_runs, Actuation, Aggregate, ControllerPolicy, Episode, EpisodeError, EvalConfig,
+    Evaluation, Failure, FailureMode, FailureOutcome, FailureSet, Measured, ObjectiveParams,
+    Objectives, Protocol, Replicate, Robot, RunKind, RunPath, TaskRef, Trajectory, UNSTABLE_REM,
 };
 use modevo::experiment::{GenerationSummary, Individual, Run};
+use modevo::genome::SENSOR_SLOTS;
 use modevo::genome::{crossover, graft, Genome};
+use modevo::moo::Sense;
 use modevo::phenotype::{develop, Phenotype};
 use modevo::sim::mujoco::MujocoBackend;
+use modevo::sim::World;
+use modevo::task::Task;
 use pyo3::create_exception;
-use pyo3::exceptions::{PyException, PyTypeError};
+use pyo3::exceptions::{PyException, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{mpsc, Arc};
@@ -1037,21 +1047,34 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 /// `progress(done, total)` is called, if given, on the calling thread; Ctrl-C raises
 /// KeyboardInterrupt within a fraction of a second (the chunk in flight finishes in the
 /// background and is discarded), as does an exception raised by `progress`.
+///
+/// `failures` chooses the damaged runs instead of the config's set (None or "all": the
+/// config's `failure_modes` × joints, pairs if configured): a list whose items are a joint
+/// `j` or a list of joints `[a, b]` (failed together), each under every mode of
+/// `evaluation.failure_modes` in turn, or a pair `(mode, j)` / `(mode, [a, b])` under that
+/// mode only; or a callable `failures(joints) -> list` called once per joint count of the
+/// batch. Runs are in the list's order; rem is the worst over them (an empty list: the
+/// intact run alone, rem the penalised target distance). Joints a robot does not have raise
+/// ValueError naming the genome. With `arrays=True` the result is `(evaluations,
+/// evaluation_arrays(evaluations))`.
 #[pyfunction]
-#[pyo3(signature = (genomes, config = None, threads = None, trajectory = false, engine = "mujoco", progress = None))]
-fn evaluate(
-    py: Python<'_>,
-    genomes: &Bound<'_, PyAny>,
+#[pyo3(signature = (genomes, config = None, threads = None, trajectory = false, engine = "mujoco", progress = None, failures = None, arrays = false))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate<'py>(
+    py: Python<'py>,
+    genomes: &Bound<'py, PyAny>,
     config: Option<&PyConfig>,
     threads: Option<usize>,
     trajectory: bool,
     engine: &str,
-    progress: Option<Bound<'_, PyAny>>,
-) -> PyResult<Vec<PyEvaluation>> {
+    progress: Option<Bound<'py, PyAny>>,
+    failures: Option<&Bound<'py, PyAny>>,
+    arrays: bool,
+) -> PyResult<Bound<'py, PyAny>> {
     let config = config_or_default(config);
     let genomes = genome_list(genomes)?;
     let pool = pool(threads)?;
-    let protocol = config.protocol();
+    let mut protocol = config.protocol();
     let dev = config.develop();
     let rapier = match engine {
         "mujoco" => false,
@@ -1066,6 +1089,14 @@ fn evaluate(
         if let Some(why) = protocol.unsupported_by(&modevo::sim::rapier::RapierBackend::default()) {
             return Err(ConfigError::new_err(why));
         }
+    }
+    if let Some(spec) = failures.filter(|f| !is_all(f)) {
+        let table = chosen_failures(spec, &genomes, &dev, &protocol, rapier)?;
+        protocol.task = TaskRef::new(Chosen {
+            inner: protocol.task.clone(),
+            table,
+            label: spec.repr()?.to_string(),
+        });
     }
     let total = genomes.len();
     let stop = Arc::new(AtomicBool::new(false));
@@ -1144,7 +1175,13 @@ fn evaluate(
         }
     }
     let _ = py.allow_threads(|| worker.join());
-    Ok(out)
+    let list = PyList::new(py, out)?;
+    if arrays {
+        let a = evaluation_arrays(py, &list)?;
+        Ok((list, a).into_pyobject(py)?.into_any())
+    } else {
+        Ok(list.into_any())
+    }
 }
 
 /// Writes `robot.xml`, `controller.json` and `genome.json` into `dir` as `modevo export`
@@ -1193,6 +1230,570 @@ fn render(
     py.allow_threads(|| modevo::render::render_genome_png(&genome, &config, &path, &opts))
         .map(|_| ())
         .map_err(|e| ModevoError::new_err(message(e)))
+}
+
+// ------------------------------------------------------------------ Chosen failures
+
+/// Whether `evaluate`'s `failures` is the string "all" (the config's set).
+fn is_all(spec: &Bound<'_, PyAny>) -> bool {
+    spec.extract::<String>().is_ok_and(|s| s == "all")
+}
+
+/// A joint index from Python (a non-negative int, numpy ints too; not a bool).
+fn joint_index(x: &Bound<'_, PyAny>) -> PyResult<usize> {
+    if x.is_instance_of::<pyo3::types::PyBool>() || x.is_instance_of::<pyo3::types::PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "a joint is an int, got {}",
+            x.repr()?
+        )));
+    }
+    let j: i64 = x
+        .call_method0("__index__")
+        .and_then(|i| i.extract())
+        .map_err(|_| {
+            let r = x.repr().map(|r| r.to_string()).unwrap_or_default();
+            PyTypeError::new_err(format!("a joint is an int, got {r}"))
+        })?;
+    usize::try_from(j).map_err(|_| PyValueError::new_err(format!("joint {j} is negative")))
+}
+
+/// One joint or a list of joints.
+fn joint_list(x: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+    if x.hasattr("__index__")? {
+        return Ok(vec![joint_index(x)?]);
+    }
+    if x.is_instance_of::<pyo3::types::PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "joints are an int or a list of ints, got {}",
+            x.repr()?
+        )));
+    }
+    let joints = x
+        .try_iter()
+        .map_err(|_| {
+            PyTypeError::new_err(format!(
+                "joints are an int or a list of ints, got {}",
+                x.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        })?
+        .map(|j| joint_index(&j?))
+        .collect::<PyResult<Vec<usize>>>()?;
+    if joints.is_empty() {
+        return Err(PyValueError::new_err("a failure names at least one joint"));
+    }
+    Ok(joints)
+}
+
+/// A failure mode by name.
+fn failure_mode(name: &str) -> PyResult<FailureMode> {
+    FailureMode::parse(name).ok_or_else(|| {
+        let all: Vec<&str> = FailureMode::ALL.iter().map(|m| m.name()).collect();
+        PyValueError::new_err(format!(
+            "unknown failure mode {name:?}: choose one of {}",
+            all.join(", ")
+        ))
+    })
+}
+
+/// The failures of `evaluate`'s list `spec` (see its docstring), modes from `modes`.
+fn failure_items(spec: &Bound<'_, PyAny>, modes: &[FailureMode]) -> PyResult<Vec<Failure>> {
+    if spec.is_instance_of::<pyo3::types::PyString>() {
+        return Err(PyValueError::new_err(format!(
+            "failures={}: give None or \"all\" (the config's set), a list, or a callable",
+            spec.repr()?
+        )));
+    }
+    let items = spec.try_iter().map_err(|_| {
+        PyTypeError::new_err("failures must be None, \"all\", a list or a callable")
+    })?;
+    let mut out = Vec::new();
+    for item in items {
+        let item = item?;
+        let moded = item.downcast::<pyo3::types::PyTuple>().ok().filter(|t| {
+            t.len() == 2
+                && t.get_item(0)
+                    .is_ok_and(|m| m.is_instance_of::<pyo3::types::PyString>())
+        });
+        match moded {
+            Some(t) => {
+                let mode = failure_mode(&t.get_item(0)?.extract::<String>()?)?;
+                out.push(Failure {
+                    mode,
+                    joints: joint_list(&t.get_item(1)?)?,
+                });
+            }
+            None => {
+                let joints = joint_list(&item)?;
+                out.extend(modes.iter().map(|&mode| Failure {
+                    mode,
+                    joints: joints.clone(),
+                }));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The chosen failures of every joint count in the batch, each checked against it.
+fn chosen_failures(
+    spec: &Bound<'_, PyAny>,
+    genomes: &[Genome],
+    dev: &modevo::phenotype::DevelopConfig,
+    protocol: &Protocol,
+    rapier: bool,
+) -> PyResult<HashMap<usize, Vec<Failure>>> {
+    let modes = &protocol.eval.failure_modes;
+    let fixed = if spec.is_callable() {
+        None
+    } else {
+        Some(failure_items(spec, modes)?)
+    };
+    let mut table: HashMap<usize, Vec<Failure>> = HashMap::new();
+    for (i, g) in genomes.iter().enumerate() {
+        let joints = develop(g, dev).joints.len();
+        if joints == 0 || table.contains_key(&joints) {
+            continue; // a jointless robot runs nothing
+        }
+        let list = match &fixed {
+            Some(l) => l.clone(),
+            None => failure_items(&spec.call1((joints,))?, modes)?,
+        };
+        for f in &list {
+            let why = if rapier {
+                failure_problem(&modevo::sim::rapier::RapierBackend::default(), f, joints)
+            } else {
+                failure_problem(&MujocoBackend, f, joints)
+            };
+            if let Some(why) = why {
+                return Err(PyValueError::new_err(format!(
+                    "failures: {} of joints {:?} cannot run on genome {i}: {why}",
+                    f.mode.name(),
+                    f.joints
+                )));
+            }
+        }
+        table.insert(joints, list);
+    }
+    Ok(table)
+}
+
+/// The configured task with the damaged runs chosen by `evaluate`'s caller.
+struct Chosen {
+    inner: TaskRef,
+    /// The damaged runs of each joint count of the batch.
+    table: HashMap<usize, Vec<Failure>>,
+    /// The choice as the caller wrote it (`describe`).
+    label: String,
+}
+
+impl Task for Chosen {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn describe(&self) -> String {
+        format!("{}; failures={}", self.inner.describe(), self.label)
+    }
+    fn objective_names(&self) -> [&str; 2] {
+        self.inner.objective_names()
+    }
+    fn senses(&self) -> [Sense; 2] {
+        self.inner.senses()
+    }
+    fn invalid(&self) -> [f64; 2] {
+        self.inner.invalid()
+    }
+    fn failures(&self, joints: usize, _configured: &FailureSet) -> Vec<Failure> {
+        self.table.get(&joints).cloned().unwrap_or_default()
+    }
+    fn score(&self, m: &Measured, p: &ObjectiveParams) -> Objectives {
+        self.inner.score(m, p)
+    }
+    fn bound(&self, m: &Measured, p: &ObjectiveParams) -> Option<[f64; 2]> {
+        self.inner.bound(m, p)
+    }
+}
+
+/// A numpy array of `values` (float64, or the dtype named) in `shape`.
+fn np_array<'py>(
+    py: Python<'py>,
+    values: impl IntoPyObject<'py>,
+    dtype: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", dtype)?;
+    py.import("numpy")?
+        .call_method("array", (values,), Some(&kwargs))
+}
+
+/// A float64 numpy array (writable, owning its data) of `values` in `shape`.
+fn f64_array<'py>(py: Python<'py>, values: &[f64], shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
+    let bytes: Vec<u8> = values.iter().flat_map(|x| x.to_ne_bytes()).collect();
+    py.import("numpy")?
+        .call_method1(
+            "frombuffer",
+            (pyo3::types::PyByteArray::new(py, &bytes), "float64"),
+        )?
+        .call_method1("reshape", (shape.to_vec(),))
+}
+
+/// Numbers of many evaluations as numpy arrays, one row per evaluation (a dict): `dis`,
+/// `rem`, `worst_progress` (float64, NaN for an invalid robot, as the attributes),
+/// `objectives` (n × 2, what NSGA-II ranks: never NaN), `stable` (bool), `modules`,
+/// `joints`, `failures` (int64: failure runs of each), and `progress`, `failure_rem` (n × F
+/// with F the most failure runs of any: each failure's forward progress and remaining
+/// distance in the order of `Evaluation.failures`, NaN-padded).
+#[pyfunction]
+fn evaluation_arrays<'py>(
+    py: Python<'py>,
+    evaluations: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let evs: Vec<Bound<'py, PyEvaluation>> = evaluations
+        .try_iter()?
+        .map(|e| Ok(e?.downcast_into::<PyEvaluation>()?))
+        .collect::<PyResult<_>>()?;
+    let evs: Vec<&PyEvaluation> = evs.iter().map(|e| e.get()).collect();
+    let width = evs
+        .iter()
+        .map(|e| e.inner.failures.len())
+        .max()
+        .unwrap_or(0);
+    let d = PyDict::new(py);
+    let col = |f: &dyn Fn(&PyEvaluation) -> f64| evs.iter().map(|e| f(e)).collect::<Vec<f64>>();
+    d.set_item("dis", f64_array(py, &col(&|e| e.dis()), &[evs.len()])?)?;
+    d.set_item("rem", f64_array(py, &col(&|e| e.rem()), &[evs.len()])?)?;
+    d.set_item(
+        "worst_progress",
+        f64_array(py, &col(&|e| e.worst_progress()), &[evs.len()])?,
+    )?;
+    let objectives: Vec<f64> = evs
+        .iter()
+        .flat_map(|e| [e.inner.dis, e.inner.rem])
+        .collect();
+    d.set_item("objectives", f64_array(py, &objectives, &[evs.len(), 2])?)?;
+    let stable: Vec<bool> = evs.iter().map(|e| e.inner.stable).collect();
+    d.set_item("stable", np_array(py, stable, "bool")?)?;
+    let ints =
+        |f: &dyn Fn(&PyEvaluation) -> usize| evs.iter().map(|e| f(e) as i64).collect::<Vec<i64>>();
+    d.set_item("modules", np_array(py, ints(&|e| e.modules), "int64")?)?;
+    d.set_item("joints", np_array(py, ints(&|e| e.joints), "int64")?)?;
+    d.set_item(
+        "failures",
+        np_array(py, ints(&|e| e.inner.failures.len()), "int64")?,
+    )?;
+    let padded = |f: &dyn Fn(&FailureOutcome) -> f64| {
+        evs.iter()
+            .flat_map(|e| {
+                let row: Vec<f64> = e.inner.failures.iter().map(f).collect();
+                (0..width).map(move |k| match (e.inner.stable, row.get(k)) {
+                    (true, Some(&x)) => x,
+                    _ => f64::NAN,
+                })
+            })
+            .collect::<Vec<f64>>()
+    };
+    d.set_item(
+        "progress",
+        f64_array(py, &padded(&|f| f.progress), &[evs.len(), width])?,
+    )?;
+    d.set_item(
+        "failure_rem",
+        f64_array(py, &padded(&|f| f.rem), &[evs.len(), width])?,
+    )?;
+    Ok(d)
+}
+
+// ------------------------------------------------------------------------------ Env
+
+/// The compiled core of `modevo.Env` (python/modevo/env.py): one run of a robot, intact or
+/// under one failure, stepped one control period at a time (src/eval/episode.rs). Bound
+/// to the thread that made it (its renderer's OpenGL context is).
+#[pyclass(name = "_EnvCore", module = "modevo._modevo", unsendable)]
+struct PyEnvCore {
+    ep: Episode<MujocoBackend>,
+    actuation: Actuation,
+    renderer: Option<(u32, u32, modevo::mujoco::Renderer)>,
+    camera_distance: f64,
+    obs: Vec<f64>,
+}
+
+fn episode_error(e: EpisodeError) -> PyErr {
+    PyValueError::new_err(e.0)
+}
+
+#[pymethods]
+impl PyEnvCore {
+    /// Develops, drops and settles the robot, runs modevo's controller's intact run once
+    /// (the reference of `progress` and the default heading); see modevo.Env.
+    #[new]
+    #[pyo3(signature = (genome, config = None, failure = None, mode = None, action = "command", heading = None))]
+    fn new(
+        py: Python<'_>,
+        genome: &PyGenome,
+        config: Option<&PyConfig>,
+        failure: Option<&Bound<'_, PyAny>>,
+        mode: Option<&str>,
+        action: &str,
+        heading: Option<[f64; 2]>,
+    ) -> PyResult<Self> {
+        let config = config_or_default(config);
+        let actuation = match action {
+            "command" => Actuation::Command,
+            "torque" => Actuation::Torque,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "action={other:?}: choose \"command\" (motor commands before the speed–torque law) or \"torque\" (torques after it)"
+                )))
+            }
+        };
+        let failure = match (failure.filter(|f| !f.is_none()), mode) {
+            (None, None) => None,
+            (None, Some(m)) => {
+                return Err(PyValueError::new_err(format!(
+                    "mode={m:?} needs a failure: the joint (or joints) it damages"
+                )))
+            }
+            (Some(f), m) => Some(Failure {
+                mode: match m {
+                    Some(m) => failure_mode(m)?,
+                    None => config
+                        .evaluation
+                        .failure_modes
+                        .first()
+                        .copied()
+                        .unwrap_or_default(),
+                },
+                joints: joint_list(f)?,
+            }),
+        };
+        let robot = Robot::develop(&genome.inner, &config.develop());
+        let protocol = config.protocol();
+        let ep = py
+            .allow_threads(|| Episode::new(MujocoBackend, robot, &protocol, failure, heading))
+            .map_err(episode_error)?;
+        let body = ep.body();
+        let n = body.modules.len().max(1) as f64;
+        let centre = body
+            .modules
+            .iter()
+            .fold(body.modules[0].position * 0.0, |a, m| a + m.position)
+            / n;
+        let radius = body
+            .modules
+            .iter()
+            .map(|m| (m.position - centre).norm() + m.half_size.norm())
+            .fold(0.0, f64::max);
+        Ok(PyEnvCore {
+            ep,
+            actuation,
+            renderer: None,
+            camera_distance: (4.0 * radius).clamp(0.3, 100.0),
+            obs: Vec::new(),
+        })
+    }
+
+    /// Starts the run anew; the first observation (float64 bytes) and the info dict.
+    fn reset<'py>(&mut self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+        self.ep.reset().map_err(episode_error)?;
+        Ok((self.observation(py)?, self.info(py)?))
+    }
+
+    /// One control period under `action` (float64 bytes: substeps × joints, or joints):
+    /// (observation, reward, terminated, truncated, info).
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &[u8],
+    ) -> PyResult<(Bound<'py, PyAny>, f64, bool, bool, Bound<'py, PyDict>)> {
+        let values: Vec<f64> = action
+            .chunks_exact(8)
+            .map(|b| f64::from_ne_bytes(b.try_into().expect("8 bytes")))
+            .collect();
+        let o = self
+            .ep
+            .step(&values, self.actuation)
+            .map_err(episode_error)?;
+        Ok((
+            self.observation(py)?,
+            o.reward,
+            o.terminated,
+            o.truncated,
+            self.info(py)?,
+        ))
+    }
+
+    /// The observation of the last tick (float64 numpy array).
+    fn observation<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.ep.observation(&mut self.obs);
+        f64_array(py, &self.obs, &[self.obs.len()])
+    }
+
+    /// The info dict: time, position, stable, the torques of the last period; once the run
+    /// is over also where it ended as `evaluate` measures it.
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let o = self.ep.outcome();
+        d.set_item("time", self.ep.time())?;
+        d.set_item("position", o.com)?;
+        d.set_item("stable", o.stable)?;
+        let applied = self.ep.applied_torques();
+        let j = self.ep.body().joints.len();
+        d.set_item(
+            "torques",
+            f64_array(py, applied, &[applied.len() / j.max(1), j])?,
+        )?;
+        if self.ep.done() {
+            d.set_item("final_xy", [o.com[0], o.com[1]])?;
+            d.set_item("start", o.start)?;
+            d.set_item("dis", o.dis)?;
+            d.set_item("progress", o.progress)?;
+            d.set_item("rem", o.rem)?;
+            d.set_item("direction", o.direction)?;
+            d.set_item("note", o.note)?;
+        }
+        Ok(d)
+    }
+
+    /// An RGB image (bytes, height × width × 3, rows top first) of the current state.
+    fn render<'py>(
+        &mut self,
+        py: Python<'py>,
+        width: u32,
+        height: u32,
+    ) -> PyResult<Bound<'py, PyBytes>> {
+        let Some(world) = self.ep.world() else {
+            return Err(PyValueError::new_err("render() before reset()"));
+        };
+        let data = world.data();
+        if !matches!(&self.renderer, Some((w, h, _)) if *w == width && *h == height) {
+            let r = modevo::mujoco::Renderer::new(data.model(), width, height)
+                .map_err(|e| ModevoError::new_err(message(e)))?;
+            self.renderer = Some((width, height, r));
+        }
+        let (_, _, renderer) = self.renderer.as_mut().expect("made above");
+        let camera = modevo::mujoco::CameraSpec {
+            lookat: world.com(),
+            distance: self.camera_distance,
+            azimuth: 120.0,
+            elevation: -25.0,
+        };
+        let image = renderer
+            .render(data, &camera)
+            .map_err(|e| ModevoError::new_err(message(e)))?;
+        Ok(PyBytes::new(py, &image.rgb))
+    }
+
+    /// modevo's own controller for this run's body, as a policy.
+    fn policy(&self) -> PyControllerPolicy {
+        PyControllerPolicy {
+            policy: self.ep.controller_policy(),
+            modules: self.ep.body().modules.len(),
+            readings: vec![ModuleReading::default(); self.ep.body().modules.len()],
+            out: Vec::new(),
+        }
+    }
+
+    #[getter]
+    fn modules(&self) -> usize {
+        self.ep.body().modules.len()
+    }
+    #[getter]
+    fn joints(&self) -> usize {
+        self.ep.body().joints.len()
+    }
+    #[getter]
+    fn substeps(&self) -> usize {
+        self.ep.substeps()
+    }
+    #[getter]
+    fn periods(&self) -> usize {
+        self.ep.periods()
+    }
+    #[getter]
+    fn timestep(&self) -> f64 {
+        self.ep.timestep()
+    }
+    #[getter]
+    fn torque_limit(&self) -> f64 {
+        self.ep.limits().torque_limit
+    }
+    #[getter]
+    fn observation_size(&self) -> usize {
+        self.ep.body().modules.len() * MODULE_OBSERVATION + GLOBAL_OBSERVATION
+    }
+    #[getter]
+    fn heading(&self) -> [f64; 2] {
+        self.ep.heading()
+    }
+    #[getter]
+    fn reference(&self) -> Option<[f64; 2]> {
+        self.ep.reference()
+    }
+    #[getter]
+    fn start(&self) -> [f64; 2] {
+        self.ep.outcome().start
+    }
+    #[getter]
+    fn failure(&self) -> Option<(&'static str, Vec<usize>)> {
+        self.ep.failure().map(|f| (f.mode.name(), f.joints.clone()))
+    }
+    #[getter]
+    fn action(&self) -> &'static str {
+        match self.actuation {
+            Actuation::Command => "command",
+            Actuation::Torque => "torque",
+        }
+    }
+    #[getter]
+    fn done(&self) -> bool {
+        self.ep.done()
+    }
+}
+
+/// The compiled core of `modevo.ModevoPolicy`: modevo's controller, fed observations.
+#[pyclass(name = "_ControllerPolicy", module = "modevo._modevo")]
+struct PyControllerPolicy {
+    policy: ControllerPolicy,
+    modules: usize,
+    readings: Vec<ModuleReading>,
+    out: Vec<f64>,
+}
+
+#[pymethods]
+impl PyControllerPolicy {
+    /// The commands (float64 numpy array, substeps × joints) for the period that starts
+    /// with `observation` (float64 bytes of an Env observation).
+    fn act<'py>(&mut self, py: Python<'py>, observation: &[u8]) -> PyResult<Bound<'py, PyAny>> {
+        let obs: Vec<f64> = observation
+            .chunks_exact(8)
+            .map(|b| f64::from_ne_bytes(b.try_into().expect("8 bytes")))
+            .collect();
+        let want = self.modules * MODULE_OBSERVATION + GLOBAL_OBSERVATION;
+        if obs.len() != want {
+            return Err(PyValueError::new_err(format!(
+                "the observation has {} values; this robot's have {want}",
+                obs.len()
+            )));
+        }
+        for (m, r) in self.readings.iter_mut().enumerate() {
+            let at = m * MODULE_OBSERVATION + SENSOR_SLOTS;
+            *r = reading_from(&obs[at..at + RAW_READINGS]);
+        }
+        self.policy.act(&self.readings, &mut self.out);
+        let j = self.out.len() / self.policy_rows();
+        f64_array(py, &self.out, &[self.policy_rows(), j])
+    }
+
+    /// Back to the controller's initial state, for a new episode.
+    fn reset(&mut self) {
+        self.policy.reset();
+    }
+}
+
+impl PyControllerPolicy {
+    fn policy_rows(&self) -> usize {
+        self.policy.substeps()
+    }
 }
 
 // ---------------------------------------------------------------------------- Runs
@@ -1486,7 +2087,10 @@ fn _modevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEvaluation>()?;
     m.add_class::<PyIndividual>()?;
     m.add_class::<PyRun>()?;
+    m.add_class::<PyEnvCore>()?;
+    m.add_class::<PyControllerPolicy>()?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(export, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(read_run, m)?)?;

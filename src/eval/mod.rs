@@ -5,11 +5,13 @@
 //! results are gathered in a fixed order, so they do not depend on the thread count.
 
 pub mod damage;
+pub mod episode;
 pub mod objectives;
 pub mod race;
 pub mod trial;
 
 pub use damage::{Damage, Failure, FailureMode, FailureSet};
+pub use episode::{Actuation, ControllerPolicy, Episode, EpisodeError, EpisodeOutcome};
 
 pub use objectives::{objectives, FailureOutcome, ObjectiveParams, Objectives};
 pub use race::{evaluate_raced, RaceStatus, Raced};

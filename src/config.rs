@@ -7,6 +7,7 @@ use crate::eval::{EvalConfig, Protocol};
 use crate::genome::GenomeParams;
 use crate::phenotype::DevelopConfig;
 use crate::physics::PhysicsConfig;
+use crate::task::{TaskConfig, TaskRef, Unresolved};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -154,6 +155,10 @@ pub struct Config {
     pub evaluation: EvalConfig,
     pub development: DevelopmentSection,
     pub genome: GenomeParams,
+    /// What the run optimises (`crate::task`); absent from a written config when it is the
+    /// paper's, so that such files are the same as before tasks existed.
+    #[serde(skip_serializing_if = "TaskConfig::is_paper")]
+    pub task: TaskConfig,
 }
 
 impl Config {
@@ -204,7 +209,19 @@ impl Config {
             physics: self.physics.clone(),
             control: self.control.clone(),
             eval: self.evaluation.clone(),
+            task: self.task_ref(),
         }
+    }
+
+    /// The task `[task]` selects (validated configs always resolve; one built in code
+    /// that does not gets a task that scores every robot as invalid and says why).
+    pub fn task_ref(&self) -> TaskRef {
+        self.task.build().unwrap_or_else(|(field, why)| {
+            TaskRef::new(Unresolved {
+                kind: self.task.kind.clone(),
+                why: format!("{field} {why}"),
+            })
+        })
     }
 
     pub fn develop(&self) -> DevelopConfig {
@@ -330,6 +347,16 @@ impl Config {
                 format!("must be a number of rad/s ≥ 0, got {x}"),
             ));
         }
+        if v.failure_modes.is_empty() {
+            return Err(bad(
+                "evaluation.failure_modes",
+                "must name at least one mode (\"passive\" is the paper's); for evolution that never sees damage use [task] kind = \"damage_blind\"".into(),
+            ));
+        }
+        if let Some(r) = v.failure_joints.problem() {
+            return Err(bad("evaluation.failure_joints", r));
+        }
+        self.task.build().map_err(|(f, r)| bad(&f, r))?;
         let d = &self.development;
         if d.max_modules == 0 {
             return Err(bad("development.max_modules", "must be at least 1".into()));

@@ -34,30 +34,12 @@ duration = 1.5
 max_modules = 6
 "#;
 
-fn config(text: &str, racing: bool) -> Config {
-    let mut c = Config::from_toml(text, "test").unwrap();
-    c.experiment.racing = racing;
-    c
-}
+use common::run_folder::{config, costs};
 
 /// Every result file of a run folder but the run counts, which are all that racing may
 /// change.
 fn results(dir: &Path) -> Vec<(String, String)> {
     common::run_folder::run_results(dir, false)
-}
-
-/// (runs_simulated, runs_skipped) of every generation.
-fn costs(dir: &Path) -> Vec<(u64, u64)> {
-    std::fs::read_to_string(dir.join("generations.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            let n = f.len();
-            (f[n - 2].parse().unwrap(), f[n - 1].parse().unwrap())
-        })
-        .collect()
 }
 
 #[test]
@@ -82,50 +64,9 @@ fn racing_robust_evaluation_gives_identical_run_folders() {
     }
 }
 
-/// Run folders of `text` with racing off (2 threads) and on (each of `threads`) are
-/// identical but for the run counts, and racing saved runs.
+/// [`common::run_folder::on_and_off_identical`], expecting racing to stop offspring.
 fn on_and_off_identical(text: &str, threads: &[usize]) {
-    let t = tempfile::tempdir().unwrap();
-    let off = t.path().join("off");
-    in_pool(2, || full_run(&config(text, false), &off));
-    let reference = results(&off);
-    let on: Vec<_> = threads
-        .iter()
-        .map(|&n| {
-            let dir = t.path().join(format!("on{n}"));
-            in_pool(n, || full_run(&config(text, true), &dir));
-            assert_eq!(reference, results(&dir), "racing, {n} threads");
-            dir
-        })
-        .collect();
-    // Racing only moves runs from simulated to skipped, generation by generation.
-    let (c_off, c_on) = (costs(&off), costs(&on[0]));
-    for dir in &on[1..] {
-        assert_eq!(c_on, costs(dir));
-    }
-    for (g, (a, b)) in c_off.iter().zip(&c_on).enumerate() {
-        assert_eq!(a.1, 0, "generation {g}: nothing is skipped without racing");
-        assert_eq!(a.0, b.0 + b.1, "generation {g}: off {a:?}, on {b:?}");
-    }
-    let skipped: u64 = c_on.iter().map(|c| c.1).sum();
-    assert!(skipped > 0, "racing saved no run: {c_on:?}");
-    // costs.jsonl says where the savings came from.
-    let lines = std::fs::read_to_string(on[0].join("costs.jsonl")).unwrap();
-    let v: Vec<serde_json::Value> = lines
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    assert_eq!(
-        v.len(),
-        c_on.len(),
-        "one line per generation, the first included"
-    );
-    let cut: u64 = v
-        .iter()
-        .flat_map(|l| l["cut_after"].as_array().unwrap().clone())
-        .map(|x| x.as_u64().unwrap())
-        .sum();
-    assert!(cut > 0, "no offspring was stopped early: {lines}");
+    common::run_folder::on_and_off_identical(text, threads, true);
 }
 
 #[test]
@@ -224,7 +165,7 @@ fn the_racing_rule_never_changes_survival_on_tight_populations() {
         );
         let stopped: Vec<bool> = bound
             .iter()
-            .map(|b| b.is_some_and(|x| stoppable(x, &complete, mu)))
+            .map(|b| b.is_some_and(|x| stoppable(x, &complete, mu, &SENSES)))
             .collect();
         stopped_total += stopped.iter().filter(|&&s| s).count();
         let exact: Vec<[f64; 2]> = parents.iter().chain(&truth).copied().collect();
@@ -260,21 +201,42 @@ fn the_racing_rule_never_changes_survival_on_tight_populations() {
 fn the_racing_rule_at_its_edges() {
     let mu = 2;
     // Ties in dis: equal dis and a smaller rem dominate.
-    assert!(stoppable([0.3, 1.0], &[[0.3, 0.9], [0.3, 0.8]], mu));
+    assert!(stoppable(
+        [0.3, 1.0],
+        &[[0.3, 0.9], [0.3, 0.8]],
+        mu,
+        &SENSES
+    ));
     // Equal points do not dominate.
-    assert!(!stoppable([0.3, 0.9], &[[0.3, 0.9], [0.4, 0.8]], mu));
+    assert!(!stoppable(
+        [0.3, 0.9],
+        &[[0.3, 0.9], [0.4, 0.8]],
+        mu,
+        &SENSES
+    ));
     // Ties in rem: a larger dis dominates.
-    assert!(stoppable([0.3, 0.9], &[[0.31, 0.9], [0.4, 0.9]], mu));
+    assert!(stoppable(
+        [0.3, 0.9],
+        &[[0.31, 0.9], [0.4, 0.9]],
+        mu,
+        &SENSES
+    ));
     // One dominator short of μ.
     assert!(!stoppable(
         [0.3, 1.0],
         &[[0.4, 0.9], [0.2, 0.5], [0.3, 1.0]],
-        mu
+        mu,
+        &SENSES
     ));
     // Fewer complete individuals than μ: nobody can be stopped.
-    assert!(!stoppable([0.0, 1e9], &[[0.5, 0.1]], mu));
+    assert!(!stoppable([0.0, 1e9], &[[0.5, 0.1]], mu, &SENSES));
     // An unstable robot's objectives (0, 1e9) are dominated by any stable robot that moved.
-    assert!(stoppable([0.0, 1e9], &[[0.01, 1.5], [0.02, 1.4]], mu));
+    assert!(stoppable(
+        [0.0, 1e9],
+        &[[0.01, 1.5], [0.02, 1.4]],
+        mu,
+        &SENSES
+    ));
 }
 
 fn random_robots(seed: u64, count: usize, config: &Config) -> Vec<Robot> {
@@ -360,7 +322,7 @@ fn a_genome_changed_only_in_an_unexpressed_node_reuses_the_evaluation() {
             ..parent_eval
         },
     }];
-    let (kids, stats) = evaluate_offspring(&c, vec![child.clone()], &known, 1);
+    let (kids, stats) = evaluate_offspring(&c, &c.protocol(), vec![child.clone()], &known, 1);
     assert_eq!(stats.reused_phenotype, 1);
     assert_eq!(stats.runs_simulated, 0);
     assert!(stats.runs_skipped > 0);
@@ -375,7 +337,7 @@ fn a_genome_changed_only_in_an_unexpressed_node_reuses_the_evaluation() {
     // A change that is expressed is simulated.
     let mut other = parent.genome.clone();
     other.global.layers[0].biases[0] += 0.5;
-    let (_, stats) = evaluate_offspring(&c, vec![other], &known, usize::MAX);
+    let (_, stats) = evaluate_offspring(&c, &c.protocol(), vec![other], &known, usize::MAX);
     assert_eq!((stats.reused_phenotype, stats.runs_skipped), (0, 0));
     assert!(stats.runs_simulated > 0);
 }

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::cli::{modevo, text};
+use common::cli::{kill_after, modevo, text};
 use common::run_folder::{full_run, run_results, tiny, TINY_TOML};
 use modevo::experiment::{Run, RunStatus};
 use rand::{Rng, SeedableRng};
@@ -292,21 +292,6 @@ fn kill_config(dir: &Path) -> PathBuf {
         .replace("generations = 3", "generations = 6");
     std::fs::write(&p, toml).unwrap();
     p
-}
-
-/// Starts `modevo args…` and kills it with SIGKILL after `after`; whether it had ended.
-fn kill_after(args: &[&str], after: Duration) -> bool {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_modevo"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(after);
-    let done = child.try_wait().unwrap().is_some();
-    let _ = child.kill(); // SIGKILL
-    let _ = child.wait();
-    done
 }
 
 fn ok(args: &[&str]) {

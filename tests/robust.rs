@@ -103,7 +103,7 @@ fn robust_offspring_count_the_runs_of_every_replicate() {
         ..Config::default()
     };
     let g = walker().genome;
-    let (kids, stats) = evaluate_offspring(&c, vec![g.clone()], &[], 1);
+    let (kids, stats) = evaluate_offspring(&c, &c.protocol(), vec![g.clone()], &[], 1);
     assert!(kids[0].evaluation.complete);
     assert_eq!(kids[0].evaluation.replicates.len(), 2);
     assert_eq!(stats.runs_skipped, 0);

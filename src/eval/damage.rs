@@ -1,136 +1,12 @@
-//! Kinds of damage (issue "beyond the paper"; paper §6, Cully et al. 2015). The paper's is
-//! `passive`: a motor that stops. Others change the joint, the sensors or the body.
-//! docs/damage.md says how each is modelled.
+//! Damage as the simulation applies it (paper §6, Cully et al. 2015): the controller-side
+//! part of a failure ([`Damage`]) and resilience profiles. Which failures a robot runs is
+//! the task's choice (`crate::task::failures`, re-exported here).
 
 use super::Evaluation;
-use rand::seq::SliceRandom;
-use rand::SeedableRng;
-use serde::{Deserialize, Serialize};
-
-/// What happens to a damaged joint (config `evaluation.failure_modes`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum FailureMode {
-    /// The paper's: the motor gives zero torque; the joint swings freely with its damping
-    /// and friction.
-    #[default]
-    Passive,
-    /// The joint is rigid at the angle it had at the snapshot (a seized gearbox).
-    Locked,
-    /// The motor gives only `weak_factor` of its torque (a worn motor).
-    Weak,
-    /// The module beyond the joint and its whole subtree are gone (a lost limb).
-    LimbLoss,
-    /// The module beyond the joint feeds zeros to its controller (dead sensors); the motor
-    /// works.
-    SensorLoss,
-}
-
-impl FailureMode {
-    pub const ALL: [FailureMode; 5] = [
-        FailureMode::Passive,
-        FailureMode::Locked,
-        FailureMode::Weak,
-        FailureMode::LimbLoss,
-        FailureMode::SensorLoss,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            FailureMode::Passive => "passive",
-            FailureMode::Locked => "locked",
-            FailureMode::Weak => "weak",
-            FailureMode::LimbLoss => "limb_loss",
-            FailureMode::SensorLoss => "sensor_loss",
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<FailureMode> {
-        FailureMode::ALL.into_iter().find(|m| m.name() == s)
-    }
-}
-
-/// One damaged run: a mode applied to one joint or to a pair of joints at once.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Failure {
-    pub mode: FailureMode,
-    pub joints: Vec<usize>,
-}
-
-impl Failure {
-    /// The damaged joints as trajectory files and `modevo eval --json` name them: `2`, or
-    /// `1+3` for a pair.
-    pub fn joints_label(&self) -> String {
-        joints_label(&self.joints)
-    }
-}
-
-/// Joints joined by `+`: `2`, `1+3`.
-pub fn joints_label(joints: &[usize]) -> String {
-    let j: Vec<String> = joints.iter().map(|j| j.to_string()).collect();
-    j.join("+")
-}
-
-/// Which failures a robot is evaluated under (from `[evaluation]`).
-#[derive(Clone, Debug, PartialEq)]
-pub struct FailureSet {
-    pub modes: Vec<FailureMode>,
-    pub pairs: bool,
-    pub pairs_max_joints: usize,
-    pub pairs_sample: usize,
-    pub pairs_seed: u64,
-}
-
-impl FailureSet {
-    /// The paper's set: every single joint, passive.
-    pub fn paper() -> FailureSet {
-        FailureSet {
-            modes: vec![FailureMode::Passive],
-            pairs: false,
-            pairs_max_joints: 8,
-            pairs_sample: 28,
-            pairs_seed: 0,
-        }
-    }
-
-    /// Every single-joint failure of every mode (mode-major), then, with `pairs`, every
-    /// pair of joints per mode: all C(n, 2) when n ≤ `pairs_max_joints`, else a sample of
-    /// `pairs_sample` pairs drawn with a seed from `pairs_seed` and n (so the same robot
-    /// always gets the same pairs).
-    pub fn failures(&self, joints: usize) -> Vec<Failure> {
-        let mut out = Vec::new();
-        for &mode in &self.modes {
-            out.extend((0..joints).map(|j| Failure {
-                mode,
-                joints: vec![j],
-            }));
-        }
-        if self.pairs && joints >= 2 {
-            let mut all = pairs(joints);
-            if joints > self.pairs_max_joints {
-                let mut rng =
-                    rand_chacha::ChaCha8Rng::seed_from_u64(self.pairs_seed ^ (joints as u64) << 32);
-                all.shuffle(&mut rng);
-                all.truncate(self.pairs_sample);
-                all.sort_unstable();
-            }
-            for &mode in &self.modes {
-                out.extend(all.iter().map(|&(a, b)| Failure {
-                    mode,
-                    joints: vec![a, b],
-                }));
-            }
-        }
-        out
-    }
-}
-
-/// Every pair (a, b) with a < b < n, in lexicographic order: C(n, 2) of them.
-pub fn pairs(n: usize) -> Vec<(usize, usize)> {
-    (0..n)
-        .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
-        .collect()
-}
+pub use crate::task::failures::{
+    joints_label, pairs, Failure, FailureMode, FailureSet, JointChoice,
+};
+use serde::Serialize;
 
 /// What the controller loop must do differently during a damaged run (the damage that
 /// changes the body — locked, limb_loss — is applied by building another world).
@@ -258,32 +134,4 @@ pub fn profile(e: &Evaluation, modes: &[FailureMode]) -> (Vec<ProfileRow>, Vec<M
         })
         .collect();
     (rows, summary)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn pairs_enumerate_n_choose_2() {
-        for n in 0..10 {
-            let p = pairs(n);
-            assert_eq!(p.len(), n * n.saturating_sub(1) / 2);
-            assert!(p.iter().all(|&(a, b)| a < b && b < n));
-        }
-    }
-
-    #[test]
-    fn failure_sets() {
-        assert_eq!(FailureSet::paper().failures(3).len(), 3);
-        let mut s = FailureSet::paper();
-        s.modes.push(FailureMode::Weak);
-        s.pairs = true;
-        assert_eq!(s.failures(4).len(), 2 * 4 + 2 * 6);
-        s.pairs_max_joints = 3;
-        s.pairs_sample = 5;
-        let f = s.failures(12);
-        assert_eq!(f.len(), 2 * 12 + 2 * 5);
-        assert_eq!(f, s.failures(12), "the sample is seeded");
-    }
 }

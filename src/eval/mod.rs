@@ -6,28 +6,26 @@
 
 pub mod damage;
 pub mod episode;
-pub mod objectives;
 pub mod race;
 pub mod trial;
 
-pub use damage::{Damage, Failure, FailureMode, FailureSet};
+pub use damage::{Damage, Failure, FailureMode, FailureSet, JointChoice};
 pub use episode::{Actuation, ControllerPolicy, Episode, EpisodeError, EpisodeOutcome};
 
-pub use objectives::{objectives, FailureOutcome, ObjectiveParams, Objectives};
+pub use crate::task::objectives::{self, objectives, FailureOutcome, ObjectiveParams, Objectives};
+pub use crate::task::{Measured, TaskRef, UNSTABLE_REM};
 pub use race::{evaluate_raced, RaceStatus, Raced};
 pub use trial::{TrialBench, TrialOutcome};
 
 use crate::control::{ControlConfig, Controller, ModuleReading, MotorLimits};
 use crate::genome::Genome;
+use crate::moo::Sense;
 use crate::phenotype::Phenotype;
 use crate::physics::PhysicsConfig;
 use crate::sim::{Backend, SimError, World};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-
-/// rem given to a robot whose simulation blew up (worse than any stable robot's).
-pub const UNSTABLE_REM: f64 = 1e9;
 
 /// The `[evaluation]` config section.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,9 +41,13 @@ pub struct EvalConfig {
     pub penalty_below: f64,
     /// Penalty multiplier on rem.
     pub penalty_factor: f64,
-    /// Damage applied to every joint in turn; rem is the worst over all of them (the
-    /// paper: `["passive"]`).
+    /// Damage applied to every chosen joint in turn; rem is the worst over all of them
+    /// (the paper: `["passive"]`). At least one.
     pub failure_modes: Vec<FailureMode>,
+    /// Which joints fail: `"all"` (the paper), a list of indices, or `{ sample = k, seed
+    /// = s }` (`crate::task::JointChoice`).
+    #[serde(skip_serializing_if = "JointChoice::is_all")]
+    pub failure_joints: JointChoice,
     /// Torque factor of a `weak` motor.
     pub weak_factor: f64,
     /// Also fail every pair of joints together (per mode).
@@ -96,6 +98,7 @@ impl Default for EvalConfig {
             penalty_below: 0.20,
             penalty_factor: 1.5,
             failure_modes: vec![FailureMode::Passive],
+            failure_joints: JointChoice::All,
             weak_factor: 0.5,
             pairs: false,
             pairs_max_joints: 8,
@@ -114,6 +117,7 @@ impl EvalConfig {
     pub fn failure_set(&self) -> FailureSet {
         FailureSet {
             modes: self.failure_modes.clone(),
+            joints: self.failure_joints.clone(),
             pairs: self.pairs,
             pairs_max_joints: self.pairs_max_joints,
             pairs_sample: self.pairs_sample,
@@ -146,12 +150,14 @@ impl EvalConfig {
     }
 }
 
-/// Everything the protocol needs, from the three config sections.
+/// Everything the protocol needs: three config sections and the task, which says which
+/// damaged runs to simulate and how runs become objectives (`crate::task`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Protocol {
     pub physics: PhysicsConfig,
     pub control: ControlConfig,
     pub eval: EvalConfig,
+    pub task: TaskRef,
 }
 
 impl Protocol {
@@ -167,6 +173,15 @@ impl Protocol {
                 )
             },
         )
+    }
+
+    /// The damaged runs of a robot with `joints` joints, in the task's order (none
+    /// without joints: it cannot move, DESIGN §5.6).
+    pub fn failures(&self, joints: usize) -> Vec<Failure> {
+        if joints == 0 {
+            return vec![];
+        }
+        self.task.failures(joints, &self.eval.failure_set())
     }
 
     pub fn limits(&self) -> MotorLimits {
@@ -333,6 +348,14 @@ pub enum RunKind {
 }
 
 impl RunKind {
+    /// The failure of a damaged run.
+    pub fn failure(&self) -> Option<&Failure> {
+        match self {
+            RunKind::Intact => None,
+            RunKind::Damaged(f) => Some(f),
+        }
+    }
+
     /// The run's label in trajectory files (`modevo eval --trajectory`, docs/export.md):
     /// `("intact", "")`, or the mode's name and the damaged joints joined by `+`
     /// (`("passive", "2")`, `("passive", "2+5")`).
@@ -342,6 +365,11 @@ impl RunKind {
             RunKind::Damaged(f) => (f.mode.name(), f.joints_label()),
         }
     }
+}
+
+/// (x, y) of a run's final centre of mass.
+fn xy(r: &RunOutcome) -> [f64; 2] {
+    [r.final_com[0], r.final_com[1]]
 }
 
 struct RunOutcome {
@@ -595,10 +623,12 @@ fn run_task<B: Backend>(
     }
 }
 
-fn worst(note: String) -> Evaluation {
+/// The evaluation of an invalid robot: the task's invalid objectives, and why.
+fn worst(note: String, p: &Protocol) -> Evaluation {
+    let [dis, rem] = p.task.invalid();
     Evaluation {
-        dis: 0.0,
-        rem: UNSTABLE_REM,
+        dis,
+        rem,
         start: [0.0; 2],
         intact_final: [0.0; 2],
         direction: [1.0, 0.0],
@@ -656,7 +686,6 @@ fn evaluate_runs<B: Backend>(
         .collect();
     // Phase 2: every (robot, replicate, run) triple. Jointless robots need no run
     // (DESIGN §5.6).
-    let set = p.eval.failure_set();
     let reps = p.eval.replicates.max(1);
     let tasks: Vec<(usize, usize, RunKind)> = settled
         .iter()
@@ -665,7 +694,7 @@ fn evaluate_runs<B: Backend>(
         .filter(|&(_, joints)| joints > 0)
         .flat_map(|(i, joints)| {
             let kinds: Vec<RunKind> = std::iter::once(RunKind::Intact)
-                .chain(set.failures(joints).into_iter().map(RunKind::Damaged))
+                .chain(p.failures(joints).into_iter().map(RunKind::Damaged))
                 .collect();
             (0..reps).flat_map(move |k| kinds.clone().into_iter().map(move |kind| (i, k, kind)))
         })
@@ -712,9 +741,9 @@ fn evaluate_runs<B: Backend>(
                 let mut done = replicates.into_iter().map(|runs| finish(&s, runs, p));
                 let (nominal, trajectories) = done.next().expect("at least one replicate");
                 let others: Vec<Evaluation> = done.map(|(e, _)| e).collect();
-                (aggregate(nominal, others, p.eval.aggregate), trajectories)
+                (aggregate(nominal, others, p), trajectories)
             }
-            Err(note) => (worst(note), vec![]),
+            Err(note) => (worst(note, p), vec![]),
         })
         .collect();
     (evaluations, runs)
@@ -723,7 +752,7 @@ fn evaluate_runs<B: Backend>(
 /// Combines the nominal evaluation with its perturbed replicates (none: the nominal one,
 /// untouched). The positions and failures stay the nominal run's; dis and rem become the
 /// aggregate, or the worst values when any replicate was invalid (blew up, toppled).
-fn aggregate(nominal: Evaluation, others: Vec<Evaluation>, how: Aggregate) -> Evaluation {
+fn aggregate(nominal: Evaluation, others: Vec<Evaluation>, p: &Protocol) -> Evaluation {
     if others.is_empty() {
         return nominal;
     }
@@ -745,7 +774,7 @@ fn aggregate(nominal: Evaluation, others: Vec<Evaluation>, how: Aggregate) -> Ev
             e
         }
         None => {
-            let [d, r] = combine(all.iter().map(|e| [e.dis, e.rem]), how);
+            let [d, r] = combine(all.iter().map(|e| [e.dis, e.rem]), p);
             Evaluation {
                 dis: d,
                 rem: r,
@@ -758,18 +787,21 @@ fn aggregate(nominal: Evaluation, others: Vec<Evaluation>, how: Aggregate) -> Ev
     e
 }
 
-/// The aggregate (dis, rem) of the replicates' (dis, rem). Both aggregates are monotone
-/// in every argument, so the aggregate of lower bounds of rem is a lower bound of the
-/// aggregate: racing relies on it (race.rs).
-fn combine(points: impl Iterator<Item = [f64; 2]>, how: Aggregate) -> [f64; 2] {
-    let (dis, rem): (Vec<f64>, Vec<f64>) = points.map(|[d, r]| (d, r)).unzip();
-    match how {
-        Aggregate::Median => [damage::median(dis), damage::median(rem)],
-        Aggregate::Worst => [
-            dis.into_iter().fold(f64::INFINITY, f64::min),
-            rem.into_iter().fold(f64::NEG_INFINITY, f64::max),
-        ],
-    }
+/// The aggregate objectives of the replicates' objectives: per objective the median, or
+/// the worst in the task's sense (the smallest dis and the largest rem for the paper).
+/// Both aggregates are monotone in every argument, so the aggregate of bounds is a bound
+/// of the aggregate: racing relies on it (race.rs).
+fn combine(points: impl Iterator<Item = [f64; 2]>, p: &Protocol) -> [f64; 2] {
+    let (a, b): (Vec<f64>, Vec<f64>) = points.map(|[a, b]| (a, b)).unzip();
+    let senses = p.task.senses();
+    let one = |v: Vec<f64>, sense: Sense| match p.eval.aggregate {
+        Aggregate::Median => damage::median(v),
+        Aggregate::Worst => match sense {
+            Sense::Maximize => v.into_iter().fold(f64::INFINITY, f64::min),
+            Sense::Minimize => v.into_iter().fold(f64::NEG_INFINITY, f64::max),
+        },
+    };
+    [one(a, senses[0]), one(b, senses[1])]
 }
 
 /// The evaluation of a settled robot from all its runs (intact first, then every failure
@@ -784,9 +816,15 @@ fn finish<W: World>(
     let i = [s.start[0], s.start[1]];
     if runs.is_empty() {
         // No joint: the robot cannot move (DESIGN §5.6).
-        let o = objectives(i, i, &[], &params);
+        let m = Measured {
+            start: i,
+            intact: i,
+            failures: vec![],
+            pending: 0,
+        };
+        let o = p.task.score(&m, &params);
         let e = Evaluation {
-            dis: 0.0,
+            dis: o.dis,
             rem: o.rem,
             start: i,
             intact_final: i,
@@ -801,14 +839,19 @@ fn finish<W: World>(
         };
         return (e, vec![]);
     }
-    let xy = |r: &RunOutcome| [r.final_com[0], r.final_com[1]];
     let f = xy(&runs[0].1);
-    let ends: Vec<[f64; 2]> = runs[1..].iter().map(|(_, r)| xy(r)).collect();
-    let mut o = objectives(i, f, &ends, &params);
-    for (fo, (kind, _)) in o.failures.iter_mut().zip(&runs[1..]) {
-        if let RunKind::Damaged(failure) = kind {
-            fo.label(failure);
-        }
+    let m = Measured {
+        start: i,
+        intact: f,
+        failures: runs[1..]
+            .iter()
+            .filter_map(|(kind, r)| kind.failure().map(|fail| (fail, xy(r))))
+            .collect(),
+        pending: 0,
+    };
+    let mut o = p.task.score(&m, &params);
+    for (fo, (fail, _)) in o.failures.iter_mut().zip(&m.failures) {
+        fo.label(fail);
     }
     let stable = runs.iter().all(|(_, r)| r.stable);
     let note = runs.iter().find_map(|(_, r)| r.note.clone());
@@ -824,7 +867,7 @@ fn finish<W: World>(
         .filter_map(|(kind, r)| r.trajectory.map(|t| (kind, t)))
         .collect();
     if let Some(why) = invalid {
-        let mut e = worst(why);
+        let mut e = worst(why, p);
         e.start = i;
         e.wall_time_s = wall;
         return (e, trajectories);
@@ -878,7 +921,7 @@ pub fn runs_of(robot: &Robot, e: &Evaluation, p: &Protocol) -> usize {
     if joints == 0 || settle_failed {
         0
     } else {
-        p.eval.replicates.max(1) * (1 + p.eval.failure_set().failures(joints).len())
+        p.eval.replicates.max(1) * (1 + p.failures(joints).len())
     }
 }
 

@@ -12,21 +12,24 @@
 //! never stopped gets exactly the evaluation `evaluate_with` gives it.
 
 use super::{
-    aggregate, combine, finish, objectives, run_task, settle, toppled, worst, Evaluation, Failure,
-    Protocol, Robot, RunKind, RunOutcome, Settled, UNSTABLE_REM,
+    aggregate, combine, finish, run_task, settle, toppled, worst, xy, Evaluation, Failure,
+    Measured, Protocol, Robot, RunKind, RunOutcome, Settled,
 };
+use crate::moo::Sense;
 use crate::sim::{Backend, World};
 use rayon::prelude::*;
 
-/// What is known of a robot between two rounds, as (dis, rem).
+/// What is known of a robot between two rounds, as its two objectives.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum RaceStatus {
     /// Every run is done: its exact objectives.
     Complete([f64; 2]),
-    /// Runs remain: the best point it can still reach — its exact dis and a lower bound of
-    /// rem (the penalised worst of the failures run so far; 0 before the first). Once a run
-    /// blew up or the toppling guard fired, its objectives are the worst, (0, 1e9), though
-    /// the note may still change.
+    /// Runs remain: the best point it can still reach (`Task::bound`; for the paper its
+    /// exact dis and a lower bound of rem, the penalised worst of the failures run so far,
+    /// 0 before the first). Once a run blew up or the toppling guard fired, its objectives
+    /// are the task's invalid ones, (0, 1e9) for the paper, though the note may still
+    /// change. A task that cannot bound its objectives gives the best point there is
+    /// (±∞), which nothing dominates.
     Pending([f64; 2]),
     /// Stopped by the judge at this point.
     Cut([f64; 2]),
@@ -77,25 +80,42 @@ impl Rep {
 
     /// The best (dis, rem) this replicate can still reach (exact once complete); `None`
     /// once a run blew up or the toppling guard fired: the robot is invalid.
-    fn bound<W: World>(&self, settled: &Settled<W>, p: &Protocol) -> Option<[f64; 2]> {
+    fn bound<W: World>(
+        &self,
+        settled: &Settled<W>,
+        failures: &[Failure],
+        p: &Protocol,
+    ) -> Option<[f64; 2]> {
         if !self.intact.stable
             || self.finished().any(|r| !r.stable)
             || toppled(settled, &self.intact, p).is_some()
         {
             return None;
         }
-        let i = [settled.start[0], settled.start[1]];
-        let ends: Vec<[f64; 2]> = self
-            .finished()
-            .map(|r| [r.final_com[0], r.final_com[1]])
+        let m = self.measured(settled, failures);
+        Some(
+            p.task
+                .bound(&m, &p.eval.objective_params())
+                .unwrap_or_else(|| unbounded(p)),
+        )
+    }
+
+    /// What this replicate measured so far, for the task.
+    fn measured<'a, W: World>(
+        &self,
+        settled: &Settled<W>,
+        failures: &'a [Failure],
+    ) -> Measured<'a> {
+        let done: Vec<(&Failure, [f64; 2])> = failures
+            .iter()
+            .zip(&self.done)
+            .filter_map(|(f, r)| r.as_ref().map(|r| (f, xy(r))))
             .collect();
-        let f = [self.intact.final_com[0], self.intact.final_com[1]];
-        let o = objectives(i, f, &ends, &p.eval.objective_params());
-        if ends.is_empty() && !self.done.is_empty() {
-            // No failure run yet: every |o − f^j| is ≥ 0, and so is rem.
-            Some([o.dis, 0.0])
-        } else {
-            Some([o.dis, o.rem])
+        Measured {
+            start: [settled.start[0], settled.start[1]],
+            intact: xy(&self.intact),
+            pending: failures.len() - done.len(),
+            failures: done,
         }
     }
 }
@@ -114,17 +134,17 @@ impl<W: World> Track<W> {
     /// of the replicates' bounds bounds the robot's.
     fn bound(&self, p: &Protocol) -> [f64; 2] {
         if self.reps.is_empty() {
-            return [0.0, objectives_of_jointless(&self.settled, p)];
+            return objectives_of_jointless(&self.settled, p);
         }
         let bounds: Option<Vec<[f64; 2]>> = self
             .reps
             .iter()
-            .map(|r| r.bound(&self.settled, p))
+            .map(|r| r.bound(&self.settled, &self.failures, p))
             .collect();
         match bounds {
-            None => [0.0, UNSTABLE_REM],
+            None => p.task.invalid(),
             // One replicate: its own point (the median or the worst of one value is it).
-            Some(b) => combine(b.into_iter(), p.eval.aggregate),
+            Some(b) => combine(b.into_iter(), p),
         }
     }
 
@@ -147,7 +167,7 @@ impl<W: World> Track<W> {
         });
         match done.next() {
             None => finish(&settled, vec![], p).0,
-            Some(nominal) => aggregate(nominal, done.collect(), p.eval.aggregate),
+            Some(nominal) => aggregate(nominal, done.collect(), p),
         }
     }
 
@@ -162,22 +182,13 @@ impl<W: World> Track<W> {
         let settled = &self.settled;
         let nominal = self.reps.first().expect("cut after the intact run");
         let i = [settled.start[0], settled.start[1]];
-        let f = [nominal.intact.final_com[0], nominal.intact.final_com[1]];
-        let mut e = if rem >= UNSTABLE_REM {
-            worst(note)
+        let f = xy(&nominal.intact);
+        let mut e = if [dis, rem] == p.task.invalid() {
+            worst(note, p)
         } else {
-            let finished: Vec<(&Failure, &RunOutcome)> = self
-                .failures
-                .iter()
-                .zip(&nominal.done)
-                .filter_map(|(f, r)| r.as_ref().map(|r| (f, r)))
-                .collect();
-            let ends: Vec<[f64; 2]> = finished
-                .iter()
-                .map(|(_, r)| [r.final_com[0], r.final_com[1]])
-                .collect();
-            let mut o = objectives(i, f, &ends, &p.eval.objective_params());
-            for (fo, (failure, _)) in o.failures.iter_mut().zip(&finished) {
+            let m = nominal.measured(settled, &self.failures);
+            let mut o = p.task.score(&m, &p.eval.objective_params());
+            for (fo, (failure, _)) in o.failures.iter_mut().zip(&m.failures) {
                 fo.label(failure);
             }
             Evaluation {
@@ -201,10 +212,19 @@ impl<W: World> Track<W> {
     }
 }
 
-/// rem of a robot without joints (it cannot move): what [`finish`] gives it.
-fn objectives_of_jointless<W: World>(s: &Settled<W>, p: &Protocol) -> f64 {
-    let i = [s.start[0], s.start[1]];
-    objectives(i, i, &[], &p.eval.objective_params()).rem
+/// The objectives of a robot without joints (it cannot move): what [`finish`] gives it.
+fn objectives_of_jointless<W: World>(s: &Settled<W>, p: &Protocol) -> [f64; 2] {
+    let e = finish(s, vec![], p).0;
+    [e.dis, e.rem]
+}
+
+/// The best point there is, in the task's senses: the bound of a robot whose task cannot
+/// bound its objectives, which no point dominates.
+fn unbounded(p: &Protocol) -> [f64; 2] {
+    p.task.senses().map(|s| match s {
+        Sense::Maximize => f64::INFINITY,
+        Sense::Minimize => f64::NEG_INFINITY,
+    })
 }
 
 /// Simulation order of a robot's failures: the failure that leaves the most mass without
@@ -237,7 +257,6 @@ pub fn evaluate_raced<B: Backend>(
     p: &Protocol,
     mut judge: impl FnMut(&[RaceStatus]) -> Vec<usize>,
 ) -> Vec<Raced> {
-    let set = p.eval.failure_set();
     let reps = p.eval.replicates.max(1);
     // Round 0: drop, settle and the intact run of every replicate, one task per robot.
     let mut tracks: Vec<Result<Track<B::World>, String>> = robots
@@ -245,11 +264,7 @@ pub fn evaluate_raced<B: Backend>(
         .map(|r| {
             let settled = settle(backend, &r.body, p)?;
             let joints = settled.joints;
-            let failures = if joints > 0 {
-                set.failures(joints)
-            } else {
-                vec![]
-            };
+            let failures = p.failures(joints);
             let reps = (0..if joints > 0 { reps } else { 0 })
                 .map(|k| {
                     let speeds = p.eval.replicate_speeds(k, joints);
@@ -276,7 +291,7 @@ pub fn evaluate_raced<B: Backend>(
         let status: Vec<RaceStatus> = tracks
             .iter()
             .map(|t| match t {
-                Err(_) => RaceStatus::Complete([0.0, UNSTABLE_REM]),
+                Err(_) => RaceStatus::Complete(p.task.invalid()),
                 Ok(t) if t.cut => RaceStatus::Cut(t.bound(p)),
                 Ok(t) if t.is_complete() => RaceStatus::Complete(t.bound(p)),
                 Ok(t) => RaceStatus::Pending(t.bound(p)),
@@ -331,7 +346,7 @@ pub fn evaluate_raced<B: Backend>(
         .into_iter()
         .map(|t| match t {
             Err(note) => Raced {
-                evaluation: worst(note),
+                evaluation: worst(note, p),
                 runs_simulated: 0,
                 runs_total: 0,
                 cut_after: None,

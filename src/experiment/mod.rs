@@ -21,7 +21,7 @@ pub use racing::{evaluate_offspring, stoppable, EvalStats};
 pub use variation::RobotVariation;
 
 use crate::config::{Config, ConfigError};
-use crate::eval::{Evaluation, Robot};
+use crate::eval::{Evaluation, Robot, TaskRef};
 use crate::export::export_robot_with_protocol;
 use crate::genome::Genome;
 use crate::moo::{
@@ -34,9 +34,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Objectives as NSGA-II sees them: maximise dis, minimise rem.
+/// The paper task's objectives as NSGA-II sees them: maximise dis, minimise rem (a run
+/// uses its task's `senses`).
 pub const SENSES: [Sense; 2] = [Sense::Maximize, Sense::Minimize];
-/// Hypervolume reference point (dis = 0, rem = 1.5).
+/// The paper task's hypervolume reference point (dis = 0, rem = 1.5; a run uses its
+/// task's `reference`).
 pub const HV_REFERENCE: [f64; 2] = [0.0, 1.5];
 /// Format version of `checkpoint.json`.
 pub const CHECKPOINT_VERSION: u32 = 1;
@@ -181,9 +183,9 @@ pub fn run_folder_name(index: usize) -> String {
 }
 
 /// Indices of the first front, ascending.
-fn first_front(pop: &[Individual]) -> Vec<usize> {
+fn first_front(pop: &[Individual], task: &TaskRef) -> Vec<usize> {
     let pts: Vec<[f64; 2]> = pop.iter().map(Individual::objectives).collect();
-    crate::moo::fast_non_dominated_sort(&pts, &SENSES)
+    crate::moo::fast_non_dominated_sort(&pts, &task.senses())
         .into_iter()
         .next()
         .unwrap_or_default()
@@ -195,20 +197,26 @@ fn summarise(
     pop: &[Individual],
     wall: f64,
     stats: &EvalStats,
+    task: &TaskRef,
 ) -> GenerationSummary {
-    let front = first_front(pop);
+    let front = first_front(pop, task);
     let pts: Vec<[f64; 2]> = front.iter().map(|&i| pop[i].objectives()).collect();
-    let hv = hypervolume_2d(&pts, &SENSES, HV_REFERENCE);
+    let senses = task.senses();
+    let hv = hypervolume_2d(&pts, &senses, task.reference());
+    let better = |a: f64, b: f64, s: Sense| match s {
+        Sense::Maximize => a > b,
+        Sense::Minimize => a < b,
+    };
     // First index wins ties, so the choice is deterministic.
     let best_dis = (0..pop.len()).fold(0, |b, i| {
-        if pop[i].evaluation.dis > pop[b].evaluation.dis {
+        if better(pop[i].evaluation.dis, pop[b].evaluation.dis, senses[0]) {
             i
         } else {
             b
         }
     });
     let best_rem = (0..pop.len()).fold(0, |b, i| {
-        if pop[i].evaluation.rem < pop[b].evaluation.rem {
+        if better(pop[i].evaluation.rem, pop[b].evaluation.rem, senses[1]) {
             i
         } else {
             b
@@ -367,7 +375,8 @@ impl Run {
             .map(|_| Genome::random_initial(&mut rng, &config.genome))
             .collect();
         // The initial population survives whole: nobody can be stopped.
-        let (population, stats) = racing::evaluate_offspring(config, genomes, &[], usize::MAX);
+        let (population, stats) =
+            racing::evaluate_offspring(config, &config.protocol(), genomes, &[], usize::MAX);
         let mut run = Run {
             dir: dir.to_owned(),
             config: config.clone(),
@@ -578,8 +587,10 @@ impl Run {
         let cfg = &self.config;
         let e = &cfg.experiment;
         let ck = &mut self.checkpoint;
+        let protocol = cfg.protocol();
+        let senses = protocol.task.senses();
         let pts: Vec<[f64; 2]> = ck.population.iter().map(Individual::objectives).collect();
-        let rc = RankCrowding::new(&pts, &SENSES);
+        let rc = RankCrowding::new(&pts, &senses);
         let parents: Vec<Genome> = ck.population.iter().map(|i| i.genome.clone()).collect();
         let variation = RobotVariation {
             params: &cfg.genome,
@@ -609,13 +620,13 @@ impl Run {
             );
         }
         let (offspring, mut stats) =
-            racing::evaluate_offspring(cfg, kids, &ck.population, e.population);
+            racing::evaluate_offspring(cfg, &protocol, kids, &ck.population, e.population);
         stats.duplicates_replaced = replaced;
         ck.evaluations += stats.robots as u64;
         let mut merged = std::mem::take(&mut ck.population);
         merged.extend(offspring);
         let pts: Vec<[f64; 2]> = merged.iter().map(Individual::objectives).collect();
-        let keep = survive(&pts, &SENSES, e.population);
+        let keep = survive(&pts, &senses, e.population);
         let mut slots: Vec<Option<Individual>> = merged.into_iter().map(Some).collect();
         ck.population = keep
             .into_iter()
@@ -640,11 +651,19 @@ impl Run {
     ) -> Result<GenerationSummary, RunError> {
         self.lock.check()?;
         let ck = &self.checkpoint;
-        let s = summarise(ck.generation, ck.evaluations, &ck.population, wall, stats);
+        let task = self.config.task_ref();
+        let s = summarise(
+            ck.generation,
+            ck.evaluations,
+            &ck.population,
+            wall,
+            stats,
+            &task,
+        );
         let p = self.dir.join("generations.csv");
         files::append(&p, &s.csv_row()).map_err(io_err(&p))?;
         let mut lines = String::new();
-        for (k, &i) in first_front(&ck.population).iter().enumerate() {
+        for (k, &i) in first_front(&ck.population, &task).iter().enumerate() {
             let ind = &ck.population[i];
             let line = FrontLine {
                 generation: ck.generation,
@@ -695,7 +714,11 @@ impl Run {
         let p = self.dir.join("final_population.json");
         let json = serde_json::to_string_pretty(pop).expect("population serialises");
         files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))?;
-        let front: Vec<&Individual> = first_front(pop).into_iter().map(|i| &pop[i]).collect();
+        let task = self.config.task_ref();
+        let front: Vec<&Individual> = first_front(pop, &task)
+            .into_iter()
+            .map(|i| &pop[i])
+            .collect();
         let p = self.dir.join("final_front.json");
         let json = serde_json::to_string_pretty(&front).expect("front serialises");
         files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))?;

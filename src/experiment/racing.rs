@@ -7,13 +7,14 @@
 //! dis, rem's lower bound — is so dominated. Offspring whose robot is identical to a
 //! parent's or to an earlier offspring's ([`Robot::sim_key`]) take that evaluation.
 
-use super::{Individual, SENSES};
+use super::Individual;
 use crate::config::Config;
 use crate::eval::{
-    evaluate_counted, evaluate_raced, runs_of, Evaluation, RaceStatus, Robot, SimKey,
+    evaluate_counted, evaluate_raced, runs_of, Evaluation, Protocol, RaceStatus, Robot, SimKey,
 };
 use crate::genome::Genome;
 use crate::moo::dominates;
+use crate::moo::Sense;
 use crate::sim::mujoco::MujocoBackend;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -51,15 +52,18 @@ enum Source {
 /// initial population, which survives whole). Without `config.experiment.racing` this is
 /// the plain protocol with genome-level reuse only. Robust evaluation
 /// (`evaluation.replicates` > 1) is raced too: a robot's bound is the aggregate of its
-/// replicates' bounds.
+/// replicates' bounds. `protocol` is `config`'s, its task included; a task that cannot
+/// bound its objectives (`Task::bound`) is never cut, identical robots still share one
+/// evaluation.
 pub fn evaluate_offspring(
     config: &Config,
+    protocol: &Protocol,
     genomes: Vec<Genome>,
     known: &[Individual],
     mu: usize,
 ) -> (Vec<Individual>, EvalStats) {
     let dev = config.develop();
-    let protocol = config.protocol();
+    let senses = protocol.task.senses();
     let by_genome: Vec<Option<usize>> = genomes
         .iter()
         .map(|g| known.iter().position(|i| &i.genome == g))
@@ -75,7 +79,7 @@ pub fn evaluate_offspring(
             .filter(|(_, k)| k.is_none())
             .map(|(g, _)| Robot::develop(g, &dev))
             .collect();
-        let (results, runs) = evaluate_counted(&MujocoBackend, &robots, &protocol);
+        let (results, runs) = evaluate_counted(&MujocoBackend, &robots, protocol);
         stats.runs_simulated = runs as u64;
         let mut results = results.into_iter();
         let individuals = genomes
@@ -114,7 +118,7 @@ pub fn evaluate_offspring(
             let key = robot.sim_key();
             if let Some(&k) = known_keys.get(&key) {
                 stats.reused_phenotype += 1;
-                stats.runs_skipped += runs_of(&robot, &known[k].evaluation, &protocol) as u64;
+                stats.runs_skipped += runs_of(&robot, &known[k].evaluation, protocol) as u64;
                 return Source::Known(k);
             }
             if let Some(&r) = raced_keys.get(&key) {
@@ -150,12 +154,12 @@ pub fn evaluate_offspring(
             .iter()
             .enumerate()
             .filter_map(|(i, s)| match s {
-                RaceStatus::Pending(x) if stoppable(*x, &complete, mu) => Some(i),
+                RaceStatus::Pending(x) if stoppable(*x, &complete, mu, &senses) => Some(i),
                 _ => None,
             })
             .collect()
     };
-    let results = evaluate_raced(&MujocoBackend, &raced, &protocol, judge);
+    let results = evaluate_raced(&MujocoBackend, &raced, protocol, judge);
     for (r, &n) in results.iter().zip(&copies) {
         stats.runs_simulated += r.runs_simulated as u64;
         stats.runs_skipped += (r.runs_total - r.runs_simulated + (n - 1) * r.runs_total) as u64;
@@ -184,11 +188,11 @@ pub fn evaluate_offspring(
 /// bound) at least `mu` of the `complete` individuals' exact points dominate cannot survive
 /// (μ+λ) selection, and its exact values change nothing selection does
 /// (docs/decisions.md, "Racing"). Equal points do not dominate each other.
-pub fn stoppable(x: [f64; 2], complete: &[[f64; 2]], mu: usize) -> bool {
+pub fn stoppable(x: [f64; 2], complete: &[[f64; 2]], mu: usize, senses: &[Sense; 2]) -> bool {
     complete.len() >= mu
         && complete
             .iter()
-            .filter(|q| dominates(&q[..], &x[..], &SENSES))
+            .filter(|q| dominates(&q[..], &x[..], senses))
             .count()
             >= mu
 }

@@ -302,6 +302,25 @@ fn summary_md(
             r.last().evaluations,
         ));
     }
+    let tasks: std::collections::BTreeSet<String> = runs
+        .iter()
+        .filter(|r| !r.config.task.is_paper())
+        .map(|r| {
+            let t = r.config.task_ref();
+            let [a, b] = t.objective_names();
+            let d = t.describe();
+            let d = if d.is_empty() { d } else { format!(", {d}") };
+            format!("`{}`{d} (objective 1 = {a}, objective 2 = {b})", t.name())
+        })
+        .collect();
+    if !tasks.is_empty() {
+        s.push_str(&format!(
+            "\nTask: {}. The figures and tables below name the two objectives dis and rem as \
+             the paper's task does; for this task read them as its own (docs/config.md, \
+             `[task]`).\n",
+            tasks.into_iter().collect::<Vec<_>>().join("; ")
+        ));
+    }
     s.push_str(
         "\nBands are across runs, per generation: the line is the median, the dark band the \
          interquartile range, the light band min–max (quartiles by linear interpolation, \

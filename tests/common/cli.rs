@@ -1,6 +1,7 @@
 //! Running the `modevo` binary from integration tests.
 
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
 
 /// Runs the built `modevo` binary with `args`.
 pub fn modevo(args: &[&str]) -> Output {
@@ -41,4 +42,19 @@ pub fn assert_clean_failure(o: &Output, needle: &str) {
         !err.contains("panicked") && !err.contains("backtrace"),
         "{err}"
     );
+}
+
+/// Starts `modevo args…` and kills it with SIGKILL after `after`; whether it had ended.
+pub fn kill_after(args: &[&str], after: Duration) -> bool {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(after);
+    let done = child.try_wait().unwrap().is_some();
+    let _ = child.kill(); // SIGKILL
+    let _ = child.wait();
+    done
 }

@@ -5,6 +5,8 @@ use modevo::experiment::{Run, RunStatus};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use super::in_pool;
+
 /// A run small enough for the test suite: 4 robots of ≤ 4 modules, 1 s evaluations, 3
 /// generations.
 pub fn tiny() -> Config {
@@ -25,6 +27,13 @@ duration = 1.0
 [development]
 max_modules = 4
 "#;
+
+/// `text` parsed, with racing on or off.
+pub fn config(text: &str, racing: bool) -> Config {
+    let mut c = Config::from_toml(text, "test").unwrap();
+    c.experiment.racing = racing;
+    c
+}
 
 /// Creates run 0 of `config` in `dir` and runs it to the end.
 pub fn full_run(config: &Config, dir: &Path) {
@@ -89,4 +98,68 @@ fn files_under(dir: &Path) -> Vec<PathBuf> {
         }
     }
     out
+}
+
+/// (runs_simulated, runs_skipped) of every generation.
+pub fn costs(dir: &Path) -> Vec<(u64, u64)> {
+    std::fs::read_to_string(dir.join("generations.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let n = f.len();
+            (f[n - 2].parse().unwrap(), f[n - 1].parse().unwrap())
+        })
+        .collect()
+}
+
+/// Run folders of `text` with racing off (2 threads) and on (each of `threads`) are
+/// identical but for the run counts, and racing saved runs; with `cuts`, some of them by
+/// stopping offspring early (without, only by reusing identical robots).
+pub fn on_and_off_identical(text: &str, threads: &[usize], cuts: bool) {
+    let t = tempfile::tempdir().unwrap();
+    let off = t.path().join("off");
+    in_pool(2, || full_run(&config(text, false), &off));
+    let reference = run_results(&off, false);
+    let on: Vec<_> = threads
+        .iter()
+        .map(|&n| {
+            let dir = t.path().join(format!("on{n}"));
+            in_pool(n, || full_run(&config(text, true), &dir));
+            assert_eq!(reference, run_results(&dir, false), "racing, {n} threads");
+            dir
+        })
+        .collect();
+    // Racing only moves runs from simulated to skipped, generation by generation.
+    let (c_off, c_on) = (costs(&off), costs(&on[0]));
+    for dir in &on[1..] {
+        assert_eq!(c_on, costs(dir));
+    }
+    for (g, (a, b)) in c_off.iter().zip(&c_on).enumerate() {
+        assert_eq!(a.1, 0, "generation {g}: nothing is skipped without racing");
+        assert_eq!(a.0, b.0 + b.1, "generation {g}: off {a:?}, on {b:?}");
+    }
+    if !cuts {
+        return;
+    }
+    let skipped: u64 = c_on.iter().map(|c| c.1).sum();
+    assert!(skipped > 0, "racing saved no run: {c_on:?}");
+    // costs.jsonl says where the savings came from.
+    let lines = std::fs::read_to_string(on[0].join("costs.jsonl")).unwrap();
+    let v: Vec<serde_json::Value> = lines
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(
+        v.len(),
+        c_on.len(),
+        "one line per generation, the first included"
+    );
+    let cut: u64 = v
+        .iter()
+        .flat_map(|l| l["cut_after"].as_array().unwrap().clone())
+        .map(|x| x.as_u64().unwrap())
+        .sum();
+    assert!(cut > 0, "no offspring was stopped early: {lines}");
 }

@@ -316,30 +316,7 @@ fn kill_9_of_a_fixed_body_run_resumes_to_the_uninterrupted_files() {
 fn a_slurm_task_finds_the_body_beside_the_config() {
     let t = tempfile::tempdir().unwrap();
     fixed_config(&t.path().join("exp"));
-    // A stand-in sbatch that does what Slurm does with the array's task 0: run the batch
-    // script in the --chdir folder.
-    let bin = t.path().join("bin");
-    std::fs::create_dir(&bin).unwrap();
-    std::fs::write(
-        bin.join("sbatch"),
-        "#!/bin/sh\ndir=\nwhile [ $# -gt 0 ]; do\n  case $1 in\n    --chdir=*) dir=${1#--chdir=}; shift ;;\n    --*) shift ;;\n    *) break ;;\n  esac\ndone\ncd \"$dir\" && SLURM_ARRAY_TASK_ID=0 SLURM_CPUS_PER_TASK=1 bash \"$@\" > \"$dir/task.log\" 2>&1\necho '4242;cluster'\n",
-    )
-    .unwrap();
-    Command::new("chmod")
-        .arg("+x")
-        .arg(bin.join("sbatch"))
-        .status()
-        .unwrap();
-    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm/submit.sh");
-    let o = Command::new("bash")
-        .arg(script)
-        .args(["exp/fixed.toml", "out"])
-        .env("PATH", path)
-        .env("MODEVO", env!("CARGO_BIN_EXE_modevo"))
-        .current_dir(t.path())
-        .output()
-        .unwrap();
+    let o = common::cli::submit_task_0(t.path(), "exp/fixed.toml", "out");
     assert_eq!(ok(&o).trim(), "4242");
     let log = std::fs::read_to_string(t.path().join("out/task.log")).unwrap();
     let run = t.path().join("out/run_000");

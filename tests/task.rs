@@ -184,6 +184,55 @@ fn damage_blind_run_survives_kill_9_and_resumes_to_the_same_files() {
         rep.to_str().unwrap(),
     ]));
     assert!(rep.join("summary.md").exists());
+    // Its robots are measured under the damage they never saw: `modevo damage` and
+    // crossval run the configured failures.
+    let run = reference.join("run_000");
+    let genome = run.join("robots/front_00/genome.json");
+    let cfg_in_run = run.join("config.toml");
+    let out = ok(&modevo(&[
+        "damage",
+        genome.to_str().unwrap(),
+        "--config",
+        cfg_in_run.to_str().unwrap(),
+        "--modes",
+        "passive",
+        "--json",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let joints = Robot::develop(
+        &Genome::load(&genome).unwrap(),
+        &Config::load(&cfg_in_run).unwrap().develop(),
+    )
+    .body
+    .joints
+    .len();
+    assert_eq!(v["rows"].as_array().unwrap().len(), joints, "{v}");
+    let cv = t.path().join("crossval");
+    let out = ok(&modevo(&[
+        "crossval",
+        run.to_str().unwrap(),
+        "--out",
+        cv.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(out.contains("spearman") || out.contains("rho"), "{out}");
+}
+
+#[test]
+fn a_damage_blind_experiment_runs_on_slurm() {
+    let t = tempfile::tempdir().unwrap();
+    std::fs::write(
+        t.path().join("blind.toml"),
+        with_task(TINY_TOML, "kind = \"damage_blind\""),
+    )
+    .unwrap();
+    let o = common::cli::submit_task_0(t.path(), "blind.toml", "out");
+    assert_eq!(ok(&o).trim(), "4242");
+    let log = std::fs::read_to_string(t.path().join("out/task.log")).unwrap();
+    let run = t.path().join("out/run_000");
+    assert!(run.join("final_front.json").is_file(), "{log}");
+    let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(config.contains("kind = \"damage_blind\""), "{config}");
 }
 
 #[test]

@@ -16,7 +16,7 @@ use modevo::eval::{
     Evaluation, Failure, FailureMode, FailureOutcome, FailureSet, Measured, ObjectiveParams,
     Objectives, Protocol, Replicate, Robot, RunKind, RunPath, TaskRef, Trajectory, UNSTABLE_REM,
 };
-use modevo::experiment::{GenerationSummary, Individual, Run};
+use modevo::experiment::{ExternalObjectives, GenerationSummary, Individual, Run, Simulated};
 use modevo::genome::SENSOR_SLOTS;
 use modevo::genome::{crossover, graft, Genome};
 use modevo::moo::Sense;
@@ -1864,36 +1864,194 @@ fn summary_dict<'py>(py: Python<'py>, s: &GenerationSummary) -> PyResult<Bound<'
 struct PyRun {
     run: Run,
     threads: Option<usize>,
+    /// The Python exception the objectives callable raised, if it did (re-raised as is).
+    raised: Arc<std::sync::Mutex<Option<PyErr>>>,
+}
+
+/// The `[task]` section of objectives computed by a Python callable.
+fn external_task(
+    senses: Option<(String, String)>,
+    names: Option<(String, String)>,
+    invalid: Option<(f64, f64)>,
+) -> modevo::task::TaskConfig {
+    let mut params = toml::Table::new();
+    if let Some((a, b)) = senses {
+        params.insert(
+            "senses".into(),
+            toml::Value::Array(vec![a.into(), b.into()]),
+        );
+    }
+    if let Some((a, b)) = names {
+        params.insert("names".into(), toml::Value::Array(vec![a.into(), b.into()]));
+    }
+    if let Some((a, b)) = invalid {
+        params.insert(
+            "invalid".into(),
+            toml::Value::Array(vec![a.into(), b.into()]),
+        );
+    }
+    modevo::task::TaskConfig {
+        kind: "external".into(),
+        heading: None,
+        params,
+    }
+}
+
+/// A Python callable as a run's objectives: called with the generation's list of
+/// Evaluations (trajectories included), returning one pair per robot (a list of pairs or
+/// an (n, 2) array). Its exception is kept in `raised`.
+fn external_objectives(
+    f: Py<PyAny>,
+    eval: EvalConfig,
+    raised: Arc<std::sync::Mutex<Option<PyErr>>>,
+) -> ExternalObjectives {
+    Box::new(move |batch: &[Simulated]| {
+        Python::with_gil(|py| -> PyResult<Vec<[f64; 2]>> {
+            let evals: Vec<PyEvaluation> = batch
+                .iter()
+                .map(|s| {
+                    PyEvaluation::new(
+                        s.evaluation.clone(),
+                        &eval,
+                        "mujoco",
+                        s.robot,
+                        Some(s.runs.to_vec()),
+                    )
+                })
+                .collect();
+            let list = PyList::new(py, evals)?;
+            let mut out = f.call1(py, (list,))?.into_bound(py);
+            if out.hasattr("tolist")? {
+                out = out.call_method0("tolist")?;
+            }
+            let rows: Vec<Vec<f64>> = out.extract().map_err(|_| {
+                PyTypeError::new_err(
+                    "objectives must return one pair of numbers per evaluation (a list of pairs or an (n, 2) array)",
+                )
+            })?;
+            rows.into_iter()
+                .enumerate()
+                .map(|(k, r)| match r.as_slice() {
+                    [a, b] => Ok([*a, *b]),
+                    _ => Err(PyValueError::new_err(format!(
+                        "objectives returned {} values for evaluation {k}; expected 2",
+                        r.len()
+                    ))),
+                })
+                .collect()
+        })
+        .map_err(|e| {
+            let msg = Python::with_gil(|py| e.value(py).to_string());
+            *raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+            msg
+        })
+    })
+}
+
+impl PyRun {
+    /// The callable's own exception if it raised one, else the run's error.
+    fn error(&self, e: modevo::experiment::RunError) -> PyErr {
+        self.raised
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+            .unwrap_or_else(|| run_error(e))
+    }
 }
 
 #[pymethods]
 impl PyRun {
     /// Creates run `index` of `config` in `dir` (which must not hold a run) and evaluates
     /// its random initial population (generation 0). `threads` overrides
-    /// `experiment.threads`.
+    /// `experiment.threads`. With `objectives`, a callable, the run optimises what it
+    /// returns instead of the config's task: once per generation it gets the list of
+    /// Evaluations of the robots simulated (trajectories included) and returns one pair
+    /// per robot; `senses` ("max"/"min" each; default ("max", "min")), `names` and
+    /// `invalid` (the pair an invalid robot gets; default 0 for "max", 1e9 for "min")
+    /// declare them. The run folder records `[task] kind = "external"`: `Run.open` needs
+    /// the callable again.
     #[staticmethod]
-    #[pyo3(signature = (config, dir, index = 0, threads = None))]
+    #[pyo3(signature = (config, dir, index = 0, threads = None, objectives = None, senses = None, names = None, invalid = None))]
+    #[allow(clippy::too_many_arguments)]
     fn create(
         py: Python<'_>,
         config: &PyConfig,
         dir: PathBuf,
         index: usize,
         threads: Option<usize>,
+        objectives: Option<Py<PyAny>>,
+        senses: Option<(String, String)>,
+        names: Option<(String, String)>,
+        invalid: Option<(f64, f64)>,
     ) -> PyResult<Self> {
-        let config = config.inner.clone();
+        let mut config = config.inner.clone();
+        let raised = Arc::new(std::sync::Mutex::new(None));
+        let external = match objectives {
+            None => {
+                if senses.is_some() || names.is_some() || invalid.is_some() {
+                    return Err(PyValueError::new_err(
+                        "senses, names and invalid describe objectives=: give the callable too",
+                    ));
+                }
+                None
+            }
+            Some(f) => {
+                if !config.task.is_paper() {
+                    return Err(ConfigError::new_err(format!(
+                        "objectives= replaces the config's task, but it names kind = {:?}: \
+                         remove its [task] section",
+                        config.task.kind
+                    )));
+                }
+                config.task = external_task(senses, names, invalid);
+                config
+                    .validate("objectives=")
+                    .map_err(|e| ConfigError::new_err(message(e)))?;
+                Some(external_objectives(
+                    f,
+                    config.evaluation.clone(),
+                    Arc::clone(&raised),
+                ))
+            }
+        };
         let threads = threads.or(Some(config.experiment.threads));
         let pool = pool(threads)?;
-        let run = py
-            .allow_threads(|| pool.install(|| Run::create(&config, index, &dir)))
-            .map_err(run_error)?;
-        Ok(PyRun { run, threads })
+        let result =
+            py.allow_threads(|| pool.install(|| Run::create_with(&config, index, &dir, external)));
+        match result {
+            Ok(run) => Ok(PyRun {
+                run,
+                threads,
+                raised,
+            }),
+            Err(e) => Err(raised
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .take()
+                .unwrap_or_else(|| run_error(e))),
+        }
     }
 
     /// Opens a run folder to continue it from its last checkpoint (`modevo resume`).
     #[staticmethod]
-    #[pyo3(signature = (dir, threads = None))]
-    fn open(dir: PathBuf, threads: Option<usize>) -> PyResult<Self> {
-        let (run, warning) = Run::open(&dir).map_err(run_error)?;
+    #[pyo3(signature = (dir, threads = None, objectives = None))]
+    fn open(dir: PathBuf, threads: Option<usize>, objectives: Option<Py<PyAny>>) -> PyResult<Self> {
+        let raised = Arc::new(std::sync::Mutex::new(None));
+        let external = match objectives {
+            None => None,
+            Some(f) => {
+                let p = dir.join("config.toml");
+                let c = Config::load(&p).map_err(|e| ConfigError::new_err(message(e)))?;
+                Some(external_objectives(f, c.evaluation, Arc::clone(&raised)))
+            }
+        };
+        let (run, warning) = Run::open_with(&dir, external).map_err(|e| {
+            raised
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .take()
+                .unwrap_or_else(|| run_error(e))
+        })?;
         if let Some(w) = warning {
             Python::with_gil(|py| {
                 let msg = std::ffi::CString::new(w).unwrap_or_default();
@@ -1906,7 +2064,11 @@ impl PyRun {
             })?;
         }
         let threads = threads.or(Some(run.config.experiment.threads));
-        Ok(PyRun { run, threads })
+        Ok(PyRun {
+            run,
+            threads,
+            raised,
+        })
     }
 
     /// Runs `generations` more generations (fewer if the run ends first; None = to the
@@ -1937,7 +2099,7 @@ impl PyRun {
                 })
             })
         });
-        status.map_err(run_error)?;
+        status.map_err(|e| self.error(e))?;
         rows.iter().map(|s| summary_dict(py, s)).collect()
     }
 

@@ -97,7 +97,8 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
         Some(p) => Config::load(p)?,
         None => Config::default(),
     };
-    let protocol = config.protocol();
+    // A damage-blind run's robots are compared under the damage they never saw.
+    let protocol = config.protocol().for_damage();
     if let Some(why) = protocol.unsupported_by(&crate::sim::rapier::RapierBackend::default()) {
         bail!(
             "{}: {why}",

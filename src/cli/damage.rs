@@ -64,7 +64,7 @@ pub(crate) fn run(a: DamageArgs) -> Result<Outcome> {
             evaluate(
                 &MujocoBackend,
                 std::slice::from_ref(&robot),
-                &config.protocol(),
+                &config.protocol().for_damage(),
             )
         })
         .remove(0);

@@ -184,6 +184,15 @@ impl Protocol {
         self.task.failures(joints, &self.eval.failure_set())
     }
 
+    /// This protocol with the task robots are measured under damage with afterwards
+    /// (`Task::damage_measure`: the paper's for `damage_blind`; itself otherwise).
+    pub fn for_damage(mut self) -> Protocol {
+        if let Some(t) = self.task.damage_measure() {
+            self.task = t;
+        }
+        self
+    }
+
     pub fn limits(&self) -> MotorLimits {
         MotorLimits {
             torque_limit: self.physics.torque_limit,

@@ -16,7 +16,9 @@ mod variation;
 use history::History;
 use lock::FolderLock;
 
-pub use racing::{evaluate_offspring, stoppable, EvalStats};
+pub use racing::{
+    evaluate_external, evaluate_offspring, stoppable, EvalStats, ExternalObjectives, Simulated,
+};
 
 pub use variation::RobotVariation;
 
@@ -56,6 +58,38 @@ pub enum RunError {
     },
     #[error("{path}: {reason}")]
     BadRunFolder { path: PathBuf, reason: String },
+    /// The external objectives (`[task] kind = "external"`) failed; the generation in
+    /// flight was not recorded.
+    #[error("the run's objectives failed: {0}")]
+    Objectives(String),
+}
+
+/// Whether `config`'s task and `external` go together: external objectives exactly when
+/// `[task] kind = "external"`. `path` names the config in the error.
+fn check_external(
+    config: &Config,
+    external: &Option<ExternalObjectives>,
+    path: &str,
+) -> Result<(), RunError> {
+    let bad = |reason: &str| {
+        RunError::Config(ConfigError::BadValue {
+            path: path.to_owned(),
+            field: "task.kind".into(),
+            reason: reason.into(),
+        })
+    };
+    match (config.task.kind == "external", external.is_some()) {
+        (true, false) => Err(bad(
+            "is \"external\": this run's objectives are computed by the program that drives it \
+             (Python: modevo.Run.create / Run.open(..., objectives=f)); modevo run and resume \
+             cannot compute them",
+        )),
+        (false, true) => Err(bad(&format!(
+            "is \"{}\", but objectives were given: they need kind = \"external\"",
+            config.task.kind
+        ))),
+        _ => Ok(()),
+    }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -182,6 +216,25 @@ pub fn run_folder_name(index: usize) -> String {
     format!("run_{index:03}")
 }
 
+/// A generation's offspring evaluated: by the external objectives when the run has them,
+/// else with racing for a (μ+λ) survival keeping `mu` (racing.rs).
+fn evaluate_generation(
+    config: &Config,
+    protocol: &crate::eval::Protocol,
+    external: Option<&mut ExternalObjectives>,
+    genomes: Vec<Genome>,
+    known: &[Individual],
+    mu: usize,
+) -> Result<(Vec<Individual>, EvalStats), RunError> {
+    match external {
+        Some(f) => racing::evaluate_external(config, protocol, genomes, known, f)
+            .map_err(RunError::Objectives),
+        None => Ok(racing::evaluate_offspring(
+            config, protocol, genomes, known, mu,
+        )),
+    }
+}
+
 /// Indices of the first front, ascending.
 fn first_front(pop: &[Individual], task: &TaskRef) -> Vec<usize> {
     let pts: Vec<[f64; 2]> = pop.iter().map(Individual::objectives).collect();
@@ -270,6 +323,8 @@ pub struct Run {
     pub checkpoint: Checkpoint,
     /// This handle's claim on the folder (lock.rs).
     lock: FolderLock,
+    /// The objectives of a `kind = "external"` task.
+    external: Option<ExternalObjectives>,
 }
 
 const CHECKPOINT: &str = "checkpoint.json";
@@ -301,6 +356,17 @@ impl Run {
     /// Creates run `index` of `config` in `dir` (which must not hold a run yet), and
     /// evaluates the random initial population (generation 0).
     pub fn create(config: &Config, index: usize, dir: &Path) -> Result<Run, RunError> {
+        Run::create_with(config, index, dir, None)
+    }
+
+    /// [`Run::create`] with the objectives of a `[task] kind = "external"` config.
+    pub fn create_with(
+        config: &Config,
+        index: usize,
+        dir: &Path,
+        external: Option<ExternalObjectives>,
+    ) -> Result<Run, RunError> {
+        check_external(config, &external, "config")?;
         if dir.join(CHECKPOINT).exists() || dir.join("run.json").exists() {
             return Err(RunError::BadRunFolder {
                 path: dir.to_owned(),
@@ -342,7 +408,7 @@ impl Run {
         let p = dir.join("run.json");
         let json = serde_json::to_string_pretty(&info).expect("run info serialises");
         files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))?;
-        Run::first_generation(config, dir, info, lock)
+        Run::first_generation(config, dir, info, lock, external)
     }
 
     /// Writes the history files empty and evaluates the random initial population
@@ -352,6 +418,7 @@ impl Run {
         dir: &Path,
         info: RunInfo,
         lock: FolderLock,
+        mut external: Option<ExternalObjectives>,
     ) -> Result<Run, RunError> {
         for name in [CHECKPOINT, CHECKPOINT_PREV] {
             let p = dir.join(name);
@@ -375,12 +442,19 @@ impl Run {
             .map(|_| Genome::random_initial(&mut rng, &config.genome))
             .collect();
         // The initial population survives whole: nobody can be stopped.
-        let (population, stats) =
-            racing::evaluate_offspring(config, &config.protocol(), genomes, &[], usize::MAX);
+        let (population, stats) = evaluate_generation(
+            config,
+            &config.protocol(),
+            external.as_mut(),
+            genomes,
+            &[],
+            usize::MAX,
+        )?;
         let mut run = Run {
             dir: dir.to_owned(),
             config: config.clone(),
             lock,
+            external,
             info,
             checkpoint: Checkpoint {
                 format_version: CHECKPOINT_VERSION,
@@ -407,6 +481,14 @@ impl Run {
     ///
     /// The warning says what was repaired.
     pub fn open(dir: &Path) -> Result<(Run, Option<String>), RunError> {
+        Run::open_with(dir, None)
+    }
+
+    /// [`Run::open`] with the objectives of a `[task] kind = "external"` run.
+    pub fn open_with(
+        dir: &Path,
+        external: Option<ExternalObjectives>,
+    ) -> Result<(Run, Option<String>), RunError> {
         let bad = |reason: String| RunError::BadRunFolder {
             path: dir.to_owned(),
             reason,
@@ -429,6 +511,7 @@ impl Run {
             });
         }
         let config = Config::load(&p)?;
+        check_external(&config, &external, &p.display().to_string())?;
         let p = dir.join("run.json");
         let text = std::fs::read_to_string(&p).map_err(io_err(&p))?;
         let info: RunInfo = serde_json::from_str(&text).map_err(|e| RunError::BadRunFolder {
@@ -437,7 +520,7 @@ impl Run {
         })?;
         if !dir.join(CHECKPOINT).exists() && !dir.join(CHECKPOINT_PREV).exists() {
             // Stopped during generation 0, before anything was checkpointed.
-            let run = Run::first_generation(&config, dir, info, lock)?;
+            let run = Run::first_generation(&config, dir, info, lock, external)?;
             let w = "no checkpoint yet (the run was stopped during generation 0): \
                      started generation 0 over"
                 .to_owned();
@@ -477,7 +560,7 @@ impl Run {
                     g - 1
                 ));
             } else if g == 0 {
-                let run = Run::first_generation(&config, dir, info, lock)?;
+                let run = Run::first_generation(&config, dir, info, lock, external)?;
                 let w = format!("{short}: started generation 0 over");
                 return Ok((run, Some(w)));
             } else {
@@ -521,6 +604,7 @@ impl Run {
                 info,
                 checkpoint,
                 lock,
+                external,
             },
             warning,
         ))
@@ -570,7 +654,7 @@ impl Run {
         self.lock.check()?;
         while !self.is_finished() {
             let t = Instant::now();
-            let stats = self.step_generation();
+            let stats = self.step_generation()?;
             let summary = self.record_generation(t.elapsed().as_secs_f64(), &stats)?;
             on_generation(&summary);
             if stop.load(Ordering::SeqCst) && !self.is_finished() {
@@ -583,7 +667,7 @@ impl Run {
 
     /// One NSGA-II generation: offspring by crowded tournament, crossover and mutation,
     /// evaluation (raced when `racing` is on), (μ+λ) survival.
-    fn step_generation(&mut self) -> EvalStats {
+    fn step_generation(&mut self) -> Result<EvalStats, RunError> {
         let cfg = &self.config;
         let e = &cfg.experiment;
         let ck = &mut self.checkpoint;
@@ -619,8 +703,14 @@ impl Run {
                 &mut ck.rng,
             );
         }
-        let (offspring, mut stats) =
-            racing::evaluate_offspring(cfg, &protocol, kids, &ck.population, e.population);
+        let (offspring, mut stats) = evaluate_generation(
+            cfg,
+            &protocol,
+            self.external.as_mut(),
+            kids,
+            &ck.population,
+            e.population,
+        )?;
         stats.duplicates_replaced = replaced;
         ck.evaluations += stats.robots as u64;
         let mut merged = std::mem::take(&mut ck.population);
@@ -639,7 +729,7 @@ impl Run {
             "racing stopped an individual that survived selection"
         );
         ck.generation += 1;
-        stats
+        Ok(stats)
     }
 
     /// Appends the generation's CSV row and front, then checkpoints (in that order, so a

@@ -10,7 +10,8 @@
 use super::Individual;
 use crate::config::Config;
 use crate::eval::{
-    evaluate_counted, evaluate_raced, runs_of, Evaluation, Protocol, RaceStatus, Robot, SimKey,
+    evaluate_counted, evaluate_raced, evaluate_with_runs, runs_of, Evaluation, Protocol,
+    RaceStatus, Robot, RunPath, SimKey,
 };
 use crate::genome::Genome;
 use crate::moo::dominates;
@@ -182,6 +183,103 @@ pub fn evaluate_offspring(
         })
         .collect();
     (individuals, stats)
+}
+
+/// One robot simulated in a generation, as [`ExternalObjectives`] see it.
+pub struct Simulated<'a> {
+    pub genome: &'a Genome,
+    pub robot: &'a Robot,
+    /// Its evaluation under the paper's scoring (dis and rem are replaced by what the
+    /// objectives return; an invalid robot keeps the task's invalid values).
+    pub evaluation: &'a Evaluation,
+    /// Every run's centre-of-mass path with the run it belongs to (intact first).
+    pub runs: &'a [RunPath],
+}
+
+/// Objectives computed by the program that drives a run (`[task] kind = "external"`):
+/// called once per generation with the robots it simulated (not those reusing a parent's
+/// evaluation), in offspring order; returns one (objective 1, objective 2) per robot,
+/// finite for every valid one. Must be a pure function of what it is given, or resume is
+/// not exact. An error stops the run before the generation is recorded.
+pub type ExternalObjectives =
+    Box<dyn FnMut(&[Simulated]) -> Result<Vec<[f64; 2]>, String> + Send + Sync>;
+
+/// [`evaluate_offspring`] for external objectives: genome-level reuse, every run of every
+/// other robot simulated with its trajectory (never raced), then `objectives` on the
+/// batch.
+pub fn evaluate_external(
+    config: &Config,
+    protocol: &Protocol,
+    genomes: Vec<Genome>,
+    known: &[Individual],
+    objectives: &mut ExternalObjectives,
+) -> Result<(Vec<Individual>, EvalStats), String> {
+    let dev = config.develop();
+    let by_genome: Vec<Option<usize>> = genomes
+        .iter()
+        .map(|g| known.iter().position(|i| &i.genome == g))
+        .collect();
+    let new: Vec<&Genome> = genomes
+        .iter()
+        .zip(&by_genome)
+        .filter(|(_, k)| k.is_none())
+        .map(|(g, _)| g)
+        .collect();
+    let robots: Vec<Robot> = new.iter().map(|g| Robot::develop(g, &dev)).collect();
+    let results = evaluate_with_runs(&MujocoBackend, &robots, protocol, true);
+    let mut stats = EvalStats {
+        robots: robots.len(),
+        ..EvalStats::default()
+    };
+    stats.runs_simulated = robots
+        .iter()
+        .zip(&results)
+        .map(|(r, (e, _))| runs_of(r, e, protocol) as u64)
+        .sum();
+    let batch: Vec<Simulated> = new
+        .iter()
+        .zip(&robots)
+        .zip(&results)
+        .map(|((g, r), (e, runs))| Simulated {
+            genome: g,
+            robot: r,
+            evaluation: e,
+            runs,
+        })
+        .collect();
+    let values = objectives(&batch)?;
+    if values.len() != batch.len() {
+        return Err(format!(
+            "returned {} pairs of objectives for {} robots",
+            values.len(),
+            batch.len()
+        ));
+    }
+    let mut scored = Vec::with_capacity(results.len());
+    for (k, ((mut e, _), v)) in results.into_iter().zip(values).enumerate() {
+        if e.stable {
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(format!(
+                    "returned {v:?} for robot {k} of the batch, which is valid: objectives must be finite numbers"
+                ));
+            }
+            [e.dis, e.rem] = v;
+        }
+        scored.push(e);
+    }
+    let mut scored = scored.into_iter();
+    let individuals = genomes
+        .into_iter()
+        .zip(by_genome)
+        .map(|(genome, k)| {
+            let evaluation = match k {
+                Some(k) => known[k].evaluation.clone(),
+                None => scored.next().expect("one result per robot"),
+            };
+            individual(genome, evaluation)
+        })
+        .collect();
+    Ok((individuals, stats))
 }
 
 /// The racing rule: an offspring whose best reachable point `x` (exact dis, rem's lower

@@ -134,7 +134,7 @@ pub fn damage_profiles(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, R
         let e = evaluate(
             &crate::sim::mujoco::MujocoBackend,
             std::slice::from_ref(&robot),
-            &c.protocol(),
+            &c.protocol().for_damage(),
         )
         .remove(0);
         let (rows, summary) = damage::profile(&e, &FailureMode::ALL);

@@ -1,7 +1,8 @@
 //! The built-in tasks: the paper's, its damage-blind control, and walking toward a heading.
 
 use super::objectives::{objectives, FailureOutcome, ObjectiveParams, Objectives};
-use super::{Failure, FailureSet, Measured, Task, UNSTABLE_REM};
+use super::{Failure, FailureSet, Measured, Task, TaskConfig, TaskRef, UNSTABLE_REM};
+use crate::moo::Sense;
 
 /// The paper's task (§3.2–§3.3, Eq. 1–3): dis, the intact distance travelled in whatever
 /// direction (maximised), and rem, the worst remaining distance to a target 1 m ahead in
@@ -42,6 +43,11 @@ impl Task for DamageBlind {
 
     fn failures(&self, _joints: usize, _configured: &FailureSet) -> Vec<Failure> {
         vec![]
+    }
+
+    /// Measured afterwards as the paper's task: every configured failure.
+    fn damage_measure(&self) -> Option<TaskRef> {
+        Some(TaskRef::new(Paper))
     }
 
     fn score(&self, m: &Measured, p: &ObjectiveParams) -> Objectives {
@@ -148,6 +154,131 @@ impl Task for Heading {
         } else {
             Some([o.dis, o.rem])
         }
+    }
+}
+
+/// Objectives computed by the program that drives the run (the Python package's
+/// `Run.create(..., objectives=f)`; `crate::experiment::ExternalObjectives`), once per
+/// generation on the batch of robots it simulated, from their evaluations and the
+/// trajectories of their runs. The runs are the paper's (every configured failure); the
+/// evaluations this task scores carry the paper's dis and rem until the program's values
+/// replace them. It cannot bound what the program will return, so it is never raced.
+pub struct External {
+    pub senses: [Sense; 2],
+    pub names: [String; 2],
+    pub invalid: [f64; 2],
+}
+
+impl External {
+    /// From `[task] kind = "external"` and its `params`: `senses` (two of `"max"`,
+    /// `"min"`; default the paper's), `names` (default `["dis", "rem"]`), `invalid` (the
+    /// objectives of an invalid robot; default 0 for a maximised objective and 10⁹ for a
+    /// minimised one, as the paper's task).
+    pub fn from_config(c: &TaskConfig) -> Result<External, String> {
+        let mut e = External {
+            senses: [Sense::Maximize, Sense::Minimize],
+            names: ["dis".into(), "rem".into()],
+            invalid: [0.0, UNSTABLE_REM],
+        };
+        for (key, v) in &c.params {
+            let pair = |v: &toml::Value| -> Result<[toml::Value; 2], String> {
+                match v.as_array().map(|a| a.as_slice()) {
+                    Some([a, b]) => Ok([a.clone(), b.clone()]),
+                    _ => Err(format!("`{key}` must be a list of two values, got {v}")),
+                }
+            };
+            match key.as_str() {
+                "senses" => {
+                    let [a, b] = pair(v)?;
+                    let one = |x: &toml::Value| match x.as_str() {
+                        Some("max" | "maximize" | "maximise") => Ok(Sense::Maximize),
+                        Some("min" | "minimize" | "minimise") => Ok(Sense::Minimize),
+                        _ => Err(format!(
+                            "`senses` entries must be \"max\" or \"min\", got {x}"
+                        )),
+                    };
+                    e.senses = [one(&a)?, one(&b)?];
+                    if !c.params.contains_key("invalid") {
+                        e.invalid = e.senses.map(|s| match s {
+                            Sense::Maximize => 0.0,
+                            Sense::Minimize => UNSTABLE_REM,
+                        });
+                    }
+                }
+                "names" => {
+                    let [a, b] = pair(v)?;
+                    let one = |x: &toml::Value| {
+                        x.as_str()
+                            .map(str::to_owned)
+                            .ok_or_else(|| format!("`names` entries must be strings, got {x}"))
+                    };
+                    e.names = [one(&a)?, one(&b)?];
+                }
+                "invalid" => {
+                    let [a, b] = pair(v)?;
+                    let one = |x: &toml::Value| {
+                        x.as_float()
+                            .or_else(|| x.as_integer().map(|i| i as f64))
+                            .filter(|f| f.is_finite())
+                            .ok_or_else(|| {
+                                format!("`invalid` entries must be finite numbers, got {x}")
+                            })
+                    };
+                    e.invalid = [one(&a)?, one(&b)?];
+                }
+                other => {
+                    return Err(format!(
+                    "unknown parameter `{other}` of kind = \"external\" (senses, names, invalid)"
+                ))
+                }
+            }
+        }
+        Ok(e)
+    }
+}
+
+impl Task for External {
+    fn name(&self) -> &str {
+        "external"
+    }
+
+    fn describe(&self) -> String {
+        let s = |s: Sense| match s {
+            Sense::Maximize => "max",
+            Sense::Minimize => "min",
+        };
+        format!(
+            "{} ({}), {} ({}); invalid {:?}",
+            self.names[0],
+            s(self.senses[0]),
+            self.names[1],
+            s(self.senses[1]),
+            self.invalid
+        )
+    }
+
+    fn objective_names(&self) -> [&str; 2] {
+        [&self.names[0], &self.names[1]]
+    }
+
+    fn senses(&self) -> [Sense; 2] {
+        self.senses
+    }
+
+    fn invalid(&self) -> [f64; 2] {
+        self.invalid
+    }
+
+    /// 0 for a maximised objective, 1.5 for a minimised one (the paper's (0, 1.5)).
+    fn reference(&self) -> [f64; 2] {
+        self.senses.map(|s| match s {
+            Sense::Maximize => 0.0,
+            Sense::Minimize => 1.5,
+        })
+    }
+
+    fn score(&self, m: &Measured, p: &ObjectiveParams) -> Objectives {
+        Paper.score(m, p)
     }
 }
 

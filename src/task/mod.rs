@@ -17,7 +17,7 @@ pub mod builtin;
 pub mod failures;
 pub mod objectives;
 
-pub use builtin::{DamageBlind, Heading, Paper};
+pub use builtin::{DamageBlind, External, Heading, Paper};
 pub use failures::{Failure, FailureMode, FailureSet, JointChoice};
 pub use objectives::{FailureOutcome, ObjectiveParams, Objectives};
 
@@ -99,6 +99,13 @@ pub trait Task: Send + Sync {
         configured.failures(joints)
     }
 
+    /// The task a run's robots are measured under damage with afterwards (`modevo damage`,
+    /// `modevo crossval`, `report --damage`), when it is not this one: a task that runs no
+    /// damage names one that does. None: this task.
+    fn damage_measure(&self) -> Option<TaskRef> {
+        None
+    }
+
     /// The objectives of a robot whose runs are all done (`m.pending == 0`), with the
     /// direction, the target and one [`FailureOutcome`] per damaged run in `m`'s order.
     fn score(&self, m: &Measured, p: &ObjectiveParams) -> Objectives;
@@ -176,7 +183,8 @@ impl PartialEq for TaskRef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TaskConfig {
-    /// `paper` (the default), `damage_blind`, `heading`, or the name of a registered task.
+    /// `paper` (the default), `damage_blind`, `heading`, `external` (objectives from the
+    /// program driving the run), or the name of a registered task.
     pub kind: String,
     /// `heading` only: the direction to walk, in degrees counter-clockwise from +x.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -200,7 +208,7 @@ impl Default for TaskConfig {
 pub type Factory = fn(&TaskConfig) -> Result<TaskRef, String>;
 
 /// The built-in task names.
-pub const BUILT_IN: [&str; 3] = ["paper", "damage_blind", "heading"];
+pub const BUILT_IN: [&str; 4] = ["paper", "damage_blind", "heading", "external"];
 
 fn registry() -> &'static Mutex<BTreeMap<String, Factory>> {
     static R: OnceLock<Mutex<BTreeMap<String, Factory>>> = OnceLock::new();
@@ -270,6 +278,12 @@ impl TaskConfig {
                     ));
                 }
                 Ok(TaskRef::new(Heading::degrees(deg)))
+            }
+            "external" => {
+                only("heading", self.heading.is_some())?;
+                External::from_config(self)
+                    .map(TaskRef::new)
+                    .map_err(|r| ("task.params".to_owned(), r))
             }
             name => {
                 only("heading", self.heading.is_some())?;

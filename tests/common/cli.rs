@@ -58,3 +58,31 @@ pub fn kill_after(args: &[&str], after: Duration) -> bool {
     let _ = child.wait();
     done
 }
+
+/// `scripts/slurm/submit.sh CONFIG OUT` run in `dir` with a stand-in `sbatch` that does
+/// what Slurm does with the array's task 0: runs the batch script in its `--chdir` folder
+/// (its output in `OUT/task.log`), then prints the job id `4242`.
+pub fn submit_task_0(dir: &std::path::Path, config: &str, out: &str) -> Output {
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    std::fs::write(
+        bin.join("sbatch"),
+        "#!/bin/sh\ndir=\nwhile [ $# -gt 0 ]; do\n  case $1 in\n    --chdir=*) dir=${1#--chdir=}; shift ;;\n    --*) shift ;;\n    *) break ;;\n  esac\ndone\ncd \"$dir\" && SLURM_ARRAY_TASK_ID=0 SLURM_CPUS_PER_TASK=1 bash \"$@\" > \"$dir/task.log\" 2>&1\necho '4242;cluster'\n",
+    )
+    .unwrap();
+    Command::new("chmod")
+        .arg("+x")
+        .arg(bin.join("sbatch"))
+        .status()
+        .unwrap();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm/submit.sh");
+    Command::new("bash")
+        .arg(script)
+        .args([config, out])
+        .env("PATH", path)
+        .env("MODEVO", env!("CARGO_BIN_EXE_modevo"))
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}

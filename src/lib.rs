@@ -26,6 +26,7 @@ pub mod recovery;
 pub mod render;
 pub mod report;
 pub mod sim;
+pub mod stats;
 pub mod task;
 
 pub use genome::Genome;

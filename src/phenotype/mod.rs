@@ -6,6 +6,7 @@
 //! writer all build from this one description.
 
 mod develop;
+pub mod measures;
 mod overlap;
 
 pub use develop::develop;

@@ -1,0 +1,1 @@
+//! Morphological measures of a developed body (being written).

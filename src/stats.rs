@@ -1,0 +1,1 @@
+//! Statistics for comparing conditions of a study (being written).

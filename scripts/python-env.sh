@@ -21,10 +21,10 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 
 # What the package needs (numpy) and what its tests and examples use.
-if ! "$VENV/bin/python" -c "import maturin, pytest, numpy, pandas, matplotlib, pymoo, gymnasium" >/dev/null 2>&1; then
-  echo "python-env: installing maturin, pytest, numpy, pandas, matplotlib, pymoo, gymnasium into $VENV"
+if ! "$VENV/bin/python" -c "import maturin, pytest, numpy, pandas, matplotlib, pymoo, gymnasium, scipy" >/dev/null 2>&1; then
+  echo "python-env: installing maturin, pytest, numpy, pandas, matplotlib, pymoo, gymnasium, scipy into $VENV"
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
-    "maturin>=1.5,<2" pytest numpy pandas matplotlib "pymoo>=0.6" "gymnasium>=1.0"
+    "maturin>=1.5,<2" pytest numpy pandas matplotlib "pymoo>=0.6" "gymnasium>=1.0" "scipy>=1.11"
 fi
 
 # Build the extension with the workspace's cargo and target folder (the core is shared with

@@ -29,6 +29,12 @@ from ._modevo import (
     evaluation_arrays,
     export,
     render,
+    stats_a12,
+    stats_a12_magnitude,
+    stats_bootstrap_median_ci,
+    stats_holm,
+    stats_mannwhitneyu,
+    stats_median,
 )
 from .runs import ExperimentData, RunData, load_experiment, load_run
 
@@ -67,4 +73,10 @@ __all__ = [
     "load_experiment",
     "load_run",
     "render",
+    "stats_a12",
+    "stats_a12_magnitude",
+    "stats_bootstrap_median_ci",
+    "stats_holm",
+    "stats_mannwhitneyu",
+    "stats_median",
 ]

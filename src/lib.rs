@@ -27,6 +27,7 @@ pub mod render;
 pub mod report;
 pub mod sim;
 pub mod stats;
+pub mod study;
 pub mod task;
 
 pub use genome::Genome;

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-scipy_stats = pytest.importorskip("scipy.stats")
+import scipy.stats as scipy_stats  # installed by scripts/python-env.sh: the test needs it
 
 import modevo
 

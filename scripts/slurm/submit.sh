@@ -3,6 +3,10 @@
 #
 #     scripts/slurm/submit.sh CONFIG OUTDIR [sbatch options] [-- modevo run options]
 #
+# CONFIG may also be a study file ([study] and [conditions.<name>], docs/study.md): then
+# there is one task per condition × run (task k: condition k / runs, run k mod runs), and
+# OUTDIR is the study folder.
+#
 # e.g. scripts/slurm/submit.sh configs/paper.toml /scratch/$USER/paper --time=2-00:00:00 --partition=cpu
 #
 # --array=0-(runs-1) comes from experiment.runs in CONFIG (25, modevo's default, when the
@@ -51,6 +55,19 @@ runs=$(awk '
 runs=${runs:-25}
 if ! [[ $runs =~ ^[0-9]+$ ]] || [ "$runs" -lt 1 ]; then
   die "experiment.runs in $config is not a positive whole number: $runs"
+fi
+# A study: study.runs × the number of [conditions.<name>] tables.
+if grep -Eq '^[[:space:]]*\[study\][[:space:]]*(#.*)?$' "$config"; then
+  per=$(awk '
+    /^[[:space:]]*\[/ { t = $0; sub(/#.*/, "", t); gsub(/[[:space:]]/, "", t); next }
+    t == "[study]" && /^[[:space:]]*runs[[:space:]]*=/ {
+      v = $0; sub(/#.*/, "", v); sub(/^[^=]*=/, "", v); gsub(/[[:space:]]/, "", v); print v; exit
+    }' "$config")
+  conditions=$(grep -Eo '^[[:space:]]*\[conditions\.[A-Za-z0-9_-]+' "$config" | sed 's/.*\[conditions\.//' | sort -u | wc -l)
+  if ! [[ ${per:-} =~ ^[0-9]+$ ]] || [ "$per" -lt 1 ] || [ "$conditions" -lt 1 ]; then
+    die "$config: a study needs study.runs ≥ 1 and at least one [conditions.<name>] table"
+  fi
+  runs=$((per * conditions))
 fi
 
 array=(--array="0-$((runs - 1))")

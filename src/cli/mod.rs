@@ -15,6 +15,7 @@ mod robot;
 mod run;
 mod sim;
 mod status;
+mod study;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -63,6 +64,10 @@ enum Command {
     Render(render::RenderArgs),
     /// Show where each run of an experiment folder stands (e.g. a Slurm job array's runs).
     Status(status::StatusArgs),
+    /// Run a study: named conditions (config overlays) × seeded runs, resumable.
+    Study(study::StudyArgs),
+    /// Compare a study's conditions: figures, statistics, held-out resilience, morphology.
+    Compare(study::CompareArgs),
 }
 
 /// Outcome of a subcommand that ran to the end.
@@ -103,6 +108,8 @@ pub fn main() -> ExitCode {
         Command::Repertoire(a) => recovery::repertoire(a),
         Command::Recover(a) => recovery::recover(a),
         Command::Status(a) => status::run(a),
+        Command::Study(a) => study::run(a),
+        Command::Compare(a) => study::compare(a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

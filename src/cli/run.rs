@@ -149,7 +149,12 @@ pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool> {
 }
 
 /// Drives one run to the end (or to an interrupt), reporting progress.
-fn drive_run(mut run: Run, quiet: bool, stop: &AtomicBool, log: &Mutex<()>) -> Result<RunStatus> {
+pub(crate) fn drive_run(
+    mut run: Run,
+    quiet: bool,
+    stop: &AtomicBool,
+    log: &Mutex<()>,
+) -> Result<RunStatus> {
     let label = run.dir.display().to_string();
     let start_evals = run.checkpoint.evaluations;
     let progress = Progress::new(
@@ -166,7 +171,7 @@ fn drive_run(mut run: Run, quiet: bool, stop: &AtomicBool, log: &Mutex<()>) -> R
     Ok(status)
 }
 
-fn report(statuses: &[(PathBuf, RunStatus)], quiet: bool) -> Outcome {
+pub(crate) fn report(statuses: &[(PathBuf, RunStatus)], quiet: bool) -> Outcome {
     let mut interrupted = false;
     for (dir, s) in statuses {
         match s {
@@ -193,6 +198,23 @@ fn report(statuses: &[(PathBuf, RunStatus)], quiet: bool) -> Outcome {
 }
 
 pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
+    if crate::study::is_study_file(&a.config) {
+        // A study given where a config goes (Slurm's experiment.sbatch): its runs, or
+        // one array task of them.
+        if a.seed.is_some() || a.runs.is_some() || a.generations.is_some() {
+            bail!(
+                "{} is a study file: --seed, --runs and --generations apply to a config (set them in the study's base or conditions)",
+                a.config.display()
+            );
+        }
+        return super::study::run(super::study::StudyArgs {
+            study: a.config,
+            out: a.out,
+            threads: a.threads,
+            task: a.run_index,
+            quiet: a.output.quiet,
+        });
+    }
     let mut config = Config::load(&a.config)?;
     let e = &mut config.experiment;
     if let Some(s) = a.seed {
@@ -298,6 +320,15 @@ pub(crate) fn run_folders(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 pub(crate) fn resume(a: ResumeArgs) -> Result<Outcome> {
+    if crate::study::is_study_folder(&a.dir) {
+        if a.generations.is_some() {
+            bail!(
+                "{} is a study folder: --generations applies to run folders (resume each condition's folder)",
+                a.dir.display()
+            );
+        }
+        return super::study::resume(&a.dir, a.threads, a.output.quiet);
+    }
     let dirs = run_folders(&a.dir)?;
     let stop = stop_flag();
     let log = Mutex::new(());

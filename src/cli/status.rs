@@ -44,6 +44,9 @@ struct RunState {
     best_rem: Option<f64>,
     /// Why the folder could not be read, if it could not.
     problem: Option<String>,
+    /// A run of a study that has not started yet (its folder does not exist): not a
+    /// problem.
+    not_started: bool,
 }
 
 #[derive(Debug, Serialize)]
@@ -61,6 +64,18 @@ struct ExperimentState {
 fn run_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     if !dir.is_dir() {
         bail!("{} is not a folder", dir.display());
+    }
+    if crate::study::is_study_folder(dir) {
+        // A study: every condition's run folders, condition by condition.
+        let record = crate::study::read_record(dir)?;
+        let mut v = Vec::new();
+        for c in &record.conditions {
+            let cdir = dir.join(c);
+            for r in 0..record.runs {
+                v.push(cdir.join(crate::experiment::run_folder_name(r)));
+            }
+        }
+        return Ok(v);
     }
     if dir.join("run.json").exists() {
         return Ok(vec![dir.to_owned()]);
@@ -91,6 +106,15 @@ fn read_run(dir: &Path, now: SystemTime) -> RunState {
         dir: dir.display().to_string(),
         ..RunState::default()
     };
+    if !dir.exists()
+        && dir
+            .parent()
+            .and_then(Path::parent)
+            .is_some_and(crate::study::is_study_folder)
+    {
+        s.not_started = true;
+        return s;
+    }
     if let Err(problem) = fill(&mut s, dir, now) {
         s.problem = Some(problem);
     }
@@ -168,16 +192,38 @@ fn metres(x: Option<f64>) -> String {
     x.map_or_else(|| "-".into(), |v| format!("{v:.3}"))
 }
 
+/// How `table` names a run folder: its name, with its condition's in a study
+/// (`paper/run_000`).
+fn folder_label(e: &ExperimentState, r: &RunState) -> String {
+    Path::new(&r.dir)
+        .strip_prefix(&e.dir)
+        .ok()
+        .filter(|p| p.components().count() > 0)
+        .map_or_else(
+            || {
+                Path::new(&r.dir)
+                    .file_name()
+                    .map_or_else(|| r.dir.clone(), |n| n.to_string_lossy().into_owned())
+            },
+            |p| p.display().to_string(),
+        )
+}
+
 fn table(e: &ExperimentState) -> String {
+    let w = e
+        .run_states
+        .iter()
+        .map(|r| folder_label(e, r).chars().count())
+        .fold(9, usize::max);
     let mut out = format!(
-        "{:<9} {:>4} {:>11}  {:<10} {:<34} {:>10} {:>10} {:>8}\n",
+        "{:<w$} {:>4} {:>11}  {:<11} {:<34} {:>10} {:>10} {:>8}\n",
         "folder", "run", "generation", "state", "last checkpoint", "best dis", "best rem", "HV"
     );
     for r in &e.run_states {
-        let folder = Path::new(&r.dir)
-            .file_name()
-            .map_or_else(|| r.dir.clone(), |n| n.to_string_lossy().into_owned());
-        let state = if r.problem.is_some() {
+        let folder = folder_label(e, r);
+        let state = if r.not_started {
+            "not started"
+        } else if r.problem.is_some() {
             "unreadable"
         } else if r.finished {
             "finished"
@@ -189,7 +235,7 @@ fn table(e: &ExperimentState) -> String {
             _ => "none yet".into(),
         };
         out.push_str(&format!(
-            "{folder:<9} {:>4} {:>11}  {state:<10} {checkpoint:<34} {:>10} {:>10} {:>8}\n",
+            "{folder:<w$} {:>4} {:>11}  {state:<11} {checkpoint:<34} {:>10} {:>10} {:>8}\n",
             opt(r.run_index),
             format!("{}/{}", opt(r.generation), opt(r.generations)),
             metres(r.best_dis),

@@ -721,3 +721,131 @@ impl Figure for Heatmap {
         legend(&mut chart, SeriesLabelPosition::UpperRight)
     }
 }
+
+/// One box of a [`BoxPlots`]: a group's values.
+#[derive(Clone, Debug)]
+pub struct BoxGroup {
+    pub label: String,
+    pub color: RGBColor,
+    pub values: Vec<f64>,
+}
+
+/// Box plots of groups side by side (a study's conditions): the box spans the quartiles
+/// (numpy's linear quantiles), the line is the median, the whiskers reach the most extreme
+/// values within 1.5 interquartile ranges, and every value is drawn as a dot beside its box
+/// (studies have few runs per condition).
+#[derive(Clone, Debug, Default)]
+pub struct BoxPlots {
+    pub axes: Axes,
+    pub groups: Vec<BoxGroup>,
+}
+
+impl Figure for BoxPlots {
+    fn size(&self) -> (u32, u32) {
+        (900, 620)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let n = self.groups.len().max(1) as f64;
+        let y = padded_range(
+            self.groups.iter().flat_map(|g| g.values.iter().copied()),
+            false,
+        );
+        let axes = Axes {
+            x_integer: true,
+            ..self.axes.clone()
+        };
+        let mut chart = frame_labelled(root, &axes, (-0.5, n - 0.5), y, &self.groups)?;
+        for (k, g) in self.groups.iter().enumerate() {
+            let x = k as f64;
+            let mut v: Vec<f64> = g.values.iter().copied().filter(|v| v.is_finite()).collect();
+            v.sort_by(f64::total_cmp);
+            let Some(b) = super::bands::band(&v) else {
+                continue;
+            };
+            let iqr = b.q3 - b.q1;
+            let lo = v
+                .iter()
+                .copied()
+                .find(|&x| x >= b.q1 - 1.5 * iqr)
+                .unwrap_or(b.min);
+            let hi = v
+                .iter()
+                .rev()
+                .copied()
+                .find(|&x| x <= b.q3 + 1.5 * iqr)
+                .unwrap_or(b.max);
+            let c = g.color;
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(x - 0.25, b.q1), (x + 0.25, b.q3)],
+                c.mix(0.35).filled(),
+            )))?;
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(x - 0.25, b.q1), (x + 0.25, b.q3)],
+                c.stroke_width(2),
+            )))?;
+            chart.draw_series(std::iter::once(PathElement::new(
+                [(x - 0.25, b.median), (x + 0.25, b.median)],
+                c.stroke_width(4),
+            )))?;
+            for (from, to) in [(b.q1, lo), (b.q3, hi)] {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    [(x, from), (x, to)],
+                    c.stroke_width(2),
+                )))?;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    [(x - 0.1, to), (x + 0.1, to)],
+                    c.stroke_width(2),
+                )))?;
+            }
+            let m = v.len().max(1) as f64;
+            chart.draw_series(v.iter().enumerate().map(|(i, &val)| {
+                // Spread the dots a little, deterministically, so equal values show.
+                let dx = 0.32 + 0.08 * (i as f64 / m);
+                Circle::new((x + dx, val), 4, BLACK.mix(0.7).filled())
+            }))?;
+        }
+        Ok(())
+    }
+}
+
+/// [`frame`] with the groups' names as the x tick labels.
+fn frame_labelled<'a, DB: DrawingBackend + 'a>(
+    root: &'a DrawingArea<DB, Shift>,
+    axes: &Axes,
+    x: (f64, f64),
+    y: (f64, f64),
+    groups: &[BoxGroup],
+) -> Result<Chart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(&axes.title, (FONT, CAPTION))
+        .margin(MARGIN)
+        .x_label_area_size(X_AREA)
+        .y_label_area_size(Y_AREA)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)?;
+    let fy = tick_format(y, false);
+    let names: Vec<String> = groups.iter().map(|g| g.label.clone()).collect();
+    let fx = move |v: &f64| {
+        let k = v.round();
+        if (v - k).abs() < 1e-6 && k >= 0.0 {
+            names.get(k as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_desc(&axes.x_label)
+        .y_desc(&axes.y_label)
+        .x_labels(groups.len().max(1) * 2 + 1)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .label_style((FONT, TICKS))
+        .axis_desc_style((FONT, AXIS_DESC))
+        .light_line_style(RGBColor(244, 244, 244))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .disable_x_mesh()
+        .draw()?;
+    Ok(chart)
+}

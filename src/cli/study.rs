@@ -1,0 +1,226 @@
+//! `modevo study STUDY.toml --out DIR`: every run of every condition of a study
+//! (src/study, docs/study.md), resumable like an experiment.
+
+use super::run::{drive_run, pool, report, stop_flag};
+use super::Outcome;
+use crate::config::Config;
+use crate::experiment::{run_folder_name, Run, RunStatus};
+use crate::study::{self, Study, StudyRecord, STUDY_FILE};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+#[derive(Args, Debug)]
+pub(crate) struct StudyArgs {
+    /// Study file (TOML: [study] and [conditions.<name>]; docs/study.md).
+    pub(crate) study: PathBuf,
+    /// Study folder: one experiment folder per condition (default runs/<study name>).
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+    /// Worker threads (overrides experiment.threads; 0 = one per core).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    /// Run only task K of the study (condition K / runs, run K mod runs), e.g. one Slurm
+    /// array task; defaults to $SLURM_ARRAY_TASK_ID when that is set.
+    #[arg(long)]
+    pub(crate) task: Option<usize>,
+    /// No progress output at all.
+    #[arg(long, short)]
+    pub(crate) quiet: bool,
+}
+
+/// The array task named by `--task` or `$SLURM_ARRAY_TASK_ID`.
+pub(crate) fn task_index(task: Option<usize>) -> Result<Option<usize>> {
+    match task {
+        Some(k) => Ok(Some(k)),
+        None => match std::env::var("SLURM_ARRAY_TASK_ID") {
+            Ok(v) => Ok(Some(v.trim().parse::<usize>().with_context(|| {
+                format!("SLURM_ARRAY_TASK_ID={v:?} is not a task index")
+            })?)),
+            Err(_) => Ok(None),
+        },
+    }
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct CompareArgs {
+    /// Study folder (the --out of `modevo study`).
+    dir: PathBuf,
+    /// Output folder (default DIR/compare).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Skip the held-out damage (MuJoCo and Rapier): only the in-sample numbers.
+    #[arg(long)]
+    no_held_out: bool,
+    /// Skip Rapier's held-out measurement.
+    #[arg(long)]
+    no_rapier: bool,
+    /// Robots walking less than this intact (m) get no kept fraction.
+    #[arg(long, default_value_t = 0.05)]
+    min_dis: f64,
+    /// Worker threads (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+}
+
+pub(crate) fn compare(a: CompareArgs) -> Result<Outcome> {
+    if !study::is_study_folder(&a.dir) {
+        bail!(
+            "{} is not a study folder (no {STUDY_FILE}): compare takes the --out of `modevo study`",
+            a.dir.display()
+        );
+    }
+    if !(a.min_dis.is_finite() && a.min_dis >= 0.0) {
+        bail!(
+            "--min-dis must be a number of metres ≥ 0, got {}",
+            a.min_dis
+        );
+    }
+    let out = a.out.clone().unwrap_or_else(|| a.dir.join("compare"));
+    let opts = study::compare::CompareOptions {
+        held_out: !a.no_held_out,
+        rapier: !a.no_rapier && cfg!(feature = "rapier"),
+        min_dis: a.min_dis,
+        ..Default::default()
+    };
+    let pool = pool(a.threads)?;
+    let c = pool.install(|| study::compare::compare(&a.dir, &out, &opts))?;
+    println!(
+        "{} conditions, {} runs, {} robots re-measured, {} comparisons: {}",
+        c.conditions.len(),
+        c.runs.len(),
+        c.robots.len(),
+        c.comparisons.len(),
+        out.join("compare.md").display()
+    );
+    Ok(Outcome::Ok)
+}
+
+pub(crate) fn run(a: StudyArgs) -> Result<Outcome> {
+    let study = Study::load(&a.study)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("runs").join(&study.name));
+    let conditions = prepare(&study, &out)?;
+    let task = task_index(a.task)?;
+    drive(&study.record(), &conditions, &out, task, a.threads, a.quiet)
+}
+
+/// Writes the study folder's `study.toml` and each condition's `config.toml` (a fixed
+/// body copied beside it), or checks that the folder holds this very study.
+fn prepare(study: &Study, out: &Path) -> Result<Vec<Config>> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let record = study.record();
+    let p = out.join(STUDY_FILE);
+    if p.exists() {
+        let have = study::read_record(out)?;
+        if have.name != record.name
+            || have.runs != record.runs
+            || have.conditions != record.conditions
+        {
+            bail!(
+                "{} holds another study ({} with {} runs of {}): choose another --out",
+                out.display(),
+                have.name,
+                have.runs,
+                have.conditions.join(", ")
+            );
+        }
+        return load_conditions(out, &have);
+    }
+    let mut configs = Vec::new();
+    for c in &study.conditions {
+        let dir = out.join(&c.name);
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        let mut config = c.config.clone();
+        if let Some(body) = &config.genome.fixed_body_genome {
+            let b = dir.join(crate::genome::FIXED_BODY_FILE);
+            crate::experiment::files::write_atomic(
+                &b,
+                format!("{}\n", body.to_json_pretty()).as_bytes(),
+            )
+            .with_context(|| format!("cannot write {}", b.display()))?;
+            config.genome.fixed_body = Some(crate::genome::FIXED_BODY_FILE.into());
+        }
+        let cp = dir.join("config.toml");
+        crate::experiment::files::write_atomic(&cp, config.to_toml().as_bytes())
+            .with_context(|| format!("cannot write {}", cp.display()))?;
+        configs.push(config);
+    }
+    // Last, so that a folder with study.toml has every condition's config.
+    let text = toml::to_string(&record).expect("a study record serialises");
+    crate::experiment::files::write_atomic(&p, text.as_bytes())
+        .with_context(|| format!("cannot write {}", p.display()))?;
+    Ok(configs)
+}
+
+/// Each condition's config, as the study folder holds it.
+fn load_conditions(dir: &Path, record: &StudyRecord) -> Result<Vec<Config>> {
+    record
+        .conditions
+        .iter()
+        .map(|c| Ok(Config::load(&dir.join(c).join("config.toml"))?))
+        .collect()
+}
+
+/// `modevo resume DIR` of a study folder: every run of every condition, continued or
+/// started.
+pub(crate) fn resume(dir: &Path, threads: Option<usize>, quiet: bool) -> Result<Outcome> {
+    let record = study::read_record(dir)?;
+    let configs = load_conditions(dir, &record)?;
+    drive(&record, &configs, dir, None, threads, quiet)
+}
+
+/// Runs the study's runs: all of them (run 0 of every condition first, then run 1, …, so
+/// that an interrupted study stays balanced), or array task `task` only.
+fn drive(
+    record: &StudyRecord,
+    configs: &[Config],
+    out: &Path,
+    task: Option<usize>,
+    threads: Option<usize>,
+    quiet: bool,
+) -> Result<Outcome> {
+    let n = record.conditions.len() * record.runs;
+    let order: Vec<(usize, usize)> = match task {
+        Some(k) if k >= n => bail!(
+            "task {k} is out of range: the study has {} conditions × {} runs = {n} tasks (0..{n})",
+            record.conditions.len(),
+            record.runs
+        ),
+        Some(k) => vec![(k / record.runs, k % record.runs)],
+        None => (0..record.runs)
+            .flat_map(|r| (0..record.conditions.len()).map(move |c| (c, r)))
+            .collect(),
+    };
+    let stop = stop_flag();
+    let log = Mutex::new(());
+    let mut statuses: Vec<(PathBuf, RunStatus)> = Vec::new();
+    for (c, r) in order {
+        let config = &configs[c];
+        let dir = out.join(&record.conditions[c]).join(run_folder_name(r));
+        let run = if dir.join("run.json").exists() {
+            let (run, warning) = Run::open(&dir)?;
+            if let Some(w) = warning {
+                eprintln!("warning: {w}");
+            }
+            run
+        } else {
+            Run::create(config, r, &dir)?
+        };
+        let pool = pool(threads.unwrap_or(config.experiment.threads))?;
+        let status = pool.install(|| drive_run(run, quiet, &stop, &log))?;
+        let interrupted = matches!(status, RunStatus::Interrupted(_));
+        statuses.push((dir, status));
+        if interrupted {
+            break;
+        }
+    }
+    if !quiet {
+        println!("study folder: {}", out.display());
+    }
+    Ok(report(&statuses, quiet))
+}

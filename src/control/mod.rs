@@ -196,29 +196,7 @@ impl Controller {
 
     /// Normalised value of one sensor channel (about [−1, 1]).
     fn channel(&self, c: SensorChannel, r: &ModuleReading, range: f64) -> f64 {
-        let s = &self.scales;
-        match c {
-            SensorChannel::None => 0.0,
-            SensorChannel::JointAngle => clamp1(r.joint_angle / range),
-            SensorChannel::JointSpeed => clamp1(r.joint_speed / self.limits.max_joint_speed),
-            SensorChannel::JointTorque => clamp1(r.joint_torque / self.limits.torque_limit),
-            SensorChannel::GravityX => r.gravity[0],
-            SensorChannel::GravityY => r.gravity[1],
-            SensorChannel::GravityZ => r.gravity[2],
-            SensorChannel::LinVelX => clamp1(r.linvel[0] / s.linvel_scale),
-            SensorChannel::LinVelY => clamp1(r.linvel[1] / s.linvel_scale),
-            SensorChannel::LinVelZ => clamp1(r.linvel[2] / s.linvel_scale),
-            SensorChannel::AngVelX => clamp1(r.angvel[0] / s.angvel_scale),
-            SensorChannel::AngVelY => clamp1(r.angvel[1] / s.angvel_scale),
-            SensorChannel::AngVelZ => clamp1(r.angvel[2] / s.angvel_scale),
-            SensorChannel::Touch => {
-                if r.touch > 1e-9 {
-                    1.0
-                } else {
-                    0.0
-                }
-            }
-        }
+        normalised(c, r, range, &self.limits, &self.scales)
     }
 
     /// One control tick: runs the global and every local MLP on the readings. Communication
@@ -300,6 +278,40 @@ impl Controller {
     /// Current global gain g ∈ [0, 1] and frequency f (Hz).
     pub fn gain_and_frequency(&self) -> (f64, f64) {
         (self.gain, self.frequency)
+    }
+}
+
+/// A sensor channel normalised as the controller normalises it for its MLP (about
+/// [−1, 1]): what each MLP input slot sees, also offered to policies by `eval::episode`.
+pub fn normalised(
+    c: SensorChannel,
+    r: &ModuleReading,
+    range: f64,
+    limits: &MotorLimits,
+    s: &ControlConfig,
+) -> f64 {
+    let clamp1 = |x: f64| x.clamp(-1.0, 1.0);
+    match c {
+        SensorChannel::None => 0.0,
+        SensorChannel::JointAngle => clamp1(r.joint_angle / range),
+        SensorChannel::JointSpeed => clamp1(r.joint_speed / limits.max_joint_speed),
+        SensorChannel::JointTorque => clamp1(r.joint_torque / limits.torque_limit),
+        SensorChannel::GravityX => r.gravity[0],
+        SensorChannel::GravityY => r.gravity[1],
+        SensorChannel::GravityZ => r.gravity[2],
+        SensorChannel::LinVelX => clamp1(r.linvel[0] / s.linvel_scale),
+        SensorChannel::LinVelY => clamp1(r.linvel[1] / s.linvel_scale),
+        SensorChannel::LinVelZ => clamp1(r.linvel[2] / s.linvel_scale),
+        SensorChannel::AngVelX => clamp1(r.angvel[0] / s.angvel_scale),
+        SensorChannel::AngVelY => clamp1(r.angvel[1] / s.angvel_scale),
+        SensorChannel::AngVelZ => clamp1(r.angvel[2] / s.angvel_scale),
+        SensorChannel::Touch => {
+            if r.touch > 1e-9 {
+                1.0
+            } else {
+                0.0
+            }
+        }
     }
 }
 

@@ -18,7 +18,7 @@ use super::{
     Robot, RunKind, RunOutcome, Settled,
 };
 use crate::control::{cap_for_step, motor_torque, Controller, ModuleReading, MotorLimits};
-use crate::genome::{SensorChannel, SENSOR_SLOTS};
+use crate::genome::SENSOR_SLOTS;
 use crate::phenotype::Phenotype;
 use crate::sim::{Backend, World};
 
@@ -409,7 +409,7 @@ impl<B: Backend> Episode<B> {
             out.extend(
                 node.sensors
                     .iter()
-                    .map(|&c| normalised(c, r, range, &self.limits, scales)),
+                    .map(|&c| crate::control::normalised(c, r, range, &self.limits, scales)),
             );
             out.extend([r.joint_angle, r.joint_speed, r.joint_torque]);
             out.extend(r.gravity);
@@ -557,40 +557,6 @@ fn score(
         pending: 0,
     };
     p.task.score(&m, &p.eval.objective_params())
-}
-
-/// A sensor channel normalised as the controller normalises it for its MLP (about
-/// [−1, 1]; `Controller::channel`).
-pub fn normalised(
-    c: SensorChannel,
-    r: &ModuleReading,
-    range: f64,
-    limits: &MotorLimits,
-    s: &crate::control::ControlConfig,
-) -> f64 {
-    let clamp1 = |x: f64| x.clamp(-1.0, 1.0);
-    match c {
-        SensorChannel::None => 0.0,
-        SensorChannel::JointAngle => clamp1(r.joint_angle / range),
-        SensorChannel::JointSpeed => clamp1(r.joint_speed / limits.max_joint_speed),
-        SensorChannel::JointTorque => clamp1(r.joint_torque / limits.torque_limit),
-        SensorChannel::GravityX => r.gravity[0],
-        SensorChannel::GravityY => r.gravity[1],
-        SensorChannel::GravityZ => r.gravity[2],
-        SensorChannel::LinVelX => clamp1(r.linvel[0] / s.linvel_scale),
-        SensorChannel::LinVelY => clamp1(r.linvel[1] / s.linvel_scale),
-        SensorChannel::LinVelZ => clamp1(r.linvel[2] / s.linvel_scale),
-        SensorChannel::AngVelX => clamp1(r.angvel[0] / s.angvel_scale),
-        SensorChannel::AngVelY => clamp1(r.angvel[1] / s.angvel_scale),
-        SensorChannel::AngVelZ => clamp1(r.angvel[2] / s.angvel_scale),
-        SensorChannel::Touch => {
-            if r.touch > 1e-9 {
-                1.0
-            } else {
-                0.0
-            }
-        }
-    }
 }
 
 /// The readings of one module from its raw part of an observation.

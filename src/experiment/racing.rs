@@ -82,19 +82,7 @@ pub fn evaluate_offspring(
             .collect();
         let (results, runs) = evaluate_counted(&MujocoBackend, &robots, protocol);
         stats.runs_simulated = runs as u64;
-        let mut results = results.into_iter();
-        let individuals = genomes
-            .into_iter()
-            .zip(by_genome)
-            .map(|(genome, k)| {
-                let evaluation = match k {
-                    Some(k) => known[k].evaluation.clone(),
-                    None => results.next().expect("one result per robot"),
-                };
-                individual(genome, evaluation)
-            })
-            .collect();
-        return (individuals, stats);
+        return (assemble(genomes, &by_genome, known, results), stats);
     }
 
     // Phenotype-level reuse: one simulation per distinct robot.
@@ -267,19 +255,29 @@ pub fn evaluate_external(
         }
         scored.push(e);
     }
-    let mut scored = scored.into_iter();
-    let individuals = genomes
+    Ok((assemble(genomes, &by_genome, known, scored), stats))
+}
+
+/// The offspring as individuals: those identical by genome to a known individual
+/// (`by_genome`) take its evaluation, the others the next of `results`, in order.
+fn assemble(
+    genomes: Vec<Genome>,
+    by_genome: &[Option<usize>],
+    known: &[Individual],
+    results: Vec<Evaluation>,
+) -> Vec<Individual> {
+    let mut results = results.into_iter();
+    genomes
         .into_iter()
         .zip(by_genome)
         .map(|(genome, k)| {
             let evaluation = match k {
-                Some(k) => known[k].evaluation.clone(),
-                None => scored.next().expect("one result per robot"),
+                Some(k) => known[*k].evaluation.clone(),
+                None => results.next().expect("one result per robot"),
             };
             individual(genome, evaluation)
         })
-        .collect();
-    Ok((individuals, stats))
+        .collect()
 }
 
 /// The racing rule: an offspring whose best reachable point `x` (exact dis, rem's lower

@@ -242,6 +242,33 @@ fn frame<'a, DB: DrawingBackend + 'a>(
     x: (f64, f64),
     y: (f64, f64),
 ) -> Result<Chart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let x_labels = if axes.x_integer {
+        ((x.1 - x.0).round() as usize + 1).clamp(2, 11)
+    } else {
+        10
+    };
+    frame_with(
+        root,
+        axes,
+        x,
+        y,
+        x_labels,
+        &tick_format(x, axes.x_integer),
+        true,
+    )
+}
+
+/// [`frame`] with its x tick labels: how many, how each is written, and whether vertical
+/// grid lines are drawn.
+fn frame_with<'a, DB: DrawingBackend + 'a>(
+    root: &'a DrawingArea<DB, Shift>,
+    axes: &Axes,
+    x: (f64, f64),
+    y: (f64, f64),
+    x_labels: usize,
+    fx: &dyn Fn(&f64) -> String,
+    x_mesh: bool,
+) -> Result<Chart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(root)
         .caption(&axes.title, (FONT, CAPTION))
@@ -249,24 +276,21 @@ fn frame<'a, DB: DrawingBackend + 'a>(
         .x_label_area_size(X_AREA)
         .y_label_area_size(Y_AREA)
         .build_cartesian_2d(x.0..x.1, y.0..y.1)?;
-    let (fx, fy) = (tick_format(x, axes.x_integer), tick_format(y, false));
-    let x_labels = if axes.x_integer {
-        ((x.1 - x.0).round() as usize + 1).clamp(2, 11)
-    } else {
-        10
-    };
-    chart
-        .configure_mesh()
-        .x_desc(&axes.x_label)
+    let fy = tick_format(y, false);
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(&axes.x_label)
         .y_desc(&axes.y_label)
         .x_labels(x_labels)
-        .x_label_formatter(&fx)
+        .x_label_formatter(fx)
         .y_label_formatter(&fy)
         .label_style((FONT, TICKS))
         .axis_desc_style((FONT, AXIS_DESC))
         .light_line_style(RGBColor(244, 244, 244))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .draw()?;
+        .bold_line_style(RGBColor(215, 215, 215));
+    if !x_mesh {
+        mesh.disable_x_mesh();
+    }
+    mesh.draw()?;
     Ok(chart)
 }
 
@@ -817,14 +841,6 @@ fn frame_labelled<'a, DB: DrawingBackend + 'a>(
     y: (f64, f64),
     groups: &[BoxGroup],
 ) -> Result<Chart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(root)
-        .caption(&axes.title, (FONT, CAPTION))
-        .margin(MARGIN)
-        .x_label_area_size(X_AREA)
-        .y_label_area_size(Y_AREA)
-        .build_cartesian_2d(x.0..x.1, y.0..y.1)?;
-    let fy = tick_format(y, false);
     let names: Vec<String> = groups.iter().map(|g| g.label.clone()).collect();
     let fx = move |v: &f64| {
         let k = v.round();
@@ -834,18 +850,5 @@ fn frame_labelled<'a, DB: DrawingBackend + 'a>(
             String::new()
         }
     };
-    chart
-        .configure_mesh()
-        .x_desc(&axes.x_label)
-        .y_desc(&axes.y_label)
-        .x_labels(groups.len().max(1) * 2 + 1)
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .label_style((FONT, TICKS))
-        .axis_desc_style((FONT, AXIS_DESC))
-        .light_line_style(RGBColor(244, 244, 244))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .disable_x_mesh()
-        .draw()?;
-    Ok(chart)
+    frame_with(root, axes, x, y, groups.len().max(1) * 2 + 1, &fx, false)
 }

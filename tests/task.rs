@@ -53,7 +53,7 @@ fn heading_racing_on_and_off_identical_for_1_and_2_threads() {
 #[test]
 fn damage_blind_racing_on_and_off_identical_and_no_failure_run() {
     let text = with_task(SMALL, "kind = \"damage_blind\"");
-    on_and_off_identical(&text, &[2], false);
+    on_and_off_identical(&text, &[1, 2], false);
     // Only intact runs: one per robot simulated, none cut.
     let t = tempfile::tempdir().unwrap();
     let c = Config::from_toml(&text, "blind").unwrap();

@@ -11,7 +11,10 @@
 #     - the time-limit warning (SIGUSR1 to the batch script, as --signal=B:USR1@900 sends):
 #       modevo checkpoints and stops, the script requeues the task itself;
 #     both compared with runs made here: generations.csv without wall_time_s,
-#     fronts.jsonl, final_front.json, final_population.json, checkpoint.json.
+#     fronts.jsonl, final_front.json, final_population.json, checkpoint.json;
+#  3. a study (docs/study.md) of 2 conditions × 2 runs submitted as one 4-task array: every
+#     condition's run folders complete, task 3 equal to `modevo study --task 3` run here,
+#     `modevo status` and `modevo compare` read the study folder.
 #
 # Installs Debian's slurmd, slurmctld, slurm-client and munge if missing (root needed, as
 # for slurmd). Every wait has a deadline; the daemons are stopped on exit, whatever
@@ -190,6 +193,33 @@ done
 grep -q "time limit near" "$out"/slurm/*_2.out || fail "run 2's log has no time-limit message"
 grep -q "checkpointed and requeued" "$out"/slurm/*_2.out || fail "run 2 did not requeue itself"
 "$MODEVO" status "$out" | tail -1
+
+# --- 3. a study ------------------------------------------------------------------------
+log "3. a study of 2 conditions × 2 runs as one array"
+study=$WORK/study.toml
+cat >"$study" <<EOS
+[study]
+name = "cluster"
+base = "$CONFIG"
+runs = 2
+
+[conditions.paper]
+
+[conditions.blind.task]
+kind = "damage_blind"
+EOS
+js=$(scripts/slurm/submit.sh "$study" "$WORK/study" --cpus-per-task=1)
+"$MODEVO" study "$study" --out "$WORK/study-ref" --task 3 --quiet >/dev/null
+wait_gone "$js" 180
+check_completed "$js" 4
+for d in blind/run_000 blind/run_001 paper/run_000 paper/run_001; do
+  [ -s "$WORK/study/$d/final_front.json" ] || fail "study task for $d left no final front"
+done
+same_results "$WORK/study/paper/run_001" "$WORK/study-ref/paper/run_001"
+"$MODEVO" status "$WORK/study" | tee "$WORK/study-status.txt" | tail -1
+grep -q "^4 of 4 runs finished" "$WORK/study-status.txt" || fail "modevo status of the study: $(cat "$WORK/study-status.txt")"
+"$MODEVO" compare "$WORK/study" --no-held-out >/dev/null || fail "modevo compare of the study failed"
+log "   4 tasks, one per condition × run; task 3 equals the study's task 3 made outside Slurm; compare ok"
 
 ok=1
 log "PASS"

@@ -82,6 +82,7 @@ pub(crate) fn compare(a: CompareArgs) -> Result<Outcome> {
         held_out: !a.no_held_out,
         rapier: !a.no_rapier && cfg!(feature = "rapier"),
         min_dis: a.min_dis,
+        progress: true,
         ..Default::default()
     };
     let pool = pool(a.threads)?;

@@ -46,6 +46,8 @@ pub struct CompareOptions {
     pub resamples: usize,
     /// Seed of the bootstrap.
     pub seed: u64,
+    /// One line on stderr per condition as it is measured.
+    pub progress: bool,
 }
 
 impl Default for CompareOptions {
@@ -56,6 +58,7 @@ impl Default for CompareOptions {
             min_dis: 0.05,
             resamples: 2000,
             seed: 0,
+            progress: false,
         }
     }
 }
@@ -143,32 +146,42 @@ pub struct RunRow {
     pub values: Vec<f64>,
 }
 
-/// The per-run metrics, in column order: (name, what it is).
-pub const METRICS: [(&str, &str); 7] = [
+/// The per-run metrics, in column order: (name, what it is, the box plot's y label).
+pub const METRICS: [(&str, &str, &str); 7] = [
     (
         "hypervolume",
         "hypervolume of the last generation's front (the condition's task)",
+        "hypervolume",
     ),
-    ("fastest_dis", "largest intact distance on the front (m)"),
+    (
+        "fastest_dis",
+        "largest intact distance on the front (m)",
+        "largest dis on the front (m)",
+    ),
     (
         "resilient_kept",
         "the front's most resilient robot: its worst progress under the configured failures / dis",
+        "kept fraction, most resilient",
     ),
     (
         "median_kept",
         "median over the front of worst progress under the configured failures / dis",
+        "kept fraction, front median",
     ),
     (
         "held_out_kept_mujoco",
         "median over the front of worst progress under held-out damage / dis, MuJoCo",
+        "held-out kept fraction (MuJoCo)",
     ),
     (
         "held_out_kept_rapier",
         "median over the front of worst progress under held-out damage / dis, Rapier",
+        "held-out kept fraction (Rapier)",
     ),
     (
         "snake_likeness",
         "median over the front of the longest chain / modules",
+        "snake-likeness, front median",
     ),
 ];
 
@@ -368,6 +381,18 @@ pub fn compare(dir: &Path, out: &Path, opts: &CompareOptions) -> Result<Comparis
     let mut robots = Vec::new();
     let mut run_rows = Vec::new();
     for (c, rs) in conditions.iter().zip(&runs) {
+        if opts.progress {
+            let n: usize = rs.iter().map(|r| distinct(&r.front).len()).sum();
+            eprintln!(
+                "compare: {c}: re-measuring {n} distinct front robots of {} runs{}",
+                rs.len(),
+                match (opts.held_out, opts.rapier) {
+                    (true, true) => ", in sample and held out in MuJoCo and Rapier",
+                    (true, false) => ", in sample and held out in MuJoCo",
+                    _ => ", in sample",
+                }
+            );
+        }
         let rows = measure_fronts(c, rs, opts);
         for r in rs {
             let mine: Vec<&RobotRow> = rows.iter().filter(|x| x.run == r.info.run_index).collect();
@@ -387,7 +412,7 @@ pub fn compare(dir: &Path, out: &Path, opts: &CompareOptions) -> Result<Comparis
         &hypervolume_figure(&conditions, &runs),
         &out.join("hypervolume"),
     )?);
-    for (m, (name, what)) in METRICS.iter().enumerate() {
+    for (m, (name, _, y_label)) in METRICS.iter().enumerate() {
         let groups: Vec<BoxGroup> = conditions
             .iter()
             .enumerate()
@@ -406,7 +431,7 @@ pub fn compare(dir: &Path, out: &Path, opts: &CompareOptions) -> Result<Comparis
             continue;
         }
         let fig = BoxPlots {
-            axes: Axes::new(format!("{name} per run"), "condition", what.to_string()),
+            axes: Axes::new(format!("{name} per run"), "condition", *y_label),
             groups,
         };
         files.extend(plot::save(&fig, &out.join(format!("box_{name}")))?);
@@ -446,7 +471,7 @@ fn pairwise(conditions: &[String], rows: &[RunRow], opts: &CompareOptions) -> Ve
             .collect()
     };
     let mut out = Vec::new();
-    for (m, (name, _)) in METRICS.iter().enumerate() {
+    for (m, (name, _, _)) in METRICS.iter().enumerate() {
         for i in 0..conditions.len() {
             for j in i + 1..conditions.len() {
                 let (a, b) = (values(&conditions[i], m), values(&conditions[j], m));
@@ -532,7 +557,7 @@ fn num(x: f64) -> String {
 
 fn runs_csv(rows: &[RunRow]) -> String {
     let mut s = String::from("condition,run,generation");
-    for (m, _) in METRICS {
+    for (m, _, _) in METRICS {
         s.push(',');
         s.push_str(m);
     }
@@ -720,7 +745,7 @@ fn markdown(
         }
     }
     s.push_str("\n## Box plots\n\n");
-    for (k, (m, what)) in METRICS.iter().enumerate() {
+    for (k, (m, what, _)) in METRICS.iter().enumerate() {
         if runs.iter().any(|r| r.values[k].is_finite()) {
             let _ = writeln!(s, "- `{m}`: {what} — ![{m}](box_{m}.png)");
         } else {

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::cli::{assert_clean_failure, ok, text};
+use common::cli::{assert_clean_failure, kill_after, ok, text};
 use common::in_pool;
 use common::run_folder::{full_run, run_results, TINY_TOML};
 use modevo::config::Config;
@@ -18,9 +18,8 @@ use modevo::phenotype::develop;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Output};
 use std::sync::atomic::AtomicBool;
-use std::time::Duration;
 
 /// The body: the example quadruped, of which `[development] max_modules = 4` grows the
 /// front body, both thighs and the rear body (4 modules, 3 joints, 4 nodes).
@@ -246,22 +245,6 @@ fn cli_run_resume_status_report_and_crossval_need_only_the_run_folder() {
 
 fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
-}
-
-/// Starts `modevo args…` and kills it with SIGKILL after `after`; whether it had ended.
-fn kill_after(args: &[&str], after: Duration) -> bool {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_modevo"))
-        .args(args)
-        .env_remove("SLURM_ARRAY_TASK_ID")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(after);
-    let done = child.try_wait().unwrap().is_some();
-    let _ = child.kill(); // SIGKILL
-    let _ = child.wait();
-    done
 }
 
 #[test]

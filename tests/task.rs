@@ -248,27 +248,20 @@ fn failure_choice_is_explicit_and_validated() {
             "sample must be at least 1",
         ),
     ];
-    for (line, needle) in bad {
-        let p = t.path().join("bad.toml");
-        std::fs::write(&p, format!("[evaluation]\n{line}\n")).unwrap();
-        let o = modevo(&[
-            "run",
-            "--config",
-            p.to_str().unwrap(),
-            "--out",
-            t.path().join("x").to_str().unwrap(),
-        ]);
-        assert_clean_failure(&o, needle);
-    }
-    for (task, needle) in [
+    let bad_tasks = [
         ("kind = \"heading\"", "task.heading"),
         ("kind = \"paper\"\nheading = 3", "task.heading"),
         ("kind = \"heading\"\nheading = 1e9", "task.heading"),
         ("kind = \"walk_far\"", "unknown task \"walk_far\""),
         ("kind = \"paper\"\nspeed = 2", "unknown field"),
-    ] {
+    ];
+    let cases = bad
+        .iter()
+        .map(|(l, n)| ("evaluation", l, n))
+        .chain(bad_tasks.iter().map(|(l, n)| ("task", l, n)));
+    for (section, line, needle) in cases {
         let p = t.path().join("bad.toml");
-        std::fs::write(&p, format!("[task]\n{task}\n")).unwrap();
+        std::fs::write(&p, format!("[{section}]\n{line}\n")).unwrap();
         let o = modevo(&[
             "run",
             "--config",

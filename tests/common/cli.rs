@@ -45,9 +45,11 @@ pub fn assert_clean_failure(o: &Output, needle: &str) {
 }
 
 /// Starts `modevo args…` and kills it with SIGKILL after `after`; whether it had ended.
+/// (Without `$SLURM_ARRAY_TASK_ID`, which would pick one run of an experiment.)
 pub fn kill_after(args: &[&str], after: Duration) -> bool {
     let mut child = Command::new(env!("CARGO_BIN_EXE_modevo"))
         .args(args)
+        .env_remove("SLURM_ARRAY_TASK_ID")
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()

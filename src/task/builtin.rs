@@ -103,16 +103,7 @@ impl Heading {
             })
             .collect();
         let dis = along(f);
-        let worst = failures
-            .iter()
-            .map(|f| f.rem)
-            .reduce(f64::max)
-            .unwrap_or(p.target_distance);
-        let rem = if dis < p.penalty_below {
-            worst * p.penalty_factor
-        } else {
-            worst
-        };
+        let rem = p.penalised_worst(dis, &failures);
         Objectives {
             dis,
             rem,

@@ -13,6 +13,27 @@ pub struct ObjectiveParams {
     pub penalty_factor: f64,
 }
 
+impl ObjectiveParams {
+    /// rem of Eq. 2 with the §3.3 penalty: the worst remaining distance over the damaged
+    /// runs (the target distance when there are none), × `penalty_factor` when the intact
+    /// distance `dis` is below `penalty_below`.
+    pub fn penalised_worst(&self, dis: f64, outcomes: &[FailureOutcome]) -> f64 {
+        let worst = if outcomes.is_empty() {
+            self.target_distance
+        } else {
+            outcomes
+                .iter()
+                .map(|o| o.rem)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        if dis < self.penalty_below {
+            worst * self.penalty_factor
+        } else {
+            worst
+        }
+    }
+}
+
 impl Default for ObjectiveParams {
     fn default() -> Self {
         ObjectiveParams {
@@ -106,20 +127,7 @@ pub fn objectives(
             }
         })
         .collect();
-    let worst = outcomes
-        .iter()
-        .map(|o| o.rem)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let worst = if outcomes.is_empty() {
-        p.target_distance
-    } else {
-        worst
-    };
-    let rem = if dis < p.penalty_below {
-        worst * p.penalty_factor
-    } else {
-        worst
-    };
+    let rem = p.penalised_worst(dis, &outcomes);
     Objectives {
         dis,
         rem,

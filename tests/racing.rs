@@ -11,7 +11,7 @@ use common::run_folder::full_run;
 use common::cli::{modevo, text};
 use modevo::config::Config;
 use modevo::eval::{evaluate, evaluate_raced, Aggregate, Evaluation, RaceStatus, Robot};
-use modevo::experiment::{evaluate_offspring, stoppable, Individual, SENSES};
+use modevo::experiment::{evaluate_offspring, out_of_reach, Individual, SENSES};
 use modevo::genome::Genome;
 use modevo::moo::survive;
 use modevo::sim::mujoco::MujocoBackend;
@@ -133,110 +133,99 @@ fn kill_9_in_the_middle_of_a_round_then_resume_is_identical() {
     );
 }
 
-/// Survival with every stopped offspring at its bound equals survival with its true
-/// values, and keeps no stopped offspring — on populations with many ties (points on a
-/// small grid), equal points, and rem bounds that are often the true value.
+/// The racing rule as a race applies it — robots within reach advance one step towards
+/// their true point (rem's bound rises, dis's falls, as replicates and failure runs come
+/// in), those out of reach wait, and a waiting one resumes when it comes back within reach
+/// — ends with survival equal to survival on the true values and no incomplete survivor,
+/// on populations with many ties (points on a small grid) and equal points.
 #[test]
 fn the_racing_rule_never_changes_survival_on_tight_populations() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut stopped_total = 0;
+    let (mut stopped_total, mut resumed_total) = (0, 0);
     for trial in 0..2000 {
         let mu = rng.random_range(2..8);
-        let grid = |rng: &mut ChaCha8Rng| rng.random_range(0..5) as f64 * 0.1;
+        let grid = |rng: &mut ChaCha8Rng| rng.random_range(0..6) as f64 * 0.1;
         let parents: Vec<[f64; 2]> = (0..mu).map(|_| [grid(&mut rng), grid(&mut rng)]).collect();
         let truth: Vec<[f64; 2]> = (0..mu).map(|_| [grid(&mut rng), grid(&mut rng)]).collect();
-        // Half the offspring are still racing: rem known only as a lower bound.
-        let bound: Vec<Option<[f64; 2]>> = truth
-            .iter()
-            .map(|t| {
-                rng.random_bool(0.5).then(|| {
-                    let lb = t[1] - rng.random_range(0..3) as f64 * 0.1;
-                    [t[0], lb.max(0.0)]
-                })
-            })
+        // Steps left to each offspring's true point: one grid step of dis (down) or rem
+        // (up) each; 0 = complete.
+        let mut steps: Vec<(usize, usize)> = (0..mu)
+            .map(|_| (rng.random_range(0..3), rng.random_range(0..3)))
             .collect();
-        let mut complete = parents.clone();
-        complete.extend(
-            truth
+        let point = |t: &[f64; 2], (d, r): (usize, usize)| {
+            [t[0] + d as f64 * 0.1, (t[1] - r as f64 * 0.1).max(0.0)]
+        };
+        let mut was_out = vec![false; mu];
+        loop {
+            let points: Vec<[f64; 2]> = parents
                 .iter()
-                .zip(&bound)
-                .filter(|(_, b)| b.is_none())
-                .map(|(t, _)| *t),
-        );
-        let stopped: Vec<bool> = bound
-            .iter()
-            .map(|b| b.is_some_and(|x| stoppable(x, &complete, mu, &SENSES)))
-            .collect();
-        stopped_total += stopped.iter().filter(|&&s| s).count();
-        let exact: Vec<[f64; 2]> = parents.iter().chain(&truth).copied().collect();
-        let raced: Vec<[f64; 2]> = parents
-            .iter()
-            .copied()
-            .chain(truth.iter().zip(&bound).zip(&stopped).map(
-                |((t, b), &s)| {
-                    if s {
-                        b.unwrap()
-                    } else {
-                        *t
+                .copied()
+                .chain(truth.iter().zip(&steps).map(|(t, &s)| point(t, s)))
+                .collect();
+            let out = out_of_reach(&points, mu, &SENSES);
+            let mut moved = false;
+            for k in 0..mu {
+                let pending = steps[k] != (0, 0);
+                if pending && out[mu + k] {
+                    if !was_out[k] {
+                        stopped_total += 1;
                     }
-                },
-            ))
-            .collect();
-        let keep = survive(&exact, &SENSES, mu);
-        assert_eq!(keep, survive(&raced, &SENSES, mu), "trial {trial}");
-        for (k, &s) in stopped.iter().enumerate() {
-            assert!(
-                !(s && keep.contains(&(mu + k))),
-                "trial {trial}: a stopped one survived"
-            );
+                    was_out[k] = true;
+                } else if pending {
+                    if was_out[k] {
+                        resumed_total += 1;
+                        was_out[k] = false;
+                    }
+                    let (d, r) = steps[k];
+                    steps[k] = if d > 0 { (d - 1, r) } else { (d, r - 1) };
+                    moved = true;
+                }
+            }
+            if !moved {
+                let exact: Vec<[f64; 2]> = parents.iter().chain(&truth).copied().collect();
+                let keep = survive(&exact, &SENSES, mu);
+                assert_eq!(keep, survive(&points, &SENSES, mu), "trial {trial}");
+                for (k, s) in steps.iter().enumerate() {
+                    assert!(
+                        !(*s != (0, 0) && keep.contains(&(mu + k))),
+                        "trial {trial}: an incomplete one survived"
+                    );
+                }
+                break;
+            }
         }
     }
     assert!(
-        stopped_total > 200,
-        "the trials rarely stop anyone: {stopped_total}"
+        stopped_total > 500 && resumed_total > 10,
+        "the trials rarely stop or resume anyone: {stopped_total} stopped, {resumed_total} resumed"
     );
 }
 
 #[test]
 fn the_racing_rule_at_its_edges() {
     let mu = 2;
-    // Ties in dis: equal dis and a smaller rem dominate.
-    assert!(stoppable(
-        [0.3, 1.0],
-        &[[0.3, 0.9], [0.3, 0.8]],
-        mu,
-        &SENSES
-    ));
-    // Equal points do not dominate.
-    assert!(!stoppable(
-        [0.3, 0.9],
-        &[[0.3, 0.9], [0.4, 0.8]],
-        mu,
-        &SENSES
-    ));
+    let out = |points: &[[f64; 2]]| out_of_reach(points, mu, &SENSES);
+    // At most μ points: everyone survives.
+    assert_eq!(out(&[[0.5, 0.1], [0.0, 1e9]]), [false, false]);
+    // The first front fills μ: everything after it is out of reach, the invalid robot's
+    // (0, 1e9) too.
+    assert_eq!(
+        out(&[[0.5, 0.1], [0.6, 0.5], [0.4, 0.5], [0.0, 1e9]]),
+        [false, false, true, true]
+    );
+    // Equal points do not dominate each other: one front of three, cut by crowding.
+    assert_eq!(out(&[[0.3, 0.9]; 3]), [false; 3]);
+    // Ties in dis: equal dis and a smaller rem dominate; the cut front (the second, which
+    // crosses μ) stays within reach, the third does not.
+    assert_eq!(
+        out(&[[0.3, 0.8], [0.3, 0.9], [0.2, 0.85], [0.3, 1.0], [0.1, 1.0]]),
+        [false, false, false, true, true]
+    );
     // Ties in rem: a larger dis dominates.
-    assert!(stoppable(
-        [0.3, 0.9],
-        &[[0.31, 0.9], [0.4, 0.9]],
-        mu,
-        &SENSES
-    ));
-    // One dominator short of μ.
-    assert!(!stoppable(
-        [0.3, 1.0],
-        &[[0.4, 0.9], [0.2, 0.5], [0.3, 1.0]],
-        mu,
-        &SENSES
-    ));
-    // Fewer complete individuals than μ: nobody can be stopped.
-    assert!(!stoppable([0.0, 1e9], &[[0.5, 0.1]], mu, &SENSES));
-    // An unstable robot's objectives (0, 1e9) are dominated by any stable robot that moved.
-    assert!(stoppable(
-        [0.0, 1e9],
-        &[[0.01, 1.5], [0.02, 1.4]],
-        mu,
-        &SENSES
-    ));
+    assert_eq!(
+        out(&[[0.4, 0.9], [0.35, 0.9], [0.3, 0.9]]),
+        [false, false, true]
+    );
 }
 
 fn random_robots(seed: u64, count: usize, config: &Config) -> Vec<Robot> {
@@ -287,11 +276,17 @@ fn race_bounds_hold(c: &Config, count: usize) {
             match s[k] {
                 RaceStatus::Pending([dis, rem]) => {
                     assert!(rem <= e.rem, "robot {k}: bound {rem} above rem {}", e.rem);
-                    assert!(
-                        dis == e.dis || !e.stable,
-                        "robot {k}: dis {dis} vs {}",
-                        e.dis
-                    );
+                    // Exact after the intact run without replicates; with them (staged)
+                    // the aggregate of the replicates run so far, at least the final one.
+                    if c.evaluation.replicates <= 1 {
+                        assert!(
+                            dis == e.dis || !e.stable,
+                            "robot {k}: dis {dis} vs {}",
+                            e.dis
+                        );
+                    } else {
+                        assert!(dis >= e.dis, "robot {k}: bound {dis} below dis {}", e.dis);
+                    }
                 }
                 RaceStatus::Complete([dis, rem]) => assert_eq!([dis, rem], [e.dis, e.rem]),
                 RaceStatus::Cut(_) => panic!("nobody was stopped"),

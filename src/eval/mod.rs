@@ -294,7 +294,8 @@ pub struct Evaluation {
     /// Summed wall time of this robot's runs (s): informational, never compared.
     pub wall_time_s: f64,
     /// False for an offspring whose evaluation racing stopped early (docs/decisions.md,
-    /// "Racing"): `dis` is exact, `rem` only a lower bound, `failures` the runs done. Such
+    /// "Racing"): `dis` and `rem` are its bound (dis exact without replicates, rem a lower
+    /// bound), `failures` the nominal runs done. Such
     /// an evaluation never survives selection, so it never reaches a file, a front or an
     /// export; complete evaluations omit the field.
     #[serde(default = "yes", skip_serializing_if = "is_true")]

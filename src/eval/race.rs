@@ -2,11 +2,15 @@
 //! run in rounds, so that a caller can stop simulating robots that can no longer matter.
 //!
 //! Round 0 drops, settles and runs every robot intact; each later round runs one more
-//! failure of every robot still in the race (in every replicate of robust evaluation,
-//! `evaluation.replicates` > 1: the replicates advance together). Between rounds a judge
-//! sees what is known of each robot — its exact objectives once every run is done,
-//! otherwise the best point it can still reach (exact dis, a lower bound of rem) — and
-//! names the robots to stop.
+//! failure of every robot still in the race. Robust evaluation (`evaluation.replicates`
+//! > 1) is staged: the nominal protocol first, alone; once it is complete the other
+//! replicates run their intact runs together, then one more failure each per round — so
+//! a robot that cannot matter after its nominal protocol never costs a replicate. Between
+//! rounds a judge sees what is known of each robot — its exact objectives once every run
+//! is done, otherwise the best point it can still reach (for the paper's task exact dis
+//! without replicates, a lower bound of rem) — and names the robots that may stay out of
+//! the race: a pending robot it names is stopped, a stopped one it no longer names
+//! resumes where it stopped.
 //! Rounds are barriers and every (robot, run) pair of a round is a rayon task, so the
 //! results and the judge's decisions do not depend on the thread count. A robot that is
 //! never stopped gets exactly the evaluation `evaluate_with` gives it.
@@ -31,7 +35,7 @@ pub enum RaceStatus {
     /// change. A task that cannot bound its objectives gives the best point there is
     /// (±∞), which nothing dominates.
     Pending([f64; 2]),
-    /// Stopped by the judge at this point.
+    /// Stopped by the judge at this point (it resumes if the judge stops naming it).
     Cut([f64; 2]),
 }
 
@@ -45,7 +49,7 @@ pub struct Raced {
     /// Runs the full protocol has for it: 1 + its failures, 0 without joints or when it
     /// could not be settled.
     pub runs_total: usize,
-    /// Failure runs done when it was cut.
+    /// Failure runs of the nominal protocol done when it was cut.
     pub cut_after: Option<usize>,
 }
 
@@ -56,11 +60,10 @@ struct Track<W: World> {
     failures: Vec<Failure>,
     /// Simulation order: indices into `failures`, likely worst first.
     order: Vec<usize>,
-    /// One per replicate (`evaluation.replicates`; the nominal protocol first), all at the
-    /// same point of the race; none for a robot without joints.
+    /// One per replicate (`evaluation.replicates`; the nominal protocol first); none for a
+    /// robot without joints. Staged: replicate 0 runs alone until it is complete, then
+    /// the others together.
     reps: Vec<Rep>,
-    /// Failure runs finished so far in every replicate (a position in `order`).
-    next: usize,
     cut: bool,
 }
 
@@ -68,28 +71,40 @@ struct Track<W: World> {
 struct Rep {
     /// Its joint-speed perturbation (empty for the nominal protocol).
     speeds: Vec<f64>,
-    intact: RunOutcome,
+    /// The intact run, once run.
+    intact: Option<RunOutcome>,
     /// Finished failure runs, by index into the track's `failures`.
     done: Vec<Option<RunOutcome>>,
+    /// Failure runs finished so far (a position in the track's `order`).
+    next: usize,
 }
 
 impl Rep {
     fn finished(&self) -> impl Iterator<Item = &RunOutcome> {
-        self.done.iter().flatten()
+        self.intact.iter().chain(self.done.iter().flatten())
     }
 
-    /// The best (dis, rem) this replicate can still reach (exact once complete); `None`
-    /// once a run blew up or the toppling guard fired: the robot is invalid.
+    fn runs(&self) -> usize {
+        usize::from(self.intact.is_some()) + self.next
+    }
+
+    fn is_complete(&self) -> bool {
+        self.intact.is_some() && self.next == self.done.len()
+    }
+
+    /// The best (dis, rem) this replicate can still reach (exact once complete; the best
+    /// point there is before its intact run); `None` once a run blew up or the toppling
+    /// guard fired: the robot is invalid.
     fn bound<W: World>(
         &self,
         settled: &Settled<W>,
         failures: &[Failure],
         p: &Protocol,
     ) -> Option<[f64; 2]> {
-        if !self.intact.stable
-            || self.finished().any(|r| !r.stable)
-            || toppled(settled, &self.intact, p).is_some()
-        {
+        let Some(intact) = &self.intact else {
+            return Some(unbounded(p));
+        };
+        if self.finished().any(|r| !r.stable) || toppled(settled, intact, p).is_some() {
             return None;
         }
         let m = self.measured(settled, failures);
@@ -100,7 +115,7 @@ impl Rep {
         )
     }
 
-    /// What this replicate measured so far, for the task.
+    /// What this replicate measured so far, for the task (after its intact run).
     fn measured<'a, W: World>(
         &self,
         settled: &Settled<W>,
@@ -113,7 +128,7 @@ impl Rep {
             .collect();
         Measured {
             start: [settled.start[0], settled.start[1]],
-            intact: xy(&self.intact),
+            intact: xy(self.intact.as_ref().expect("measured after the intact run")),
             pending: failures.len() - done.len(),
             failures: done,
         }
@@ -122,16 +137,35 @@ impl Rep {
 
 impl<W: World> Track<W> {
     fn is_complete(&self) -> bool {
-        self.reps.is_empty() || self.next == self.failures.len()
+        self.reps.iter().all(Rep::is_complete)
     }
 
     fn runs_simulated(&self) -> usize {
-        self.reps.len() * (1 + self.next)
+        self.reps.iter().map(Rep::runs).sum()
+    }
+
+    /// The runs of this robot's next round, as (replicate, failure index or `None` for
+    /// the intact run): the nominal protocol's next failure while it is incomplete, then
+    /// the next run of every other replicate.
+    fn next_runs(&self) -> Vec<(usize, Option<usize>)> {
+        match self.reps.first() {
+            None => vec![],
+            Some(nominal) if !nominal.is_complete() => vec![(0, Some(self.order[nominal.next]))],
+            Some(_) => self
+                .reps
+                .iter()
+                .enumerate()
+                .skip(1)
+                .filter(|(_, r)| !r.is_complete())
+                .map(|(k, r)| (k, r.intact.as_ref().map(|_| self.order[r.next])))
+                .collect(),
+        }
     }
 
     /// The best (dis, rem) still reachable (exact once complete): with replicates, their
-    /// aggregate, which is monotone in each replicate's rem (`combine`), so the aggregate
-    /// of the replicates' bounds bounds the robot's.
+    /// aggregate, which is monotone in each replicate's values (`combine`), so the
+    /// aggregate of the replicates' bounds bounds the robot's — a replicate not yet run
+    /// counts as the best point there is.
     fn bound(&self, p: &Protocol) -> [f64; 2] {
         if self.reps.is_empty() {
             return objectives_of_jointless(&self.settled, p);
@@ -156,7 +190,10 @@ impl<W: World> Track<W> {
         let settled = self.settled;
         let mut done = self.reps.into_iter().map(|rep| {
             let mut runs = Vec::with_capacity(1 + failures.len());
-            runs.push((RunKind::Intact, rep.intact));
+            runs.push((
+                RunKind::Intact,
+                rep.intact.expect("a complete robot ran intact"),
+            ));
             for (f, r) in failures.iter().zip(rep.done) {
                 runs.push((
                     RunKind::Damaged(f.clone()),
@@ -171,22 +208,30 @@ impl<W: World> Track<W> {
         }
     }
 
-    /// What is known of a robot that was cut: exact dis, rem's lower bound (the
-    /// replicates' aggregate), the nominal protocol's failures run so far (in configured
-    /// order), marked incomplete.
+    /// What is known of a robot that was cut: its bound (the replicates' aggregate), the
+    /// nominal protocol's failures run so far (in configured order), marked incomplete.
     fn partial(self, p: &Protocol) -> Evaluation {
         let [dis, rem] = self.bound(p);
-        let done = self.next;
-        let total = self.failures.len();
-        let note = format!("racing: stopped after {done} of {total} failure runs");
-        let settled = &self.settled;
         let nominal = self.reps.first().expect("cut after the intact run");
+        let total = self.failures.len();
+        let mut note = format!(
+            "racing: stopped after {} of {total} failure runs",
+            nominal.next
+        );
+        let started = self.reps.iter().filter(|r| r.intact.is_some()).count();
+        if self.reps.len() > 1 {
+            note.push_str(&format!(
+                " (replicates started: {started} of {})",
+                self.reps.len()
+            ));
+        }
+        let settled = &self.settled;
         let i = [settled.start[0], settled.start[1]];
-        let f = xy(&nominal.intact);
         let mut e = if [dis, rem] == p.task.invalid() {
             worst(note, p)
         } else {
             let m = nominal.measured(settled, &self.failures);
+            let f = m.intact;
             let mut o = p.task.score(&m, &p.eval.objective_params());
             for (fo, (failure, _)) in o.failures.iter_mut().zip(&m.failures) {
                 fo.label(failure);
@@ -248,9 +293,11 @@ pub fn failure_order(robot: &Robot, failures: &[Failure]) -> Vec<usize> {
 }
 
 /// Evaluates `robots` in rounds. After every round `judge` sees every robot's
-/// [`RaceStatus`] (in `robots` order) and returns the indices of pending robots to stop;
-/// naming a robot that is not pending does nothing. A judge that never stops anyone gives
-/// every robot the evaluation of `evaluate_with`.
+/// [`RaceStatus`] (in `robots` order) and returns the indices of the robots that may stay
+/// out of the race: a pending robot named is stopped, a stopped robot not named resumes;
+/// naming a complete robot does nothing. A judge that never names anyone gives every
+/// robot the evaluation of `evaluate_with`; so does, for every robot it lets finish, any
+/// judge (a resumed robot continues its runs where it stopped).
 pub fn evaluate_raced<B: Backend>(
     backend: &B,
     robots: &[Robot],
@@ -258,7 +305,7 @@ pub fn evaluate_raced<B: Backend>(
     mut judge: impl FnMut(&[RaceStatus]) -> Vec<usize>,
 ) -> Vec<Raced> {
     let reps = p.eval.replicates.max(1);
-    // Round 0: drop, settle and the intact run of every replicate, one task per robot.
+    // Round 0: drop, settle and the nominal intact run, one task per robot.
     let mut tracks: Vec<Result<Track<B::World>, String>> = robots
         .par_iter()
         .map(|r| {
@@ -268,12 +315,14 @@ pub fn evaluate_raced<B: Backend>(
             let reps = (0..if joints > 0 { reps } else { 0 })
                 .map(|k| {
                     let speeds = p.eval.replicate_speeds(k, joints);
-                    let intact =
-                        run_task(backend, &settled, r, p, &RunKind::Intact, &speeds, false);
+                    let intact = (k == 0).then(|| {
+                        run_task(backend, &settled, r, p, &RunKind::Intact, &speeds, false)
+                    });
                     Rep {
                         speeds,
                         intact,
                         done: failures.iter().map(|_| None).collect(),
+                        next: 0,
                     }
                 })
                 .collect();
@@ -282,7 +331,6 @@ pub fn evaluate_raced<B: Backend>(
                 failures,
                 settled,
                 reps,
-                next: 0,
                 cut: false,
             })
         })
@@ -292,26 +340,32 @@ pub fn evaluate_raced<B: Backend>(
             .iter()
             .map(|t| match t {
                 Err(_) => RaceStatus::Complete(p.task.invalid()),
-                Ok(t) if t.cut => RaceStatus::Cut(t.bound(p)),
                 Ok(t) if t.is_complete() => RaceStatus::Complete(t.bound(p)),
+                Ok(t) if t.cut => RaceStatus::Cut(t.bound(p)),
                 Ok(t) => RaceStatus::Pending(t.bound(p)),
             })
             .collect();
+        let mut out = vec![false; tracks.len()];
         for k in judge(&status) {
-            if let (Some(Ok(t)), RaceStatus::Pending(_)) = (tracks.get_mut(k), status[k]) {
-                t.cut = true;
+            if let Some(o) = out.get_mut(k) {
+                *o = true;
             }
         }
-        // The next round: one more failure of every replicate of every robot still in
-        // the race, one task per (robot, replicate).
-        let tasks: Vec<(usize, usize, usize)> = tracks
+        for (t, out) in tracks.iter_mut().zip(out) {
+            if let Ok(t) = t {
+                t.cut = out && !t.is_complete();
+            }
+        }
+        // The next round: the next run(s) of every robot still in the race, one task per
+        // (robot, replicate).
+        let tasks: Vec<(usize, usize, Option<usize>)> = tracks
             .iter()
             .enumerate()
             .filter_map(|(i, t)| match t {
-                Ok(t) if !t.cut && !t.is_complete() => Some((i, t)),
+                Ok(t) if !t.cut => Some((i, t)),
                 _ => None,
             })
-            .flat_map(|(i, t)| (0..t.reps.len()).map(move |k| (i, k, t.order[t.next])))
+            .flat_map(|(i, t)| t.next_runs().into_iter().map(move |(k, f)| (i, k, f)))
             .collect();
         if tasks.is_empty() {
             break;
@@ -320,7 +374,10 @@ pub fn evaluate_raced<B: Backend>(
             .par_iter()
             .map(|&(i, k, f)| {
                 let t = tracks[i].as_ref().expect("tasks only for settled robots");
-                let kind = RunKind::Damaged(t.failures[f].clone());
+                let kind = match f {
+                    None => RunKind::Intact,
+                    Some(f) => RunKind::Damaged(t.failures[f].clone()),
+                };
                 run_task(
                     backend,
                     &t.settled,
@@ -333,12 +390,16 @@ pub fn evaluate_raced<B: Backend>(
             })
             .collect();
         for ((i, k, f), o) in tasks.into_iter().zip(outcomes) {
-            let t = tracks[i].as_mut().expect("tasks only for settled robots");
-            t.reps[k].done[f] = Some(o);
-        }
-        for t in tracks.iter_mut().flatten() {
-            if !t.cut && !t.is_complete() {
-                t.next += 1;
+            let rep = &mut tracks[i]
+                .as_mut()
+                .expect("tasks only for settled robots")
+                .reps[k];
+            match f {
+                None => rep.intact = Some(o),
+                Some(f) => {
+                    rep.done[f] = Some(o);
+                    rep.next += 1;
+                }
             }
         }
     }
@@ -355,7 +416,7 @@ pub fn evaluate_raced<B: Backend>(
                 let runs_simulated = t.runs_simulated();
                 let runs_total = t.reps.len() * (1 + t.failures.len());
                 if t.cut {
-                    let cut_after = Some(t.next);
+                    let cut_after = t.reps.first().map(|r| r.next);
                     Raced {
                         evaluation: t.partial(p),
                         runs_simulated,

@@ -17,7 +17,7 @@ use history::History;
 use lock::FolderLock;
 
 pub use racing::{
-    evaluate_external, evaluate_offspring, stoppable, EvalStats, ExternalObjectives, Simulated,
+    evaluate_external, evaluate_offspring, out_of_reach, EvalStats, ExternalObjectives, Simulated,
 };
 
 pub use variation::RobotVariation;

@@ -1,10 +1,11 @@
 //! Evaluation of a generation's offspring with exact racing and phenotype-level reuse
 //! (`[experiment] racing`, docs/decisions.md "Racing").
 //!
-//! An offspring that at least μ complete individuals (parents and finished offspring)
-//! dominate cannot survive (μ+λ) selection, and its exact values change neither the
-//! survivors nor their order; so it is stopped as soon as its best reachable point — exact
-//! dis, rem's lower bound — is so dominated. Offspring whose robot is identical to a
+//! An offspring whose best reachable point — exact dis, rem's lower bound — lies in a
+//! front after the one that fills the μ survivors of (μ+λ) selection cannot survive, and
+//! its exact values change neither the survivors nor their order; so it is stopped as long
+//! as it lies there (and resumed if the others' bounds worsen and it comes back within
+//! reach). Offspring whose robot is identical to a
 //! parent's or to an earlier offspring's ([`Robot::sim_key`]) take that evaluation.
 
 use super::Individual;
@@ -14,7 +15,7 @@ use crate::eval::{
     RaceStatus, Robot, RunPath, SimKey,
 };
 use crate::genome::Genome;
-use crate::moo::dominates;
+use crate::moo::fast_non_dominated_sort;
 use crate::moo::Sense;
 use crate::sim::mujoco::MujocoBackend;
 use serde::{Deserialize, Serialize};
@@ -122,31 +123,33 @@ pub fn evaluate_offspring(
         })
         .collect();
 
-    // Complete individuals known before the race: the parents and the offspring that
-    // reuse a parent's evaluation.
-    let mut fixed: Vec<[f64; 2]> = known.iter().map(Individual::objectives).collect();
-    fixed.extend(sources.iter().filter_map(|s| match s {
-        Source::Known(k) => Some(known[*k].objectives()),
-        Source::Raced(_) => None,
-    }));
+    // Individuals known before the race, all complete: the parents and the offspring
+    // that reuse a parent's evaluation.
+    let fixed: Vec<[f64; 2]> = known
+        .iter()
+        .map(Individual::objectives)
+        .chain(sources.iter().filter_map(|s| match s {
+            Source::Known(k) => Some(known[*k].objectives()),
+            Source::Raced(_) => None,
+        }))
+        .collect();
+    // The merged list of the coming survival, as far as it is known: every raced robot
+    // once per copy, at its exact point if complete, else at its bound.
     let judge = |status: &[RaceStatus]| -> Vec<usize> {
-        let mut complete = fixed.clone();
-        for (s, &n) in status.iter().zip(&copies) {
-            if let RaceStatus::Complete(q) = s {
-                complete.extend(std::iter::repeat_n(*q, n));
+        let mut points = fixed.clone();
+        let mut owner: Vec<Option<usize>> = vec![None; fixed.len()];
+        for (i, (s, &n)) in status.iter().zip(&copies).enumerate() {
+            let (RaceStatus::Complete(x) | RaceStatus::Pending(x) | RaceStatus::Cut(x)) = *s;
+            points.extend(std::iter::repeat_n(x, n));
+            owner.extend(std::iter::repeat_n(Some(i), n));
+        }
+        let mut out = vec![true; status.len()];
+        for (k, reach) in out_of_reach(&points, mu, &senses).into_iter().enumerate() {
+            if let (Some(i), false) = (owner[k], reach) {
+                out[i] = false;
             }
         }
-        if complete.len() < mu {
-            return vec![];
-        }
-        status
-            .iter()
-            .enumerate()
-            .filter_map(|(i, s)| match s {
-                RaceStatus::Pending(x) if stoppable(*x, &complete, mu, &senses) => Some(i),
-                _ => None,
-            })
-            .collect()
+        (0..status.len()).filter(|&i| out[i]).collect()
     };
     let results = evaluate_raced(&MujocoBackend, &raced, protocol, judge);
     for (r, &n) in results.iter().zip(&copies) {
@@ -280,17 +283,31 @@ fn assemble(
         .collect()
 }
 
-/// The racing rule: an offspring whose best reachable point `x` (exact dis, rem's lower
-/// bound) at least `mu` of the `complete` individuals' exact points dominate cannot survive
-/// (μ+λ) selection, and its exact values change nothing selection does
-/// (docs/decisions.md, "Racing"). Equal points do not dominate each other.
-pub fn stoppable(x: [f64; 2], complete: &[[f64; 2]], mu: usize, senses: &[Sense; 2]) -> bool {
-    complete.len() >= mu
-        && complete
-            .iter()
-            .filter(|q| dominates(&q[..], &x[..], senses))
-            .count()
-            >= mu
+/// The racing rule: which individuals of a (μ+λ) survival's merged list — at their exact
+/// points if complete, at their best reachable points (their bounds) if not — lie in a
+/// front after the one that fills the μ survivors (the first whose members, with those of
+/// the fronts before it, number at least μ). Once no incomplete individual lies in that
+/// front or before it, giving every incomplete one its true point (no better than its
+/// bound) changes neither the fronts up to it nor their members' crowding, so survival
+/// keeps the same individuals in the same order and none of them is incomplete
+/// (docs/decisions.md, "Racing"). Equal points do not dominate each other. With at most μ
+/// points everyone survives and nobody is out of reach.
+pub fn out_of_reach(points: &[[f64; 2]], mu: usize, senses: &[Sense; 2]) -> Vec<bool> {
+    let mut out = vec![false; points.len()];
+    if points.len() <= mu {
+        return out;
+    }
+    let mut filled = 0;
+    for front in fast_non_dominated_sort(points, senses) {
+        if filled >= mu {
+            for k in front {
+                out[k] = true;
+            }
+        } else {
+            filled += front.len();
+        }
+    }
+    out
 }
 
 /// Stored evaluations carry no wall time, so run folders are identical whatever the

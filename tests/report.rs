@@ -472,3 +472,72 @@ fn replay_writes_trajectories_and_a_top_view() {
         "no joint 9: the robot has 4 joint(s), numbered 0–3",
     );
 }
+
+/// The luck checks re-run what `modevo eval` runs: the replicates' range of dis is that of
+/// `eval --replicates 8` with the held-out replicate seed, Rapier's dis that of `eval
+/// --engine rapier`; the fastest robots are checked first, as many as asked.
+#[test]
+fn luck_checks_repeat_eval_in_both_engines() {
+    let tmp = tempfile::tempdir().unwrap();
+    let exp = tmp.path().join("exp");
+    synthetic_experiment(&exp);
+    let out = tmp.path().join("report");
+    let o = modevo(&[
+        "report",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--luck-checks",
+        "2",
+    ]);
+    let (stdout, stderr) = text(&o);
+    assert!(o.status.success(), "{stdout}{stderr}");
+    assert!(stdout.contains("luck checks: "), "{stdout}");
+    let rows = csv_rows(&out.join("luck.csv"));
+    assert_eq!(rows.len(), 3, "a header and two robots: {rows:?}");
+    // The two fastest of both fronts: run_000's 0.50 m and run_001's 0.40 m.
+    assert_eq!(rows[1][..3], ["run_000", "0", "0.5"]);
+    assert_eq!(rows[2][..3], ["run_001", "0", "0.4"]);
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("## Luck checks"), "{summary}");
+
+    let genome = tmp.path().join("snake.json");
+    snake_genome().save(&genome).unwrap();
+    let config = tmp.path().join("held_out.toml");
+    std::fs::write(
+        &config,
+        TINY.replace("[evaluation]\n", "[evaluation]\nreplicate_seed = 1000\n"),
+    )
+    .unwrap();
+    let eval = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "eval",
+            genome.to_str().unwrap(),
+            "--config",
+            config.to_str().unwrap(),
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = modevo(&args);
+        assert!(o.status.success(), "{:?}", text(&o));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let m = eval(&["--replicates", "8"]);
+    let dis: Vec<f64> = m["replicates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["dis"].as_f64().unwrap())
+        .collect();
+    assert_eq!(dis.len(), 8);
+    let lo = dis.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = dis.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let r = eval(&["--engine", "rapier"]);
+    for row in &rows[1..] {
+        let num = |k: usize| row[k].parse::<f64>().unwrap();
+        assert_eq!(num(4), dis[0], "nominal dis");
+        assert_eq!([num(5), num(6)], [lo, hi], "replicate range");
+        assert_eq!(num(8), r["dis"].as_f64().unwrap(), "Rapier dis");
+        assert!((num(9) - r["dis"].as_f64().unwrap() / dis[0]).abs() < 1e-12);
+    }
+}

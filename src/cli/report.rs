@@ -4,7 +4,7 @@
 use super::Outcome;
 use crate::config::Config;
 use crate::genome::Genome;
-use crate::report::{replay, write_report_with};
+use crate::report::{replay, write_report_with, ReportOptions};
 use anyhow::Result;
 use clap::Args;
 use std::io::Write;
@@ -22,6 +22,10 @@ pub(crate) struct ReportArgs {
     /// (docs/damage.md): `robots/<name>/damage.json`; takes minutes.
     #[arg(long)]
     damage: bool,
+    /// Front robots given luck checks (held-out perturbations in MuJoCo, one Rapier run;
+    /// `luck.csv` and the summary's "Luck checks"), the fastest first; 0 skips them.
+    #[arg(long, value_name = "N", default_value_t = 8)]
+    luck_checks: usize,
 }
 
 #[derive(Args, Debug)]
@@ -50,7 +54,11 @@ pub(crate) fn report(a: ReportArgs) -> Result<Outcome> {
         (None, [one]) => one.join("report"),
         (None, _) => PathBuf::from("report"),
     };
-    let r = write_report_with(&a.dirs, &out, a.damage)?;
+    let options = ReportOptions {
+        damage: a.damage,
+        luck_checks: a.luck_checks,
+    };
+    let r = write_report_with(&a.dirs, &out, &options)?;
     let mut o = std::io::stdout().lock();
     writeln!(o, "report of {} run(s) in {}:", r.runs.len(), out.display())?;
     for f in &r.files {
@@ -58,6 +66,14 @@ pub(crate) fn report(a: ReportArgs) -> Result<Outcome> {
         writeln!(o, "  {}", shown.display())?;
     }
     writeln!(o, "{}", crate::report::summary::paper_reading(&r.pooled))?;
+    if !r.luck.is_empty() {
+        let flagged = r.luck.iter().filter(|c| !c.flags.is_empty()).count();
+        writeln!(
+            o,
+            "luck checks: {flagged} of {} front robots flagged (summary.md, \"Luck checks\")",
+            r.luck.len()
+        )?;
+    }
     Ok(Outcome::Ok)
 }
 

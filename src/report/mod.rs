@@ -4,6 +4,7 @@
 
 pub mod bands;
 pub mod figures;
+pub mod luck;
 pub mod plot;
 pub mod replay;
 pub mod run_data;
@@ -74,6 +75,8 @@ pub(crate) fn write(path: &Path, text: &str) -> Result<PathBuf, ReportError> {
 /// What [`write_report`] made.
 #[derive(Debug)]
 pub struct Report {
+    /// The luck checks made (`ReportOptions::luck_checks`).
+    pub luck: Vec<luck::LuckCheck>,
     pub runs: Vec<RunSummary>,
     /// The check of the paper's reading pooled over all runs' fronts.
     pub pooled: PaperCheck,
@@ -209,15 +212,32 @@ pub fn renders(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, ReportErr
 /// Reads the run folders named by `inputs` (run folders or experiment folders) and writes
 /// the report into `out` (created if needed). docs/report.md describes every file.
 pub fn write_report(inputs: &[PathBuf], out: &Path) -> Result<Report, ReportError> {
-    write_report_with(inputs, out, false)
+    write_report_with(inputs, out, &ReportOptions::default())
 }
 
-/// As [`write_report`]; with `damage`, the picked robots also get a resilience profile
-/// under every damage mode (`robots/<name>/damage.json`).
+/// What a report computes beyond its figures and tables.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReportOptions {
+    /// Profile the picked robots under every damage mode (`robots/<name>/damage.json`).
+    pub damage: bool,
+    /// Front robots to give luck checks (`luck.csv`, [`luck`]); 0 = none.
+    pub luck_checks: usize,
+}
+
+impl Default for ReportOptions {
+    fn default() -> Self {
+        ReportOptions {
+            damage: false,
+            luck_checks: 8,
+        }
+    }
+}
+
+/// As [`write_report`], with `options`.
 pub fn write_report_with(
     inputs: &[PathBuf],
     out: &Path,
-    damage: bool,
+    options: &ReportOptions,
 ) -> Result<Report, ReportError> {
     let dirs = run_folders(inputs)?;
     let runs = load_runs(&dirs)?;
@@ -252,15 +272,22 @@ pub fn write_report_with(
     )?);
     let picked = picks(&runs);
     let mut robot_files = renders(out, &picked)?;
-    if damage {
+    if options.damage {
         robot_files.extend(damage_profiles(out, &picked)?);
     }
-    files.push(write(
-        &out.join("summary.md"),
-        &summary_md(&runs, &rows, &pooled, &picked, out),
-    )?);
+    let checks = luck::check(&luck::candidates(&runs, options.luck_checks));
+    if options.luck_checks > 0 {
+        files.push(write(&out.join("luck.csv"), &luck::csv(&checks))?);
+    }
+    let mut md = summary_md(&runs, &rows, &pooled, &picked, out);
+    if options.luck_checks > 0 {
+        md.push('\n');
+        md.push_str(&luck::markdown(&checks));
+    }
+    files.push(write(&out.join("summary.md"), &md)?);
     files.extend(robot_files);
     Ok(Report {
+        luck: checks,
         runs: rows,
         pooled,
         files,

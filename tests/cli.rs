@@ -604,6 +604,49 @@ fn repertoire_batch_sizes_are_bounded() {
     }
 }
 
+/// `bench --configs`: CPU time per generation of each config on the same seed and
+/// population, the runs simulated, and each config's ratio to the last; a missing config
+/// is named.
+#[test]
+fn bench_configs_compares_the_cost_per_generation() {
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = "[development]\nmax_modules = 4\n[evaluation]\nsettle_time = 0.3\nduration = 0.5\n";
+    let a = dir.path().join("robust.toml");
+    let b = dir.path().join("plain.toml");
+    std::fs::write(&a, format!("{tiny}replicates = 3\naggregate = \"worst\"\n")).unwrap();
+    std::fs::write(&b, tiny).unwrap();
+    let o = modevo(&[
+        "bench",
+        "--configs",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--population",
+        "4",
+        "--generations",
+        "2",
+        "--json",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");
+    let ratios = v["cost_ratios"].as_array().unwrap();
+    assert_eq!(ratios.len(), 2);
+    assert_eq!(ratios[1].as_f64(), Some(1.0), "{out}");
+    assert!(ratios[0].as_f64().unwrap().is_finite(), "{out}");
+    for c in v["configs"].as_array().unwrap() {
+        assert_eq!(c["cpu_s"].as_array().unwrap().len(), 2, "{out}");
+        assert!(c["generation0_cpu_s"].as_f64().unwrap() > 0.0, "{out}");
+    }
+    let missing = dir.path().join("nope.toml");
+    let o = modevo(&[
+        "bench",
+        "--configs",
+        a.to_str().unwrap(),
+        missing.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, "nope.toml");
+}
+
 /// `bench --steps` is bounded: the controls of every step are drawn up front, and
 /// `--steps 2147483648` aborted asking for 64 GiB.
 #[test]

@@ -62,6 +62,20 @@ pub(crate) struct BenchArgs {
     /// Skip the physics-model comparison (`stick_cost_ratio`, `stiff_cost_ratio`).
     #[arg(long)]
     no_stick: bool,
+    /// Instead of the benchmarks above: the CPU time per generation of these configs on
+    /// the same seed and population, interleaved generation by generation, and each one's
+    /// ratio to the last (e.g. `--configs configs/robust.toml configs/paper.toml`).
+    #[arg(long, num_args = 2.., value_name = "CONFIG")]
+    configs: Vec<PathBuf>,
+    /// With `--configs`: the population of every config.
+    #[arg(long, default_value_t = 24)]
+    population: usize,
+    /// With `--configs`: generations after generation 0 timed.
+    #[arg(long, default_value_t = 3)]
+    generations: usize,
+    /// With `--configs`: the master seed of every config.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 #[derive(Serialize)]
@@ -164,6 +178,9 @@ fn testspeed(model: &Path, steps: u64, noise: f64) -> Result<f64> {
 }
 
 pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
+    if !a.configs.is_empty() {
+        return configs(&a);
+    }
     if a.steps == 0 || a.repeats == 0 {
         bail!("--steps and --repeats must be at least 1");
     }
@@ -275,6 +292,35 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
                 g.robots, g.threads, g.generation_s, g.projected_run_h
             );
         }
+    }
+    Ok(Outcome::Ok)
+}
+
+/// `modevo bench --configs A B …`.
+fn configs(a: &BenchArgs) -> Result<Outcome> {
+    if a.population < 2 || a.generations == 0 {
+        bail!("--population must be at least 2 and --generations at least 1");
+    }
+    let b = super::bench_eval::config_bench(&a.configs, a.population, a.generations, a.seed)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&b)?);
+        return Ok(Outcome::Ok);
+    }
+    println!(
+        "population {}, seed {}, generations 1–{} after generation 0, {} threads; CPU time (user + system)",
+        b.population, b.seed, b.generations, b.threads
+    );
+    for (c, ratio) in b.configs.iter().zip(&b.cost_ratios) {
+        let cpu: Vec<String> = c.cpu_s.iter().map(|s| format!("{s:.1}")).collect();
+        println!(
+            "{}: generation 0 {:.1} s; then {} s (runs {:?}); mean {:.1} s per generation: config_cost_ratio {:.2}",
+            c.config,
+            c.generation0_cpu_s,
+            cpu.join(", "),
+            c.runs,
+            c.mean_cpu_s,
+            ratio
+        );
     }
     Ok(Outcome::Ok)
 }

@@ -257,3 +257,122 @@ pub(crate) fn rapier_bench(repeats: u32) -> Result<RapierBench> {
         rapier_s,
     })
 }
+
+/// One config's cost in [`config_bench`].
+#[derive(Serialize)]
+pub(crate) struct ConfigCost {
+    pub config: String,
+    /// Process CPU time (user + system, all threads) of generation 0 (never raced).
+    pub generation0_cpu_s: f64,
+    /// Process CPU time of each later generation.
+    pub cpu_s: Vec<f64>,
+    /// Intact and failure runs simulated in each later generation.
+    pub runs: Vec<u64>,
+    /// Mean of `cpu_s`.
+    pub mean_cpu_s: f64,
+}
+
+/// What [`config_bench`] measured.
+#[derive(Serialize)]
+pub(crate) struct ConfigBench {
+    pub population: usize,
+    pub generations: usize,
+    pub seed: u64,
+    pub threads: usize,
+    pub configs: Vec<ConfigCost>,
+    /// Mean CPU time per generation of each config ÷ that of the last one (the baseline).
+    pub cost_ratios: Vec<f64>,
+}
+
+/// The process's CPU time so far (user + system, every thread), from /proc/self/stat: its
+/// clock ticks are USER_HZ, 100 per second on Linux.
+fn cpu_seconds() -> Result<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat")
+        .context("cannot read /proc/self/stat (the CPU time of a generation needs Linux)")?;
+    // Fields after the command name, which is in parentheses and may hold spaces.
+    let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| -> Result<f64> {
+        fields
+            .get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .context("unexpected /proc/self/stat")
+    };
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name.
+    Ok((tick(11)? + tick(12)?) / 100.0)
+}
+
+/// The CPU time per generation of several configs on the same seed and population: each
+/// an experiment's run 0 in a temporary folder, advanced one generation at a time and
+/// interleaved (config 1's generation g, config 2's, …, then g + 1), so that a machine's
+/// load drifts over all of them alike. Ratios are to the last config.
+pub(crate) fn config_bench(
+    paths: &[std::path::PathBuf],
+    population: usize,
+    generations: usize,
+    seed: u64,
+) -> Result<ConfigBench> {
+    use crate::experiment::Run;
+    use std::sync::atomic::AtomicBool;
+    let tmp = TempFolder::new()?;
+    let mut runs = Vec::new();
+    let mut costs = Vec::new();
+    for (k, path) in paths.iter().enumerate() {
+        let mut c = Config::load(path)?;
+        c.experiment.population = population;
+        c.experiment.seed = seed;
+        c.experiment.generations = 0;
+        let t = cpu_seconds()?;
+        let run = Run::create(&c, 0, &tmp.0.join(format!("config_{k}")))?;
+        costs.push(ConfigCost {
+            config: path.display().to_string(),
+            generation0_cpu_s: cpu_seconds()? - t,
+            cpu_s: vec![],
+            runs: vec![],
+            mean_cpu_s: 0.0,
+        });
+        runs.push(run);
+    }
+    let stop = AtomicBool::new(false);
+    for g in 1..=generations {
+        for (run, cost) in runs.iter_mut().zip(&mut costs) {
+            run.set_generations(g)?;
+            let t = cpu_seconds()?;
+            let mut simulated = 0;
+            run.advance(&stop, |s| simulated = s.runs_simulated.unwrap_or(0))?;
+            cost.cpu_s.push(cpu_seconds()? - t);
+            cost.runs.push(simulated);
+        }
+    }
+    for c in &mut costs {
+        c.mean_cpu_s = c.cpu_s.iter().sum::<f64>() / c.cpu_s.len().max(1) as f64;
+        c.mean_cpu_s = (c.mean_cpu_s * 1e3).round() / 1e3;
+    }
+    let base = costs.last().map_or(f64::NAN, |c| c.mean_cpu_s);
+    Ok(ConfigBench {
+        population,
+        generations,
+        seed,
+        threads: rayon::current_num_threads(),
+        cost_ratios: costs.iter().map(|c| c.mean_cpu_s / base).collect(),
+        configs: costs,
+    })
+}
+
+/// A folder under the system's temporary folder, removed when dropped.
+struct TempFolder(std::path::PathBuf);
+
+impl TempFolder {
+    fn new() -> Result<TempFolder> {
+        let dir = std::env::temp_dir().join(format!("modevo-bench-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        Ok(TempFolder(dir))
+    }
+}
+
+impl Drop for TempFolder {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}

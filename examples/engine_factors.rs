@@ -201,8 +201,8 @@ fn main() {
             x.replace("condim=\"3\"", "condim=\"4\"")
         }),
         // MuJoCo's joint limits are soft by default (solreflimit 0.02 s, like its floor):
-        // a hinge driven into its stop goes past it (docs/decisions.md, "Joint limits and
-        // damping stay at MuJoCo's defaults"). At 2 ms steps.
+        // a hinge driven into its stop goes past it (docs/decisions.md, "Joint limits that
+        // hold"; `[physics] joint_limits = "stiff"` is the first row). At 2 ms steps.
         ("mujoco: stiff joint limits (solreflimit 4 dt)", |x| {
             x.replace("<joint type=", "<joint solreflimit=\"0.008 1\" type=")
         }),

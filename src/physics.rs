@@ -45,6 +45,41 @@ pub struct PhysicsConfig {
     /// they both model as the timestep shrinks). Left out of a written config when "soft".
     #[serde(skip_serializing_if = "ContactModel::is_soft")]
     pub contacts: ContactModel,
+    /// How stiff MuJoCo's hinge limits are: "soft" (MuJoCo's `solreflimit` 0.02 s: a
+    /// hinge driven into its stop overshoots by up to 0.08 rad) or "stiff" (4 timesteps,
+    /// as stiff contacts; Rapier's limits are hard either way). Left out of a written
+    /// config when "soft".
+    #[serde(skip_serializing_if = "LimitModel::is_soft")]
+    pub joint_limits: LimitModel,
+}
+
+/// The stiffness of MuJoCo's hinge limits (docs/decisions.md, "Joint limits that hold").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LimitModel {
+    /// MuJoCo's default `solreflimit="0.02 1"`; the MJCF is unchanged.
+    #[default]
+    Soft,
+    /// `solreflimit` with a time constant of 4 timesteps on every hinge (the stiffness of
+    /// stiff contacts): a hinge pushed into its stop by the full 1.75 N·m overshoots by
+    /// 0.02 rad instead of 0.08 rad and settles 0.004 rad past it instead of 0.025 rad;
+    /// Rapier holds it to 3·10⁻⁵ rad.
+    Stiff,
+}
+
+impl LimitModel {
+    pub fn is_soft(&self) -> bool {
+        *self == LimitModel::Soft
+    }
+
+    /// MuJoCo hinge `solreflimit` time constant (s) at this timestep, if this model sets
+    /// one.
+    pub fn mujoco_solreflimit(self, timestep: f64) -> Option<f64> {
+        match self {
+            LimitModel::Soft => None,
+            LimitModel::Stiff => Some(4.0 * timestep),
+        }
+    }
 }
 
 /// The contact stiffness of both engines (docs/decisions.md, "Contacts that converge").
@@ -169,6 +204,7 @@ impl Default for PhysicsConfig {
             integrator: Integrator::Euler,
             friction_model: FrictionModel::Soft,
             contacts: ContactModel::Soft,
+            joint_limits: LimitModel::Soft,
         }
     }
 }

@@ -282,6 +282,10 @@ fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_chan
     robust.evaluation.replicates = paper.evaluation.replicates;
     robust.evaluation.aggregate = paper.evaluation.aggregate;
     assert_eq!(first.physics.contacts, modevo::physics::ContactModel::Soft);
+    assert_eq!(
+        robust.physics.joint_limits,
+        modevo::physics::LimitModel::Stiff
+    );
     for c in [&mut robust, &mut first] {
         assert_eq!(
             c.physics.friction_model,
@@ -290,6 +294,7 @@ fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_chan
         assert_eq!(c.evaluation.max_com_drop, Some(0.05));
         c.physics.friction_model = paper.physics.friction_model;
         c.physics.contacts = paper.physics.contacts;
+        c.physics.joint_limits = paper.physics.joint_limits;
         c.evaluation.max_com_drop = None;
         c.experiment.name = paper.experiment.name.clone();
         assert_eq!(c.to_toml(), paper.to_toml());
@@ -301,8 +306,14 @@ fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_chan
         modevo::physics::FrictionModel::Stick
     );
     assert_eq!(quick.physics.contacts, modevo::physics::ContactModel::Stiff);
+    assert_eq!(
+        quick.physics.joint_limits,
+        modevo::physics::LimitModel::Stiff
+    );
     assert_eq!(quick.evaluation.max_com_drop, Some(0.05));
-    assert_eq!(quick.evaluation.replicates, 1, "make run stays quick");
+    // ... with robust evaluation, so that its first result is not a lucky one.
+    assert_eq!(quick.evaluation.replicates, 3);
+    assert_eq!(quick.evaluation.aggregate, modevo::eval::Aggregate::Worst);
 }
 
 #[test]

@@ -8,7 +8,7 @@ use modevo::control::{Controller, ModuleReading};
 use modevo::eval::{drive, evaluate, Damage, Protocol, Robot, UNSTABLE_REM};
 use modevo::mjcf;
 use modevo::phenotype::{Joint, Module, Phenotype};
-use modevo::physics::{ContactModel, FrictionModel, PhysicsConfig};
+use modevo::physics::{ContactModel, FrictionModel, LimitModel, PhysicsConfig};
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierWorld};
 use modevo::sim::{Backend, World};
@@ -1167,4 +1167,78 @@ fn exported_robot_xml_carries_the_stick_friction_model() {
     );
     // mjCONE_ELLIPTIC = 1.
     assert_eq!(text.trim(), "1 10 0.004", "{text}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Joint limits: a hinge driven into its stop by the full motor torque.
+
+/// The hanging pair with a ±0.1 rad hinge, without gravity, pushed by the full torque for
+/// 1 s: the largest angle past the stop, and where it ends past it (rad).
+fn limit_overshoot<W: World>(mut w: W, torque: f64) -> (f64, f64) {
+    let mut worst: f64 = 0.0;
+    for _ in 0..500 {
+        w.set_torques(&[torque]);
+        w.step().unwrap();
+        worst = worst.max(joint_angle(&w) - LIMIT);
+    }
+    (worst, joint_angle(&w) - LIMIT)
+}
+
+const LIMIT: f64 = 0.1;
+
+fn limited_pair() -> Phenotype {
+    let mut body = hanging_pair();
+    body.joints[0].range = LIMIT;
+    body
+}
+
+fn limit_physics(joint_limits: LimitModel) -> PhysicsConfig {
+    PhysicsConfig {
+        gravity: 0.0,
+        joint_limits,
+        ..PhysicsConfig::default()
+    }
+}
+
+fn mujoco_limit_rig(physics: &PhysicsConfig) -> MujocoWorld {
+    let xml = mjcf::to_mjcf(&limited_pair(), physics, "rig").unwrap();
+    let welded = xml.replace("<freejoint name=\"root\"/>", "");
+    let mut w = MujocoWorld::from_mjcf(&welded, "rig", 2).unwrap();
+    w.reset();
+    w
+}
+
+#[test]
+fn stiff_joint_limits_hold_a_driven_hinge_in_mujoco_as_rapier_does() {
+    let torque = PhysicsConfig::default().torque_limit;
+    let (soft_max, soft_end) =
+        limit_overshoot(mujoco_limit_rig(&limit_physics(LimitModel::Soft)), torque);
+    let (stiff_max, stiff_end) =
+        limit_overshoot(mujoco_limit_rig(&limit_physics(LimitModel::Stiff)), torque);
+    let rapier = RapierBackend {
+        fixed_root: true,
+        ..RapierBackend::default()
+    }
+    .build(&limited_pair(), &limit_physics(LimitModel::Stiff))
+    .unwrap();
+    let (rapier_max, rapier_end) = limit_overshoot(rapier, torque);
+    eprintln!(
+        "past a 0.1 rad stop under {torque} N·m: MuJoCo soft {soft_max:.4} (ends {soft_end:.4}), \
+         stiff {stiff_max:.4} (ends {stiff_end:.4}), Rapier {rapier_max:.2e} (ends {rapier_end:.2e}) rad"
+    );
+    // MuJoCo's default limit is as soft as its default floor: the hinge goes well past.
+    assert!(soft_max > 0.05 && soft_end > 0.015, "{soft_max} {soft_end}");
+    assert!(
+        stiff_max < 0.03 && stiff_end < 0.006,
+        "{stiff_max} {stiff_end}"
+    );
+    assert!(
+        rapier_max < 1e-3 && rapier_end.abs() < 1e-3,
+        "{rapier_max} {rapier_end}"
+    );
+    // Only the limit changes: the soft model writes the MJCF it always wrote.
+    let soft = mjcf::to_mjcf(&limited_pair(), &limit_physics(LimitModel::Soft), "rig").unwrap();
+    assert!(!soft.contains("solreflimit"));
+    let stiff = mjcf::to_mjcf(&limited_pair(), &limit_physics(LimitModel::Stiff), "rig").unwrap();
+    assert!(stiff.contains("solreflimit=\"0.008 1\""), "{stiff}");
 }

@@ -288,6 +288,9 @@ fn physics_attrs(
             if let Some(tc) = ph.friction_model.joint_solreffriction(ph.timestep) {
                 v.push(("solreffriction", format!("{} 1", num(tc))));
             }
+            if let Some(tc) = ph.joint_limits.mujoco_solreflimit(ph.timestep) {
+                v.push(("solreflimit", format!("{} 1", num(tc))));
+            }
             v
         }
         ("motor", Some("default")) => vec![(

@@ -177,49 +177,8 @@ impl<B: Backend + Clone> Episode<B> {
                 [x / n, y / n]
             }
         };
-        let (body, damage, locks) = match &failure {
-            None => (robot.body.clone(), Damage::none(joints), vec![]),
-            Some(f) => match f.mode {
-                FailureMode::LimbLoss => {
-                    let roots: Vec<usize> = f
-                        .joints
-                        .iter()
-                        .map(|&j| robot.body.joints[j].child)
-                        .collect();
-                    let body = robot.body.without_subtrees(&roots);
-                    let n = body.joints.len();
-                    (body, Damage::none(n), vec![])
-                }
-                FailureMode::Locked => {
-                    let probe = B::World::fork(&settled.snapshot)
-                        .map_err(|e| EpisodeError(e.to_string()))?;
-                    let mut readings = vec![ModuleReading::default(); probe.modules()];
-                    probe.read_sensors(&mut readings);
-                    let locks = f
-                        .joints
-                        .iter()
-                        .map(|&j| (j, readings[j + 1].joint_angle))
-                        .collect();
-                    (
-                        robot.body.clone(),
-                        Damage::of(f, joints, p.eval.weak_factor),
-                        locks,
-                    )
-                }
-                _ => (
-                    robot.body.clone(),
-                    Damage::of(f, joints, p.eval.weak_factor),
-                    vec![],
-                ),
-            },
-        };
-        let probe = backend
-            .build(&body, &p.physics)
-            .map_err(|e| EpisodeError(e.to_string()))?;
-        let dt = probe.timestep();
-        let steps = (p.eval.duration / dt).round() as usize;
-        let every = ((1.0 / (p.control.rate * dt)).round() as usize).max(1);
-        let (m, n) = (body.modules.len(), body.joints.len());
+        let run = prepare(&backend, &robot, &settled, &p, failure.as_ref())?;
+        let (m, n) = (run.body.modules.len(), run.body.joints.len());
         Ok(Episode {
             limits: p.limits(),
             backend,
@@ -227,15 +186,15 @@ impl<B: Backend + Clone> Episode<B> {
             protocol: p,
             failure,
             settled,
-            body,
-            damage,
-            locks,
+            body: run.body,
+            damage: run.damage,
+            locks: run.locks,
             reference,
             direction,
             heading,
-            dt,
-            steps,
-            every,
+            dt: run.dt,
+            steps: run.steps,
+            every: run.every,
             world: None,
             own_start: [0.0; 3],
             step: 0,
@@ -245,8 +204,43 @@ impl<B: Backend + Clone> Episode<B> {
             speeds: vec![0.0; n],
             torques: vec![0.0; n],
             inv_inertia: vec![0.0; n],
-            applied: Vec::with_capacity(every * n),
+            applied: Vec::with_capacity(run.every * n),
         })
+    }
+
+    /// Makes the next [`Episode::reset`] start the run under `failure` (None: intact)
+    /// instead, keeping the settled robot and the reference run: what [`Episode::new`]
+    /// with that failure would make, without settling again.
+    pub fn set_failure(&mut self, failure: Option<Failure>) -> Result<(), EpisodeError> {
+        let joints = self.robot.body.joints.len();
+        if let Some(why) = failure
+            .as_ref()
+            .and_then(|f| failure_problem(&self.backend, f, joints))
+        {
+            return fail(why);
+        }
+        let run = prepare(
+            &self.backend,
+            &self.robot,
+            &self.settled,
+            &self.protocol,
+            failure.as_ref(),
+        )?;
+        let (m, n) = (run.body.modules.len(), run.body.joints.len());
+        self.failure = failure;
+        self.body = run.body;
+        self.damage = run.damage;
+        self.locks = run.locks;
+        (self.dt, self.steps, self.every) = (run.dt, run.steps, run.every);
+        self.world = None;
+        self.stable = false;
+        self.note = Some("not reset yet".into());
+        self.readings = vec![ModuleReading::default(); m];
+        self.speeds = vec![0.0; n];
+        self.torques = vec![0.0; n];
+        self.inv_inertia = vec![0.0; n];
+        self.applied = Vec::with_capacity(run.every * n);
+        Ok(())
     }
 
     /// Starts the run anew from the settled robot, damaged as the protocol damages it, and
@@ -542,6 +536,79 @@ impl<B: Backend> Episode<B> {
     }
 }
 
+/// What one run of an [`Episode`] simulates under `failure`: the body, the controller-side
+/// damage, the welded joints, the timestep and the step counts.
+struct Prepared {
+    body: Phenotype,
+    damage: Damage,
+    locks: Vec<(usize, f64)>,
+    dt: f64,
+    steps: usize,
+    every: usize,
+}
+
+/// The run of `robot` (settled as `settled`) under `failure` (None: intact), as `new` and
+/// `set_failure` make it.
+fn prepare<B: Backend>(
+    backend: &B,
+    robot: &Robot,
+    settled: &Settled<B::World>,
+    p: &Protocol,
+    failure: Option<&Failure>,
+) -> Result<Prepared, EpisodeError> {
+    let joints = robot.body.joints.len();
+    let (body, damage, locks) = match failure {
+        None => (robot.body.clone(), Damage::none(joints), vec![]),
+        Some(f) => match f.mode {
+            FailureMode::LimbLoss => {
+                let roots: Vec<usize> = f
+                    .joints
+                    .iter()
+                    .map(|&j| robot.body.joints[j].child)
+                    .collect();
+                let body = robot.body.without_subtrees(&roots);
+                let n = body.joints.len();
+                (body, Damage::none(n), vec![])
+            }
+            FailureMode::Locked => {
+                let probe =
+                    B::World::fork(&settled.snapshot).map_err(|e| EpisodeError(e.to_string()))?;
+                let mut readings = vec![ModuleReading::default(); probe.modules()];
+                probe.read_sensors(&mut readings);
+                let locks = f
+                    .joints
+                    .iter()
+                    .map(|&j| (j, readings[j + 1].joint_angle))
+                    .collect();
+                (
+                    robot.body.clone(),
+                    Damage::of(f, joints, p.eval.weak_factor),
+                    locks,
+                )
+            }
+            _ => (
+                robot.body.clone(),
+                Damage::of(f, joints, p.eval.weak_factor),
+                vec![],
+            ),
+        },
+    };
+    let probe = backend
+        .build(&body, &p.physics)
+        .map_err(|e| EpisodeError(e.to_string()))?;
+    let dt = probe.timestep();
+    let steps = (p.eval.duration / dt).round() as usize;
+    let every = ((1.0 / (p.control.rate * dt)).round() as usize).max(1);
+    Ok(Prepared {
+        body,
+        damage,
+        locks,
+        dt,
+        steps,
+        every,
+    })
+}
+
 /// The task's objectives of a robot that started at `i` and whose intact run ended at `f`,
 /// with one damaged run that ended somewhere: what `evaluate` computes from them.
 fn score(
@@ -732,6 +799,26 @@ mod tests {
             assert_eq!(o.progress.unwrap().to_bits(), f.progress.to_bits(), "{f:?}");
             assert_eq!(o.rem.unwrap().to_bits(), f.rem.to_bits(), "{f:?}");
         }
+        // One episode switched from failure to failure runs the same runs.
+        let mut ep = Episode::new(MujocoBackend, robot.clone(), &p, None, None).unwrap();
+        for f in &e.failures {
+            let failure = Failure {
+                mode: f.mode,
+                joints: f.joints.clone(),
+            };
+            ep.set_failure(Some(failure)).unwrap();
+            run(&mut ep);
+            let o = ep.outcome();
+            assert_eq!([o.com[0], o.com[1]], f.final_xy, "{f:?}");
+        }
+        ep.set_failure(None).unwrap();
+        run(&mut ep);
+        assert_eq!(ep.outcome().dis.to_bits(), e.dis.to_bits());
+        let bad = Failure {
+            mode: FailureMode::Passive,
+            joints: vec![robot.body.joints.len()],
+        };
+        assert!(ep.set_failure(Some(bad)).is_err());
     }
 
     #[test]

@@ -16,6 +16,7 @@ mod run;
 mod sim;
 mod status;
 mod study;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -66,6 +67,8 @@ enum Command {
     Status(status::StatusArgs),
     /// Run a study: named conditions (config overlays) × seeded runs, resumable.
     Study(study::StudyArgs),
+    /// One robot's runs (intact and each failure) played back in 3D in an HTML page.
+    View(view::ViewArgs),
     /// Compare a study's conditions: figures, statistics, held-out resilience, morphology.
     Compare(study::CompareArgs),
 }
@@ -110,6 +113,7 @@ pub fn main() -> ExitCode {
         Command::Status(a) => status::run(a),
         Command::Study(a) => study::run(a),
         Command::Compare(a) => study::compare(a),
+        Command::View(a) => view::run(a),
     };
     match result {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,

@@ -64,7 +64,13 @@ pub(crate) fn report(a: ReportArgs) -> Result<Outcome> {
 /// The config to replay with: `--config`, else a `config.toml` beside the genome (as
 /// `modevo report` leaves it) or two folders up (a run's `robots/front_NN/`).
 fn replay_config(a: &ReplayArgs, genome_path: &Path) -> Result<(Config, String)> {
-    if let Some(p) = &a.config {
+    config_near(a.config.as_deref(), genome_path)
+}
+
+/// `config` if given, else a `config.toml` beside the genome or two folders up, else the
+/// paper's defaults; with where it came from.
+pub(crate) fn config_near(config: Option<&Path>, genome_path: &Path) -> Result<(Config, String)> {
+    if let Some(p) = config {
         return Ok((Config::load(p)?, p.display().to_string()));
     }
     let dir = genome_path.parent().unwrap_or(Path::new("."));

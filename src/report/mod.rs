@@ -1,13 +1,16 @@
 //! Reports over run folders (paper §4–§5): the convergence bands of Fig. 3, the fronts of
 //! Fig. 4, the hypervolume, a summary table with the check of the paper's reading, and the
-//! front's extreme robots; plus `replay` of one robot's paths (docs/report.md).
+//! front's extreme robots, and `index.html`, the interactive page that plays the front's
+//! robots in 3D (`index`, `view`); plus `replay` of one robot's paths (docs/report.md).
 
 pub mod bands;
 pub mod figures;
+pub mod index;
 pub mod plot;
 pub mod replay;
 pub mod run_data;
 pub mod summary;
+pub mod view;
 
 pub use bands::{band, bands_per_generation, quantile, Band};
 pub use plot::PlotError;
@@ -58,6 +61,8 @@ pub enum ReportError {
     },
     #[error(transparent)]
     Plot(#[from] PlotError),
+    #[error("cannot record the robot's runs: {0}")]
+    Record(String),
     #[error("there is no joint {joint}: the robot has {joints} joint(s){}", if *joints > 0 { format!(", numbered 0–{}", joints - 1) } else { String::new() })]
     NoSuchJoint { joint: usize, joints: usize },
 }
@@ -260,6 +265,9 @@ pub fn write_report_with(
         &summary_md(&runs, &rows, &pooled, &picked, out),
     )?);
     files.extend(robot_files);
+    if let Some(page) = index::write_index(out, &runs, &rows, &pooled)? {
+        files.push(page);
+    }
     Ok(Report {
         runs: rows,
         pooled,

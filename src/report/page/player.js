@@ -48,13 +48,28 @@
   sun.position.set(2, -3, 5);
   scene.add(sun);
 
+  // The floor, then its grids (10 cm and 1 m) drawn over it without a depth test, then
+  // everything else (render order), so the lines never fight the floor for depth.
   const floor = new THREE.Mesh(new THREE.PlaneGeometry(40, 40),
     new THREE.MeshLambertMaterial({ color: 0xc8c8c0 }));
+  floor.renderOrder = -2;
   scene.add(floor);
-  const grid = new THREE.GridHelper(20, 200, 0x888880, 0xa8a8a0);
-  grid.rotation.x = Math.PI / 2;
-  grid.position.z = 0.002;
-  scene.add(grid);
+  // In 0.5 m pieces: software GL (SwiftShader) drops whole lines that pass behind the camera.
+  [[0.1, 5, 0xb4b4ac], [1, 10, 0x808078]].forEach(([step, half, colour]) => {
+    const pts = [];
+    for (let i = -Math.round(half / step); i <= Math.round(half / step); i++) {
+      const v = i * step;
+      for (let u = -half; u < half - 1e-9; u += 0.5) {
+        pts.push(v, u, 0, v, u + 0.5, 0, u, v, 0, u + 0.5, v, 0);
+      }
+    }
+    const geom = new THREE.BufferGeometry();
+    geom.setAttribute('position', new THREE.Float32BufferAttribute(pts, 3));
+    const grid = new THREE.LineSegments(geom, new THREE.LineBasicMaterial({
+      color: colour, depthTest: false, depthWrite: false }));
+    grid.renderOrder = -1;
+    scene.add(grid);
+  });
 
   const startMark = new THREE.Mesh(new THREE.CircleGeometry(0.03, 24),
     new THREE.MeshBasicMaterial({ color: 0x2ca02c }));
@@ -74,7 +89,7 @@
 
   // The whole path (grey) and the part travelled so far (blue), lifted 2 mm.
   const pathAll = new THREE.Line(new THREE.BufferGeometry(),
-    new THREE.LineBasicMaterial({ color: 0x888888 }));
+    new THREE.LineBasicMaterial({ color: 0x555555 }));
   const pathDone = new THREE.Line(new THREE.BufferGeometry(),
     new THREE.LineBasicMaterial({ color: 0x1f4fd0 }));
   scene.add(pathAll, pathDone);

@@ -16,13 +16,14 @@ build: deps
 	$(CARGO) build --release
 
 # The quick experiment end to end (configs/quick.toml, ~2 min on 2 cores) into a new
-# time-stamped folder under runs/, then its report (figures, tables, renders).
+# time-stamped folder under runs/, then its report (figures, tables, renders, index.html).
 RUN_STAMP := $(shell date +%Y%m%d-%H%M%S)
 RUN_DIR ?= runs/quick-$(RUN_STAMP)
 run: build
 	$(MODEVO) run --config configs/quick.toml --out $(RUN_DIR)
 	$(MODEVO) report $(RUN_DIR) --out $(RUN_DIR)/report
 	@echo "robots: $(RUN_DIR)/run_000/robots/   report (plots, renders, summary): $(RUN_DIR)/report/"
+	@echo "open in a browser: $(RUN_DIR)/report/index.html"
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -10,6 +10,7 @@ PACKAGES=(
   libosmesa6-dev     # software OpenGL for headless rendering (`render` feature, modevo render)
   pkg-config
   fonts-dejavu-core  # DejaVu Sans, the text of the report plots (modevo report / replay)
+  chromium           # headless browser of tests/browser.rs (the index.html / modevo view pages)
 )
 
 if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>&1; then

@@ -187,6 +187,10 @@ fn report_on_synthetic_runs_writes_every_file() {
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stdout}{stderr}");
     assert!(stdout.contains("report of 2 run(s)"), "{stdout}");
+    // The interactive page, listed and self-contained (tests/browser.rs opens it).
+    assert!(stdout.contains("index.html"), "{stdout}");
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("data:image/png;base64,") && !page.contains("<script src"));
     for stem in [
         "fig3a_best_dis",
         "fig3b_best_rem",

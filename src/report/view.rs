@@ -188,10 +188,10 @@ impl Samples {
         let c = w.com();
         let shift = [0, 1, 2].map(|k| com[k] - c[k]);
         self.t.push((ep.time() * 1e6).round() / 1e6);
-        for k in 0..3 {
-            let q = (com[k] / COM_QUANTUM).round() as i64;
-            self.com.push(q - self.last_com[k]);
-            self.last_com[k] = q;
+        for (x, last) in com.iter().zip(self.last_com.iter_mut()) {
+            let q = (x / COM_QUANTUM).round() as i64;
+            self.com.push(q - *last);
+            *last = q;
         }
         let d = w.data();
         for (m, &id) in ids.iter().enumerate() {
@@ -277,8 +277,8 @@ pub fn decoded_com(run: &RunRecord) -> Vec<[f64; 3]> {
     run.com
         .chunks(3)
         .map(|c| {
-            for k in 0..3 {
-                acc[k] += c[k];
+            for (a, x) in acc.iter_mut().zip(c) {
+                *a += x;
             }
             acc.map(|q| q as f64 * COM_QUANTUM)
         })
@@ -447,4 +447,75 @@ pub fn md_table_html(md: &str) -> String {
 pub fn estimated_bytes(modules: usize, runs: usize, duration: f64, hz: f64) -> usize {
     let samples = (duration * hz).ceil() as usize + 1;
     runs * samples * (7 * modules + 3) * 4
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::eval::evaluate_with_runs;
+    use crate::genome::Genome;
+
+    #[test]
+    fn base64_matches_rfc_4648() {
+        for (plain, coded) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(plain.as_bytes()), coded);
+        }
+    }
+
+    #[test]
+    fn fill_replaces_keys_once_and_keeps_the_rest() {
+        let t = "a {{X}} b {{Y}} {{Z}} {{";
+        assert_eq!(
+            fill(t, &[("X", "{{Y}}"), ("Y", "<y>")]),
+            "a {{Y}} b <y> {{Z}} {{"
+        );
+    }
+
+    #[test]
+    fn the_summary_table_becomes_html() {
+        let html = md_table_html("| a | b |\n|---|--:|\n| `x\\|y` | <1 |\n");
+        assert_eq!(
+            html,
+            "<table>\n<tr><th>a</th><th>b</th></tr>\n<tr><td>x|y</td><td>&lt;1</td></tr>\n</table>\n"
+        );
+    }
+
+    #[test]
+    fn a_recording_decodes_to_evaluates_paths() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/golden/walker_genome.json"
+        );
+        let genome = Genome::load(std::path::Path::new(path)).unwrap();
+        let mut config = Config::default();
+        config.evaluation.duration = 0.6;
+        config.evaluation.settle_time = 0.3;
+        let robot = Robot::develop(&genome, &config.develop());
+        let p = config.protocol();
+        let playback = record(&robot, &p, PLAYBACK_HZ).unwrap();
+        let (_, paths) =
+            evaluate_with_runs(&MujocoBackend, std::slice::from_ref(&robot), &p, true).remove(0);
+        assert_eq!(playback.runs.len(), paths.len());
+        let stride = stride(p.control.rate, PLAYBACK_HZ);
+        for (run, (kind, path)) in playback.runs.iter().zip(&paths) {
+            assert_eq!(run.label, run_label(kind.failure()));
+            let com = decoded_com(run);
+            assert_eq!(com.len(), (path.len() - 1) / stride + 1);
+            for (j, c) in com.iter().enumerate() {
+                let want = path[j * stride];
+                assert!((run.t[j] - want[0]).abs() < 1e-6);
+                for k in 0..3 {
+                    assert!((c[k] - want[k + 1]).abs() <= 0.5 * COM_QUANTUM + 1e-12);
+                }
+            }
+        }
+    }
 }

@@ -370,8 +370,14 @@
     setRun,
   };
 
+  // A link may choose the robot, the run and the time: index.html#robot=1&run=3&t=4.5&pause
+  const wanted = new URLSearchParams(location.hash.slice(1));
   drawFront();
-  selectRobot(0);
+  selectRobot(Math.min(DATA.robots.length - 1, Math.max(0, Number(wanted.get('robot')) || 0)));
+  const runWanted = Number(wanted.get('run')) || 0;
+  if (runWanted > 0 && runWanted < DATA.robots[state.robot].playback.runs.length) setRun(runWanted);
+  if (wanted.has('t')) { state.time = Math.max(0, Number(wanted.get('t')) || 0); drawFrame(); }
+  if (wanted.has('pause')) $('play').click();
   state.ready = true;
   state.openedMs = performance.now();
   requestAnimationFrame(tick);

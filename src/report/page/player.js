@@ -215,7 +215,7 @@
       sel.appendChild(o);
     });
     const s = r.playback.modules.reduce((m, x) => Math.max(m, x.size[0], x.size[1], x.size[2]), 0);
-    orbit.dist = Math.max(0.6, 6 * s * Math.sqrt(r.playback.modules.length));
+    orbit.dist = Math.max(0.5, 3.5 * s * Math.sqrt(r.playback.modules.length));
     state.time = 0;
     setRun(0);
     document.querySelectorAll('.pt').forEach((c) => {
@@ -286,8 +286,9 @@
     const step0 = span / n;
     const mag = Math.pow(10, Math.floor(Math.log10(step0)));
     const step = [1, 2, 5, 10].map((f) => f * mag).find((s) => s >= step0);
+    const digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
     const out = [];
-    for (let v = Math.ceil(lo / step) * step; v <= hi + 1e-12; v += step) out.push(v);
+    for (let k = Math.ceil(lo / step); k * step <= hi + 1e-12; k++) out.push([k * step, digits]);
     return out;
   }
 
@@ -317,13 +318,13 @@
     if (band[0] < band[1]) {
       el('rect', { x: L, y: sy(band[1]), width: W - L - R, height: sy(band[0]) - sy(band[1]), fill: '#eee' });
     }
-    ticks(x0, x1, 6).forEach((v) => {
+    ticks(x0, x1, 5).forEach(([v, digits]) => {
       el('line', { x1: sx(v), x2: sx(v), y1: H - B, y2: H - B + 4, stroke: '#333' });
-      el('text', { x: sx(v), y: H - B + 16, 'text-anchor': 'middle' }, v.toFixed(2));
+      el('text', { x: sx(v), y: H - B + 16, 'text-anchor': 'middle' }, v.toFixed(digits));
     });
-    ticks(y0, y1, 6).forEach((v) => {
+    ticks(y0, y1, 6).forEach(([v, digits]) => {
       el('line', { x1: L - 4, x2: L, y1: sy(v), y2: sy(v), stroke: '#333' });
-      el('text', { x: L - 6, y: sy(v) + 4, 'text-anchor': 'end' }, v.toFixed(2));
+      el('text', { x: L - 6, y: sy(v) + 4, 'text-anchor': 'end' }, v.toFixed(digits));
     });
     el('text', { x: (L + W - R) / 2, y: H - 6, 'text-anchor': 'middle' }, 'rem (m): worst distance to the target');
     el('text', { x: 12, y: (T + H - B) / 2, 'text-anchor': 'middle', transform: `rotate(-90 12 ${(T + H - B) / 2})` }, 'dis (m)');

@@ -5,6 +5,7 @@ and `numpy` (current MuJoCo, or MuJoCo 2.2.2, where its results are modevo's bit
 
     python3 python/modevo_drive.py EXPORT_DIR [--settle-time S] [--duration S]
                                               [--trajectory OUT.csv]
+    python3 python/modevo_drive.py EXPORT_DIR --view [--fail J] [--speed X]
 
 EXPORT_DIR holds `robot.xml` and `controller.json`. The driver runs the protocol of
 docs/export.md: reset, the passive settle, a snapshot, the intact run and every damaged run
@@ -30,6 +31,7 @@ import argparse
 import copy
 import json
 import math
+import os
 import struct
 import sys
 import time
@@ -612,6 +614,91 @@ def finish(out, evals, reps, how, driver, t_wall):
     return out
 
 
+def view(folder, seconds=None, fail=(), speed=1.0):
+    """The robot live in MuJoCo's interactive viewer (`mujoco.viewer`), settled, then driven by
+    its controller in real time (× `speed`) as in the intact run. Keys: 0-9 fail joint 0-9
+    passive (press again to repair it), F fails the next joint in turn, C clears every failure,
+    R restarts from the settled pose, Space pauses. Failures are taken at the next control
+    tick, the way `modevo eval` fails a joint from the start of a run. `seconds`: close after
+    that much simulated time (for tests); `fail`: joints failed from the start."""
+    import mujoco.viewer
+
+    r = Robot(folder)
+    p = dict(r.c["protocol"] or PAPER_PROTOCOL)
+    snap, _ = settle(r, rust_round(p["settle_time"] / r.dt))
+    state = {"data": fork(r.m, snap), "ctrl": Controller(r), "failed": set(fail), "step": 0,
+             "paused": False, "restart": False, "next": 0}
+    for j in state["failed"]:
+        if not 0 <= j < r.joints:
+            raise SystemExit(f"{folder}: --fail {j}: the robot has joints 0-{r.joints - 1}")
+
+    def say():
+        failed = ", ".join(map(str, sorted(state["failed"]))) or "none"
+        print(f"t = {state['step'] * r.dt:.2f} s: failed joints: {failed}", flush=True)
+
+    def key(code):
+        if ord("0") <= code <= ord("9") and code - ord("0") < r.joints:
+            state["failed"] ^= {code - ord("0")}
+        elif code == ord("F"):
+            state["failed"].add(state["next"] % r.joints)
+            state["next"] += 1
+        elif code == ord("C"):
+            state["failed"].clear()
+        elif code == ord("R"):
+            state["restart"] = True
+        elif code == ord(" "):
+            state["paused"] = not state["paused"]
+            return
+        else:
+            return
+        say()
+
+    torques = [0.0] * r.joints
+    readings = inv = None
+    say()
+    d = state["data"]
+    with mujoco.viewer.launch_passive(r.m, d, key_callback=key) as v:
+        v.cam.distance = 1.5
+        wall = time.perf_counter()
+        while v.is_running():
+            if state["restart"]:
+                # Back to the settled pose in the same MjData the viewer shows.
+                mujoco.mj_copyData(d, r.m, snap)
+                state.update(ctrl=Controller(r), step=0, restart=False)
+            if state["paused"]:
+                v.sync()
+                time.sleep(0.02)
+                wall = time.perf_counter()
+                continue
+            ctrl = state["ctrl"]
+            scale = [0.0 if j in state["failed"] else 1.0 for j in range(r.joints)]
+            with v.lock():
+                for _ in range(r.every):
+                    if state["step"] % r.every == 0:
+                        readings = read_sensors(r, d.sensordata.tolist(), set())
+                        inv = inverse_inertias(r, d)
+                        ctrl.tick(readings)
+                    qvel = d.qvel.tolist()
+                    joint_torques(r, ctrl, [qvel[k] for k in r.dof], inv, scale, torques)
+                    d.ctrl[:] = torques
+                    mujoco.mj_step(r.m, d)
+                    ctrl.advance(r.dt)
+                    state["step"] += 1
+                v.cam.lookat[:] = d.subtree_com[0]
+            v.sync()
+            if seconds is not None and state["step"] * r.dt >= seconds:
+                break
+            wall += r.every * r.dt / speed
+            time.sleep(max(0.0, wall - time.perf_counter()))
+        com = d.subtree_com[0].tolist()
+        print(json.dumps({"t": state["step"] * r.dt, "com": com,
+                          "failed": sorted(state["failed"])}), flush=True)
+        sys.stderr.flush()
+        # Out at once, without closing the viewer or Python's shutdown: mujoco.viewer's
+        # passive viewer thread sometimes crashes or hangs in its teardown (seen under Xvfb).
+        os._exit(0)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("folder", help="folder with robot.xml and controller.json (modevo export)")
@@ -623,7 +710,17 @@ def main():
     ap.add_argument("--solver-tolerance", type=float,
                     help="diagnostic: override robot.xml's solver tolerance (docs/export.md "
                          "§Engine versions)")
+    ap.add_argument("--view", action="store_true",
+                    help="instead: the robot live in MuJoCo's interactive viewer, its controller "
+                         "running; keys 0-9 fail a joint, F the next, C clear, R restart, Space pause")
+    ap.add_argument("--view-seconds", type=float,
+                    help="with --view: close after this much simulated time")
+    ap.add_argument("--fail", type=int, action="append", default=[],
+                    help="with --view: fail joint J from the start (repeatable)")
+    ap.add_argument("--speed", type=float, default=1.0, help="with --view: speed of time")
     a = ap.parse_args()
+    if a.view:
+        return view(a.folder, a.view_seconds, a.fail, a.speed)
     if a.replay:
         result = replay(a.folder, a.replay)
         print(json.dumps(result, sort_keys=True))

@@ -11,6 +11,8 @@ PACKAGES=(
   pkg-config
   fonts-dejavu-core  # DejaVu Sans, the text of the report plots (modevo report / replay)
   chromium           # headless browser of tests/browser.rs (the index.html / modevo view pages)
+  xvfb               # a display for tests/live_view.rs (modevo_drive.py --view in mujoco.viewer)
+  x11-apps           # xwd: that test's screenshot
 )
 
 if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>&1; then

@@ -266,6 +266,15 @@ impl Chrome {
         );
     }
 
+    /// The drawn frame index right after seeking to the start with the time slider, and
+    /// half a second later (the playback loops, so a check that does not seek first could
+    /// see it wrap around).
+    fn frames_from_start(&mut self) -> (i64, i64) {
+        self.eval("(() => { const s = document.getElementById('time'); s.value = '0'; s.dispatchEvent(new Event('input')); })()");
+        let a = self.eval("window.modevoView.state.frame").as_i64().unwrap();
+        (a, self.frame_after(500))
+    }
+
     /// The player's drawn frame index after `ms` milliseconds.
     fn frame_after(&mut self, ms: u64) -> i64 {
         std::thread::sleep(Duration::from_millis(ms));
@@ -377,17 +386,25 @@ fn a_robot_page_plays_its_runs_in_chromium() {
     let px = c.shoot("#view", &art.join("robot_intact.png"));
     assert_not_blank(&px, "the robot page's canvas");
     // Playback advances.
-    let a = c.frame_after(0);
-    let b = c.frame_after(700);
-    assert!(b > a, "playback did not advance: frame {a} then {b}");
+    let (a, b) = c.frames_from_start();
+    assert!(
+        a == 0 && b > a,
+        "playback did not advance: frame {a} then {b}"
+    );
     // Another failure draws another path.
     let intact = c.eval("window.modevoView.drawnPath()");
-    let runs = c.eval("document.getElementById('run').options.length").as_u64().unwrap();
+    let runs = c
+        .eval("document.getElementById('run').options.length")
+        .as_u64()
+        .unwrap();
     assert!(runs >= 2, "{runs} runs in the selector");
     c.eval("(() => { const s = document.getElementById('run'); s.value = '2'; s.dispatchEvent(new Event('change')); })()");
     assert_eq!(c.eval("window.modevoView.state.run"), json!(2));
     let failed = c.eval("window.modevoView.drawnPath()");
-    assert_ne!(intact, failed, "choosing a failure left the drawn path as it was");
+    assert_ne!(
+        intact, failed,
+        "choosing a failure left the drawn path as it was"
+    );
     assert_eq!(
         c.eval("document.getElementById('info').textContent.startsWith('passive 1')"),
         json!(true)
@@ -398,7 +415,10 @@ fn a_robot_page_plays_its_runs_in_chromium() {
     assert_eq!(c.frame_after(500), p, "playback went on while paused");
     c.eval("(() => { const s = document.getElementById('time'); s.value = '500'; s.dispatchEvent(new Event('input')); })()");
     let mid = c.eval("window.modevoView.state.time").as_f64().unwrap();
-    assert!((mid - 1.0).abs() < 0.01, "the slider put the clock at {mid} s");
+    assert!(
+        (mid - 1.0).abs() < 0.01,
+        "the slider put the clock at {mid} s"
+    );
     let px = c.shoot("#view", &art.join("robot_failure.png"));
     assert_not_blank(&px, "the failure playback");
     c.assert_no_errors();
@@ -512,8 +532,11 @@ fn the_report_page_explores_the_front_and_plays_its_robots() {
     assert_eq!(c.eval("window.modevoView.state.robot"), json!(0));
     let px = c.shoot("#view", &art.join("report_player.png"));
     assert_not_blank(&px, "the report's canvas");
-    let a = c.frame_after(0);
-    assert!(c.frame_after(700) > a, "the report's playback did not advance");
+    let (a, b) = c.frames_from_start();
+    assert!(
+        a == 0 && b > a,
+        "the report's playback did not advance: frame {a} then {b}"
+    );
     // Every figure is inlined and drawn.
     assert_eq!(
         c.eval("[...document.images].filter(i => i.src.startsWith('data:image/png') && i.naturalWidth > 100).length"),
@@ -559,7 +582,11 @@ fn genome_with(modules: usize, config: &Config) -> Genome {
     for seed in 0..10_000u64 {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let g = Genome::random(&mut rng, &config.genome);
-        if modevo::phenotype::develop(&g, &config.develop()).modules.len() == modules {
+        if modevo::phenotype::develop(&g, &config.develop())
+            .modules
+            .len()
+            == modules
+        {
             return g;
         }
     }

@@ -112,7 +112,11 @@ fn the_drawn_path_is_eval_trajectorys_at_the_same_instants() {
             assert_eq!(com.len(), 3 * t.len());
             for (j, tj) in t.iter().enumerate() {
                 let row = rows[j * stride];
-                assert!((row[0] - tj).abs() < 1e-6, "{name} {label} t {} vs {tj}", row[0]);
+                assert!(
+                    (row[0] - tj).abs() < 1e-6,
+                    "{name} {label} t {} vs {tj}",
+                    row[0]
+                );
                 for k in 0..3 {
                     let d = (com[3 * j + k] - row[1 + k]).abs();
                     assert!(
@@ -126,12 +130,18 @@ fn the_drawn_path_is_eval_trajectorys_at_the_same_instants() {
             // The path moves (a constant would pass the comparison at t = 0 only).
             let last = rows.last().unwrap();
             let moved = ((last[1] - rows[0][1]).powi(2) + (last[2] - rows[0][2]).powi(2)).sqrt();
-            assert!(moved > 1e-3 || label != "intact", "{name}: intact moved {moved} m");
+            assert!(
+                moved > 1e-3 || label != "intact",
+                "{name}: intact moved {moved} m"
+            );
             // Poses: 7 numbers a module a sample; the root module lies near the path.
             let pose = decode(&run["pose"], 7 * modules, 1.0);
             assert_eq!(pose.len(), 7 * modules * t.len());
             let root_x = pose[7 * modules * (t.len() - 1)] * POSITION_QUANTUM;
-            assert!((root_x - com[3 * (t.len() - 1)]).abs() < 0.5, "{name} {label}");
+            assert!(
+                (root_x - com[3 * (t.len() - 1)]).abs() < 0.5,
+                "{name} {label}"
+            );
         }
     }
 }
@@ -161,7 +171,13 @@ fn the_page_is_self_contained_and_export_folders_are_read() {
     ]));
     assert!(out.contains("7 runs of a 7-module robot"), "{out}");
     let html = std::fs::read_to_string(&page).unwrap();
-    for bad in ["<script src", "<link", "src=\"http", "href=\"http", "import("] {
+    for bad in [
+        "<script src",
+        "<link",
+        "src=\"http",
+        "href=\"http",
+        "import(",
+    ] {
         assert!(!html.contains(bad), "the page fetches something: {bad}");
     }
     assert!(html.contains("Three.js Authors") && html.contains("window.modevoView"));
@@ -185,16 +201,19 @@ fn bad_input_gets_one_clear_message() {
         "missing.json does not exist",
     );
     std::fs::create_dir(tmp.path().join("empty")).unwrap();
-    assert_clean_failure(
-        &view(&[&p("empty"), "--out", &out]),
-        "holds no genome.json",
-    );
+    assert_clean_failure(&view(&[&p("empty"), "--out", &out]), "holds no genome.json");
     std::fs::write(tmp.path().join("bad.json"), "{\"nodes\": 3").unwrap();
     assert_clean_failure(&view(&[&p("bad.json"), "--out", &out]), "bad.json");
     std::fs::write(tmp.path().join("bad.toml"), "[evaluation]\nduration = -1\n").unwrap();
     let g = walker();
     assert_clean_failure(
-        &view(&[g.to_str().unwrap(), "--config", &p("bad.toml"), "--out", &out]),
+        &view(&[
+            g.to_str().unwrap(),
+            "--config",
+            &p("bad.toml"),
+            "--out",
+            &out,
+        ]),
         "bad.toml",
     );
     std::fs::write(tmp.path().join("short.toml"), SHORT).unwrap();

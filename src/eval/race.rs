@@ -2,8 +2,8 @@
 //! run in rounds, so that a caller can stop simulating robots that can no longer matter.
 //!
 //! Round 0 drops, settles and runs every robot intact; each later round runs one more
-//! failure of every robot still in the race. Robust evaluation (`evaluation.replicates`
-//! > 1) is staged: the nominal protocol first, alone; once it is complete the other
+//! failure of every robot still in the race. Robust evaluation
+//! (`evaluation.replicates > 1`) is staged: the nominal protocol first, alone; once it is complete the other
 //! replicates run their intact runs together, then one more failure each per round — so
 //! a robot that cannot matter after its nominal protocol never costs a replicate. Between
 //! rounds a judge sees what is known of each robot — its exact objectives once every run

@@ -61,15 +61,16 @@ pub fn kill_after(args: &[&str], after: Duration) -> bool {
     done
 }
 
-/// `scripts/slurm/submit.sh CONFIG OUT` run in `dir` with a stand-in `sbatch` that does
-/// what Slurm does with the array's task 0: runs the batch script in its `--chdir` folder
-/// (its output in `OUT/task.log`), then prints the job id `4242`.
-pub fn submit_task_0(dir: &std::path::Path, config: &str, out: &str) -> Output {
+/// A stand-in `sbatch` in `dir/bin/` (returned) that does what Slurm does with the array's
+/// task 0: runs the batch script in its `--chdir` folder (its output in `OUT/task.log`),
+/// then prints the job id `4242`. Each call's arguments are appended to
+/// `dir/bin/sbatch.args`, one line per call.
+pub fn stand_in_sbatch(dir: &std::path::Path) -> std::path::PathBuf {
     let bin = dir.join("bin");
     std::fs::create_dir_all(&bin).unwrap();
     std::fs::write(
         bin.join("sbatch"),
-        "#!/bin/sh\ndir=\nwhile [ $# -gt 0 ]; do\n  case $1 in\n    --chdir=*) dir=${1#--chdir=}; shift ;;\n    --*) shift ;;\n    *) break ;;\n  esac\ndone\ncd \"$dir\" && SLURM_ARRAY_TASK_ID=0 SLURM_CPUS_PER_TASK=1 bash \"$@\" > \"$dir/task.log\" 2>&1\necho '4242;cluster'\n",
+        "#!/bin/sh\necho \"$*\" >> \"$(dirname \"$0\")/sbatch.args\"\ndir=\nwhile [ $# -gt 0 ]; do\n  case $1 in\n    --chdir=*) dir=${1#--chdir=}; shift ;;\n    --*) shift ;;\n    *) break ;;\n  esac\ndone\ncd \"$dir\" && SLURM_ARRAY_TASK_ID=0 SLURM_CPUS_PER_TASK=1 bash \"$@\" > \"$dir/task.log\" 2>&1\necho '4242;cluster'\n",
     )
     .unwrap();
     Command::new("chmod")
@@ -77,6 +78,13 @@ pub fn submit_task_0(dir: &std::path::Path, config: &str, out: &str) -> Output {
         .arg(bin.join("sbatch"))
         .status()
         .unwrap();
+    bin
+}
+
+/// `scripts/slurm/submit.sh CONFIG OUT` run in `dir` with the stand-in `sbatch` of
+/// [`stand_in_sbatch`].
+pub fn submit_task_0(dir: &std::path::Path, config: &str, out: &str) -> Output {
+    let bin = stand_in_sbatch(dir);
     let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm/submit.sh");
     Command::new("bash")

@@ -1,7 +1,7 @@
 //! Which modelling difference moves Rapier's results away from MuJoCo's? Evaluates the
 //! intact run of some robots under one change at a time — to both engines (physics
 //! config, the timestep included), or to one engine's own contact/solver model — and
-//! prints how each engine's distances move (docs/crossval.md). With `--failures` every
+//! prints how each engine's distances move (docs/notes/crossval.md). With `--failures` every
 //! robot gets the config's whole protocol and each row adds the rank agreement of the
 //! worst failure progress; `--only TEXT[,TEXT…]` keeps the rows whose name contains one
 //! of the TEXTs (the baseline always runs); `--dump FILE` writes every row's per-robot

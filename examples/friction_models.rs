@@ -234,7 +234,7 @@ fn sink_with<B: Backend>(backend: &B, physics: &PhysicsConfig) -> (f64, f64) {
 }
 
 /// `--sink`: the floor's compliance in each engine and the contact changes of
-/// docs/crossval.md ("The study"): how deep a module sinks into the floor.
+/// docs/notes/crossval.md ("The study"): how deep a module sinks into the floor.
 fn sinks() {
     use modevo::sim::rapier::RapierBackend;
     let show = |name: &str, (peak, rest): (f64, f64)| {
@@ -341,7 +341,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// `--crossval ROBOTS.json [CONFIG.toml]`: intact-run distances of a list of robots
 /// ({genome, ...} objects, e.g. a final_population.json) in MuJoCo soft, MuJoCo stick and
-/// Rapier, and the rank correlations between them (docs/crossval.md).
+/// Rapier, and the rank correlations between them (docs/notes/crossval.md).
 fn crossval(path: &str, config: Option<&String>) {
     use modevo::crossval::{median, spearman};
     use modevo::physics::FrictionModel;

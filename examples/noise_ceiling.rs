@@ -13,7 +13,7 @@
 //! cannot be expected to agree with each other beyond about √(ρ_M ρ_R) (Spearman's
 //! attenuation). If the across-engine ρ sits at that ceiling, the engines differ by no
 //! more than each differs from itself; if the denoised ρ rises above it, the residual
-//! disagreement was noise (docs/crossval.md, "What limits the damaged runs' agreement").
+//! disagreement was noise (docs/notes/crossval.md, "What limits the damaged runs' agreement").
 //!
 //! cargo run --release --example noise_ceiling -- ROBOTS.json CONFIG.toml [K] [SEED]
 //!     ROBOTS.json: a JSON list of {"genome": …}; K replicates (default 8, the nominal one

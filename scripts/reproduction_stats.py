@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Numbers for docs/reproduction.md, read from an experiment folder's finished runs.
+"""Numbers for docs/notes/reproduction.md, read from an experiment folder's finished runs.
 
 Usage: scripts/reproduction_stats.py EXPERIMENT_DIR [--falls MODEVO_BINARY]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The figures of the trustworthy-physics study (docs/crossval.md, "The study"), from run
+"""The figures of the trustworthy-physics study (docs/notes/crossval.md, "The study"), from run
 folders: for each named group of runs (a configuration), on the same master seeds,
 
 - engines agree on a diverse set: the distinct genomes of the first fronts of every

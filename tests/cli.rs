@@ -115,7 +115,7 @@ fn run_then_resume_from_the_command_line() {
             "{r} incomplete"
         );
     }
-    // scripts/reproduction_stats.py (docs/reproduction.md) reads the same folders: its
+    // scripts/reproduction_stats.py (docs/notes/reproduction.md) reads the same folders: its
     // count of distinct stable front robots matches, and --falls classifies each one.
     let mut distinct = 0;
     for r in ["run_000", "run_001"] {
@@ -155,7 +155,7 @@ fn run_then_resume_from_the_command_line() {
         "{so}"
     );
     assert!(so.contains(&format!(" of {distinct}\n")), "{so}");
-    // scripts/study_stats.py (docs/crossval.md) on the same two runs: crossval of the
+    // scripts/study_stats.py (docs/notes/crossval.md) on the same two runs: crossval of the
     // fronts and final populations, and the front's sensitivity on held-out replicates.
     let study = t.path().join("study");
     let runs = format!(
@@ -452,7 +452,7 @@ fn report_with_damage_profiles_the_extreme_robots() {
     }
 }
 
-/// `evaluation.max_com_drop` (opt-in, docs/reproduction.md): a 19-module chain from the
+/// `evaluation.max_com_drop` (opt-in, docs/notes/reproduction.md): a 19-module chain from the
 /// reproduction that stands through the passive settle and then falls over scores ~1 m
 /// under the paper's protocol and is refused with the guard; a walker is not touched.
 #[test]

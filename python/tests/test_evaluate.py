@@ -140,8 +140,11 @@ def test_gil_is_released_during_evaluate(genomes, quick_config_path):
 def test_replicates_exposed(genomes, quick_config_path):
     d = modevo.Config.load(quick_config_path).to_dict()
     d["evaluation"]["replicates"] = 3
+    d["evaluation"]["aggregate"] = "median"
     config = modevo.Config.from_dict(d)
     g, _ = genomes[0]
     [e] = modevo.evaluate(g, config)
     assert len(e.replicates) == 3
     assert sorted(r["dis"] for r in e.replicates)[1] == e.dis  # the median of three
+    [w] = modevo.evaluate(g, config.replace(evaluation__aggregate="worst"))
+    assert min(r["dis"] for r in w.replicates) == w.dis  # the worst of three

@@ -1,5 +1,5 @@
 //! `modevo crossval`: re-evaluates a final front (or any genomes) in MuJoCo and in Rapier
-//! and compares the engines (src/crossval, docs/crossval.md).
+//! and compares the engines (src/crossval, docs/notes/crossval.md).
 
 use super::Outcome;
 use crate::config::Config;

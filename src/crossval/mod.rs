@@ -1,4 +1,4 @@
-//! Cross-validation (docs/crossval.md): the same robots, controllers and protocol evaluated
+//! Cross-validation (docs/notes/crossval.md): the same robots, controllers and protocol evaluated
 //! in MuJoCo and in Rapier, compared statistically — ranks, headings, resilience — since
 //! trajectories of two engines never agree step by step.
 
@@ -108,7 +108,7 @@ pub struct Summary {
     pub progress_sign_agreement: Option<f64>,
     /// Spearman ρ of the progress of every (robot, failed joint) run, pooled (the nominal
     /// runs): whether the engines agree run by run, where the worst-progress ρ above
-    /// only sees each robot's minimum (docs/crossval.md, "What limits the damaged runs'
+    /// only sees each robot's minimum (docs/notes/crossval.md, "What limits the damaged runs'
     /// agreement").
     pub spearman_failure_progress: Option<f64>,
     pub median_dis_mujoco: Option<f64>,

@@ -62,7 +62,7 @@ pub struct EvalConfig {
     /// the intact run more than this many metres lower than it started counts as invalid
     /// (`stable = false`, a note saying so), like a blow-up. Tall chains that stand through
     /// the passive settle and then fall over otherwise score as resilient walkers
-    /// (docs/reproduction.md). `None` (absent): no guard, the paper's protocol.
+    /// (docs/notes/reproduction.md). `None` (absent): no guard, the paper's protocol.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_com_drop: Option<f64>,
     /// Robust evaluation (not in the paper; docs/decisions.md, "Robust evaluation"): every

@@ -1,6 +1,6 @@
 //! The Rapier backend (rapier3d-f64 0.36): the same phenotype as a reduced-coordinate
 //! multibody, so the controller and the evaluation protocol can be re-run in a second engine
-//! (docs/crossval.md).
+//! (docs/notes/crossval.md).
 //!
 //! Modelling choices, each mirroring the MJCF writer (src/mjcf) where Rapier allows:
 //! * every module is a cuboid collider of the module's mass (density = mass / volume) on
@@ -44,7 +44,7 @@ pub struct RapierBackend {
 }
 
 /// Rapier's own numerical knobs, for studying how much results depend on them
-/// (docs/crossval.md); not a config-file section.
+/// (docs/notes/crossval.md); not a config-file section.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RapierSettings {
     /// Length that Rapier's tolerances are scaled to (m): the size of a module.

@@ -561,12 +561,7 @@ fn prepare<B: Backend>(
         None => (robot.body.clone(), Damage::none(joints), vec![]),
         Some(f) => match f.mode {
             FailureMode::LimbLoss => {
-                let roots: Vec<usize> = f
-                    .joints
-                    .iter()
-                    .map(|&j| robot.body.joints[j].child)
-                    .collect();
-                let body = robot.body.without_subtrees(&roots);
+                let body = robot.body.without_limbs_beyond(&f.joints);
                 let n = body.joints.len();
                 (body, Damage::none(n), vec![])
             }

@@ -580,12 +580,7 @@ fn run_task<B: Backend>(
                     run_world(&mut w, &robot.genome, &robot.body, &damage, p, record).map_err(err)
                 }
                 FailureMode::LimbLoss => {
-                    let roots: Vec<usize> = f
-                        .joints
-                        .iter()
-                        .map(|&j| robot.body.joints[j].child)
-                        .collect();
-                    let body = robot.body.without_subtrees(&roots);
+                    let body = robot.body.without_limbs_beyond(&f.joints);
                     let mut w = backend.build(&body, &p.physics).map_err(err)?;
                     settle_world(&mut w, p)?;
                     let own_start = w.com();

@@ -111,6 +111,13 @@ impl Phenotype {
         out
     }
 
+    /// The body after losing the limbs beyond `joints` (the `limb_loss` damage): without
+    /// the subtrees of those joints' child modules.
+    pub fn without_limbs_beyond(&self, joints: &[usize]) -> Phenotype {
+        let roots: Vec<usize> = joints.iter().map(|&j| self.joints[j].child).collect();
+        self.without_subtrees(&roots)
+    }
+
     /// The body without the subtrees rooted at `roots` (the `limb_loss` damage). Modules
     /// keep their breadth-first order and are renumbered, so module m > 0 still has joint
     /// m − 1. The root cannot be removed.

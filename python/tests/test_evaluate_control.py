@@ -2,6 +2,8 @@
 results however its work is chunked."""
 
 import _thread
+import gc
+import signal
 import threading
 import time
 
@@ -48,6 +50,11 @@ def test_progress_exception_stops_the_evaluation():
 def test_ctrl_c_interrupts_within_a_second():
     config = modevo.Config.from_toml(SHORT)
     gs = modevo.Genome.random_many(60, 9, config)
+    # Ctrl-C as a user's shell delivers it: Python's own SIGINT handler, whatever an
+    # earlier test in this process installed, and no garbage whose finalizer could swallow
+    # the KeyboardInterrupt while evaluate() runs.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    gc.collect()
     timer = threading.Timer(1.0, _thread.interrupt_main)
     t0 = time.perf_counter()
     timer.start()
@@ -60,6 +67,7 @@ def test_ctrl_c_interrupts_within_a_second():
         elapsed = time.perf_counter() - t0
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert elapsed < 2.0, f"KeyboardInterrupt after {elapsed:.2f} s (interrupt sent at 1.0 s)"
     # The module still works afterwards.
     assert modevo.evaluate(gs[0], config)[0].stable in (True, False)

@@ -270,8 +270,12 @@ impl Chrome {
     /// half a second later (the playback loops, so a check that does not seek first could
     /// see it wrap around).
     fn frames_from_start(&mut self) -> (i64, i64) {
-        self.eval("(() => { const s = document.getElementById('time'); s.value = '0'; s.dispatchEvent(new Event('input')); })()");
-        let a = self.eval("window.modevoView.state.frame").as_i64().unwrap();
+        // Rewind and read the frame in one evaluation: a second round trip lets animation
+        // frames run in between on a loaded machine (CI once read frame 4 here).
+        let a = self
+            .eval("(() => { const s = document.getElementById('time'); s.value = '0'; s.dispatchEvent(new Event('input')); return window.modevoView.state.frame; })()")
+            .as_i64()
+            .unwrap();
         (a, self.frame_after(500))
     }
 

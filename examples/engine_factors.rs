@@ -25,6 +25,7 @@ use modevo::physics::{ContactModel, FrictionModel, PhysicsConfig};
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierSettings};
 use modevo::sim::{Backend, SimError};
+use modevo::terrain::Ground;
 
 /// A named change of the physics config (both engines), of Rapier's settings, of the
 /// MJCF MuJoCo gets, or of all three.
@@ -46,9 +47,15 @@ impl Backend for EditedMujoco {
     fn name(&self) -> &'static str {
         "mujoco"
     }
-    fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<MujocoWorld, SimError> {
-        let xml = (self.0)(mjcf::to_mjcf(body, physics, "robot")?);
-        MujocoWorld::from_mjcf(&xml, "robot", body.modules.len())
+    fn build_on(
+        &self,
+        body: &Phenotype,
+        physics: &PhysicsConfig,
+        ground: &Ground,
+    ) -> Result<MujocoWorld, SimError> {
+        let doc = mjcf::to_mjcf_on(body, physics, ground, "robot")?;
+        let xml = (self.0)(doc.xml);
+        MujocoWorld::from_mjcf_with_files(&xml, &doc.files, "robot", body.modules.len())
     }
 }
 

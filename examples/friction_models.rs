@@ -27,6 +27,7 @@ use modevo::phenotype::{develop, DevelopConfig, Joint, Module, Phenotype};
 use modevo::physics::PhysicsConfig;
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::{Backend, SimError, World};
+use modevo::terrain::Ground;
 use nalgebra::{UnitQuaternion, Vector3};
 use std::sync::Arc;
 use std::time::Instant;
@@ -44,9 +45,15 @@ impl Backend for Edited<'_> {
     fn name(&self) -> &'static str {
         "mujoco"
     }
-    fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<MujocoWorld, SimError> {
-        let xml = (self.0)(mjcf::to_mjcf(body, physics, "robot")?);
-        MujocoWorld::from_mjcf(&xml, "robot", body.modules.len())
+    fn build_on(
+        &self,
+        body: &Phenotype,
+        physics: &PhysicsConfig,
+        ground: &Ground,
+    ) -> Result<MujocoWorld, SimError> {
+        let doc = mjcf::to_mjcf_on(body, physics, ground, "robot")?;
+        let xml = (self.0)(doc.xml);
+        MujocoWorld::from_mjcf_with_files(&xml, &doc.files, "robot", body.modules.len())
     }
 }
 

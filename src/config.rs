@@ -8,8 +8,10 @@ use crate::genome::GenomeParams;
 use crate::phenotype::DevelopConfig;
 use crate::physics::PhysicsConfig;
 use crate::task::{TaskConfig, TaskRef, Unresolved};
+use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Longest simulated time modevo accepts for one settle or one run (`evaluation.settle_time`,
 /// `evaluation.duration`), in seconds: 60× the paper's 10 s runs. One evaluation simulates
@@ -159,6 +161,10 @@ pub struct Config {
     /// paper's, so that such files are the same as before tasks existed.
     #[serde(skip_serializing_if = "TaskConfig::is_paper")]
     pub task: TaskConfig,
+    /// The ground (`crate::terrain`); absent from a written config when flat, so that such
+    /// files are the same as before terrain existed.
+    #[serde(skip_serializing_if = "Terrain::is_flat")]
+    pub environment: Terrain,
 }
 
 impl Config {
@@ -195,6 +201,13 @@ impl Config {
                 field: format!("genome.{f}"),
                 reason,
             })?;
+        c.environment
+            .load_file(base)
+            .map_err(|(field, reason)| ConfigError::BadValue {
+                path: label.to_owned(),
+                field,
+                reason,
+            })?;
         c.validate(label)?;
         Ok(c)
     }
@@ -210,6 +223,9 @@ impl Config {
             control: self.control.clone(),
             eval: self.evaluation.clone(),
             task: self.task_ref(),
+            ground: Arc::new(self.environment.ground().expect(
+                "a validated config's terrain builds (a file terrain is read by Config::load)",
+            )),
         }
     }
 
@@ -269,6 +285,7 @@ impl Config {
             }
         }
         self.physics.validate().map_err(|(f, r)| bad(&f, r))?;
+        self.environment.validate().map_err(|(f, r)| bad(&f, r))?;
         let c = &self.control;
         for (k, v) in [
             ("control.rate", c.rate),

@@ -8,6 +8,7 @@ use crate::genome::{Genome, Mlp, SensorChannel};
 use crate::mjcf;
 use crate::phenotype::{develop, DevelopConfig, Phenotype};
 use crate::physics::PhysicsConfig;
+use crate::terrain::Ground;
 use serde::Serialize;
 use std::path::Path;
 
@@ -236,11 +237,21 @@ pub fn export_robot(
     dir: &Path,
     name: &str,
 ) -> std::io::Result<Phenotype> {
-    write_export(genome, develop_cfg, physics, control, None, dir, name)
+    write_export(
+        genome,
+        develop_cfg,
+        physics,
+        &Ground::Flat,
+        control,
+        None,
+        dir,
+        name,
+    )
 }
 
 /// Writes `robot.xml`, `controller.json` and `genome.json` into `dir` (created if
-/// needed), with the protocol of `p` in `controller.json`.
+/// needed), with the protocol of `p` in `controller.json`; on a height-field ground also
+/// `terrain.bin`, which `robot.xml` names (docs/export.md).
 pub fn export_robot_with_protocol(
     genome: &Genome,
     develop_cfg: &DevelopConfig,
@@ -252,6 +263,7 @@ pub fn export_robot_with_protocol(
         genome,
         develop_cfg,
         &p.physics,
+        &p.ground,
         &p.control,
         Some(&p.eval),
         dir,
@@ -259,10 +271,12 @@ pub fn export_robot_with_protocol(
     )
 }
 
+#[allow(clippy::too_many_arguments)]
 fn write_export(
     genome: &Genome,
     develop_cfg: &DevelopConfig,
     physics: &PhysicsConfig,
+    ground: &Ground,
     control: &ControlConfig,
     eval: Option<&EvalConfig>,
     dir: &Path,
@@ -270,8 +284,11 @@ fn write_export(
 ) -> std::io::Result<Phenotype> {
     std::fs::create_dir_all(dir)?;
     let body = develop(genome, develop_cfg);
-    let xml = mjcf::to_mjcf(&body, physics, name).map_err(std::io::Error::other)?;
-    std::fs::write(dir.join("robot.xml"), xml)?;
+    let doc = mjcf::to_mjcf_on(&body, physics, ground, name).map_err(std::io::Error::other)?;
+    std::fs::write(dir.join("robot.xml"), doc.xml)?;
+    for (file, bytes) in &doc.files {
+        std::fs::write(dir.join(file), bytes)?;
+    }
     std::fs::write(
         dir.join("controller.json"),
         controller_json(genome, &body, physics, control, eval),

@@ -29,6 +29,7 @@ pub mod sim;
 pub mod stats;
 pub mod study;
 pub mod task;
+pub mod terrain;
 
 pub use genome::Genome;
 pub use phenotype::Phenotype;

@@ -402,7 +402,7 @@ fn film_genome(
     opts.check()?;
     let p = config.protocol();
     let body = develop(genome, &config.develop());
-    let mut world = MujocoBackend.build(&body, &p.physics)?;
+    let mut world = MujocoBackend.build_on(&body, &p.physics, &p.ground)?;
     world.reset();
     world.set_torques(&vec![0.0; world.joints()]);
     let settle = (p.eval.settle_time / world.timestep()).round() as usize;

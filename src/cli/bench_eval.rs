@@ -81,7 +81,7 @@ pub(crate) fn eval_bench(repeats: u32) -> Result<EvalBench> {
         Ok(())
     })?;
     // Record what the evaluation does: the settle, then each run's torques per step.
-    let mut world: MujocoWorld = MujocoBackend.build(&robot.body, &p.physics)?;
+    let mut world: MujocoWorld = MujocoBackend.build_on(&robot.body, &p.physics, &p.ground)?;
     world.reset();
     let settle_steps = (p.eval.settle_time / world.timestep()).round() as usize;
     for _ in 0..settle_steps {

@@ -251,7 +251,10 @@ impl<B: Backend + Clone> Episode<B> {
         self.world = None;
         let (world, own_start) = match self.failure.as_ref().map(|f| f.mode) {
             Some(FailureMode::LimbLoss) => {
-                let mut w = self.backend.build(&self.body, &p.physics).map_err(err)?;
+                let mut w = self
+                    .backend
+                    .build_on(&self.body, &p.physics, &p.ground)
+                    .map_err(err)?;
                 settle_world(&mut w, p).map_err(EpisodeError)?;
                 let own = w.com();
                 (w, own)
@@ -259,7 +262,7 @@ impl<B: Backend + Clone> Episode<B> {
             Some(FailureMode::Locked) => {
                 let mut w = self
                     .backend
-                    .build_locked(&self.robot.body, &p.physics, &self.locks)
+                    .build_locked_on(&self.robot.body, &p.physics, &p.ground, &self.locks)
                     .map_err(err)?;
                 w.transfer_from(&self.settled.snapshot).map_err(err)?;
                 (w, self.settled.start)
@@ -589,7 +592,7 @@ fn prepare<B: Backend>(
         },
     };
     let probe = backend
-        .build(&body, &p.physics)
+        .build_on(&body, &p.physics, &p.ground)
         .map_err(|e| EpisodeError(e.to_string()))?;
     let dt = probe.timestep();
     let steps = (p.eval.duration / dt).round() as usize;

@@ -155,6 +155,8 @@ impl EvalConfig {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Protocol {
     pub physics: PhysicsConfig,
+    /// The ground every run is on (config `[environment]`).
+    pub ground: std::sync::Arc<crate::terrain::Ground>,
     pub control: ControlConfig,
     pub eval: EvalConfig,
     pub task: TaskRef,
@@ -463,7 +465,9 @@ fn settle<B: Backend>(
     body: &Phenotype,
     p: &Protocol,
 ) -> Result<Settled<B::World>, String> {
-    let mut world = backend.build(body, &p.physics).map_err(|e| e.to_string())?;
+    let mut world = backend
+        .build_on(body, &p.physics, &p.ground)
+        .map_err(|e| e.to_string())?;
     settle_world(&mut world, p)?;
     Ok(Settled {
         snapshot: world.snapshot().map_err(|e| e.to_string())?,
@@ -572,7 +576,7 @@ fn run_task<B: Backend>(
                         .map(|&j| (j, readings[j + 1].joint_angle))
                         .collect();
                     let mut w = backend
-                        .build_locked(&robot.body, &p.physics, &locks)
+                        .build_locked_on(&robot.body, &p.physics, &p.ground, &locks)
                         .map_err(err)?;
                     w.transfer_from(&settled.snapshot).map_err(err)?;
                     let damage = Damage::of(f, n, p.eval.weak_factor);
@@ -581,7 +585,9 @@ fn run_task<B: Backend>(
                 }
                 FailureMode::LimbLoss => {
                     let body = robot.body.without_limbs_beyond(&f.joints);
-                    let mut w = backend.build(&body, &p.physics).map_err(err)?;
+                    let mut w = backend
+                        .build_on(&body, &p.physics, &p.ground)
+                        .map_err(err)?;
                     settle_world(&mut w, p)?;
                     let own_start = w.com();
                     perturb(&mut w, dv);

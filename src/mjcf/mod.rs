@@ -15,6 +15,7 @@
 
 use crate::phenotype::Phenotype;
 use crate::physics::PhysicsConfig;
+use crate::terrain::{Ground, FIELD_BASE, FIELD_FILE};
 use nalgebra::{UnitQuaternion, Vector3};
 use quick_xml::events::{BytesEnd, BytesStart, BytesText, Event};
 use quick_xml::{Reader, Writer};
@@ -101,8 +102,8 @@ struct RobotXml {
     sensors: String,
 }
 
-fn robot_xml(p: &Phenotype, physics: &PhysicsConfig) -> RobotXml {
-    let lift = Vector3::new(0.0, 0.0, lift_height(p, physics.drop_height));
+fn robot_xml(p: &Phenotype, physics: &PhysicsConfig, ground: &Ground) -> RobotXml {
+    let lift = Vector3::new(0.0, 0.0, ground.lift(p, physics.drop_height));
     let mut bodies = String::new();
     let mut actuators = String::new();
     let mut sensors = String::new();
@@ -301,6 +302,77 @@ fn physics_attrs(
     }
 }
 
+/// An MJCF document and the files it references by name (a height field's data), which
+/// go beside it on disk or into MuJoCo's virtual file system.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mjcf {
+    pub xml: String,
+    /// (file name, contents).
+    pub files: Vec<(String, Vec<u8>)>,
+}
+
+/// The ground's world geoms (steps, a height field), as MJCF lines.
+fn ground_geoms(ground: &Ground) -> String {
+    let mut out = String::new();
+    match ground {
+        Ground::Flat | Ground::Plane { .. } => {}
+        Ground::Steps(boxes) => {
+            for (k, b) in boxes.iter().enumerate() {
+                let (s, c) = (0.5 * b.yaw).sin_cos();
+                let _ = writeln!(
+                    out,
+                    "    <geom name=\"step{}\" type=\"box\" pos=\"{} {} {}\" size=\"{} {} {}\" quat=\"{} 0 0 {}\" rgba=\"{}\"/>",
+                    k + 1,
+                    num(b.centre[0]),
+                    num(b.centre[1]),
+                    num(b.centre[2]),
+                    num(b.half[0]),
+                    num(b.half[1]),
+                    num(b.half[2]),
+                    num(c),
+                    num(s),
+                    if k % 2 == 0 { "0.66 0.62 0.55 1" } else { "0.58 0.55 0.49 1" }
+                );
+            }
+        }
+        Ground::Field(g) => {
+            let _ = writeln!(
+                out,
+                "    <geom name=\"terrain\" type=\"hfield\" hfield=\"terrain\" pos=\"0 0 {}\" rgba=\"0.62 0.58 0.50 1\"/>",
+                num(g.z_min)
+            );
+        }
+    }
+    out
+}
+
+/// The ground's assets (a height field), as MJCF lines.
+fn ground_assets(ground: &Ground) -> String {
+    match ground {
+        Ground::Field(g) => format!(
+            "    <hfield name=\"terrain\" file=\"{FIELD_FILE}\" size=\"{} {} {} {}\"/>\n",
+            num(g.half[0]),
+            num(g.half[1]),
+            num(g.elevation),
+            num(FIELD_BASE)
+        ),
+        _ => String::new(),
+    }
+}
+
+/// The ground's attributes on the template's `floor` geom (a slope tilts it, a field's
+/// skirt lowers it).
+fn floor_attrs(ground: &Ground) -> Vec<(&'static str, String)> {
+    match ground {
+        Ground::Plane { normal: n } => vec![(
+            "zaxis",
+            format!("{} {} {}", num(n[0]), num(n[1]), num(n[2])),
+        )],
+        Ground::Field(_) => vec![("pos", format!("0 0 {}", num(ground.floor_z())))],
+        _ => vec![],
+    }
+}
+
 /// Emits the complete MJCF of `p` into the built-in scene template.
 pub fn to_mjcf(
     p: &Phenotype,
@@ -308,6 +380,34 @@ pub fn to_mjcf(
     model_name: &str,
 ) -> Result<String, MjcfError> {
     to_mjcf_with_template(p, physics, model_name, SCENE_TEMPLATE)
+}
+
+/// As [`to_mjcf`], on `ground`: the document and the files it names.
+pub fn to_mjcf_on(
+    p: &Phenotype,
+    physics: &PhysicsConfig,
+    ground: &Ground,
+    model_name: &str,
+) -> Result<Mjcf, MjcfError> {
+    let xml = emit(p, physics, ground, model_name, SCENE_TEMPLATE)?;
+    let files = match ground {
+        Ground::Field(g) => vec![(FIELD_FILE.to_owned(), g.to_mujoco_bin())],
+        _ => vec![],
+    };
+    Ok(Mjcf { xml, files })
+}
+
+/// As [`to_mjcf_on`], with the `locked` joints of [`to_mjcf_locked`].
+pub fn to_mjcf_locked_on(
+    p: &Phenotype,
+    physics: &PhysicsConfig,
+    ground: &Ground,
+    model_name: &str,
+    locks: &[(usize, f64)],
+) -> Result<Mjcf, MjcfError> {
+    let mut doc = to_mjcf_on(p, physics, ground, model_name)?;
+    doc.xml = with_locks(doc.xml, physics, locks);
+    Ok(doc)
 }
 
 /// As [`to_mjcf`], with joint `j` of every `(j, angle)` welded at `angle` by a joint
@@ -319,7 +419,10 @@ pub fn to_mjcf_locked(
     model_name: &str,
     locks: &[(usize, f64)],
 ) -> Result<String, MjcfError> {
-    let xml = to_mjcf(p, physics, model_name)?;
+    Ok(with_locks(to_mjcf(p, physics, model_name)?, physics, locks))
+}
+
+fn with_locks(xml: String, physics: &PhysicsConfig, locks: &[(usize, f64)]) -> String {
     let mut eq = String::from("  <equality>\n");
     for &(j, angle) in locks {
         let m = j + 1;
@@ -331,7 +434,7 @@ pub fn to_mjcf_locked(
         );
     }
     eq.push_str("  </equality>\n</mujoco>");
-    Ok(xml.replacen("</mujoco>", &eq, 1))
+    xml.replacen("</mujoco>", &eq, 1)
 }
 
 /// As [`to_mjcf`], with another scene template.
@@ -341,7 +444,20 @@ pub fn to_mjcf_with_template(
     model_name: &str,
     template: &str,
 ) -> Result<String, MjcfError> {
-    let robot = robot_xml(p, physics);
+    emit(p, physics, &Ground::Flat, model_name, template)
+}
+
+fn emit(
+    p: &Phenotype,
+    physics: &PhysicsConfig,
+    ground: &Ground,
+    model_name: &str,
+    template: &str,
+) -> Result<String, MjcfError> {
+    let mut robot = robot_xml(p, physics, ground);
+    robot.bodies.insert_str(0, &ground_geoms(ground));
+    let assets = ground_assets(ground);
+    let mut asset_seen = assets.is_empty();
     let mut reader = Reader::from_str(template);
     let mut writer = Writer::new(Vec::with_capacity(template.len() + robot.bodies.len() * 2));
     let mut stack: Vec<String> = Vec::new();
@@ -357,8 +473,20 @@ pub fn to_mjcf_with_template(
                 if tag == "mujoco" {
                     el = with_attr(&el, "model", model_name);
                 }
-                for (k, v) in physics_attrs(&tag, stack.last().map(String::as_str), physics) {
+                let parent = stack.last().map(String::as_str);
+                for (k, v) in physics_attrs(&tag, parent, physics) {
                     el = with_attr(&el, k, &v);
+                }
+                let is_floor = tag == "geom"
+                    && parent == Some("worldbody")
+                    && e.try_get_attribute("name")
+                        .ok()
+                        .flatten()
+                        .is_some_and(|a| a.value.as_ref() == b"floor");
+                if is_floor {
+                    for (k, v) in floor_attrs(ground) {
+                        el = with_attr(&el, k, &v);
+                    }
                 }
                 if matches!(ev, Event::Start(_)) {
                     writer
@@ -402,6 +530,10 @@ pub fn to_mjcf_with_template(
                     seen[k] = true;
                     write_raw(&mut writer, text)?;
                 }
+                if tag == "asset" && !asset_seen {
+                    asset_seen = true;
+                    write_raw(&mut writer, &assets)?;
+                }
                 writer
                     .write_event(Event::End(e.to_owned()))
                     .map_err(|e| MjcfError::Template(e.to_string()))?;
@@ -416,6 +548,9 @@ pub fn to_mjcf_with_template(
         if !seen[k] {
             return Err(MjcfError::MissingSection(name));
         }
+    }
+    if !asset_seen {
+        return Err(MjcfError::MissingSection("asset"));
     }
     let mut xml =
         String::from_utf8(writer.into_inner()).map_err(|e| MjcfError::Template(e.to_string()))?;

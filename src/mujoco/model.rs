@@ -114,14 +114,37 @@ impl Model {
     /// names the model in error messages (e.g. the file it came from). The text is first
     /// checked against modevo's limits ([`super::guard`]).
     pub fn from_xml_str(xml: &str, label: &str) -> Result<Model, MujocoError> {
+        Self::from_xml_str_with_files(xml, &[], label)
+    }
+
+    /// As [`Model::from_xml_str`], with the files the MJCF names (e.g. a height field's
+    /// `terrain.bin`) put into the VFS beside it as (name, contents).
+    pub fn from_xml_str_with_files(
+        xml: &str,
+        files: &[(String, Vec<u8>)],
+        label: &str,
+    ) -> Result<Model, MujocoError> {
         init()?;
         guard::check_str(xml, label)?;
-        let bytes = xml.as_bytes();
-        let size = i32::try_from(bytes.len()).map_err(|_| MujocoError::Load {
+        let too_large = |what: &str| MujocoError::Load {
             model: label.to_owned(),
-            message: "MJCF text larger than 2 GiB".into(),
-        })?;
-        let name = CString::new(VFS_NAME).expect("no NUL in constant");
+            message: format!("{what} larger than 2 GiB"),
+        };
+        let mut entries: Vec<(CString, &[u8])> = Vec::with_capacity(files.len() + 1);
+        entries.push((
+            CString::new(VFS_NAME).expect("no NUL in constant"),
+            xml.as_bytes(),
+        ));
+        for (name, bytes) in files {
+            let c = CString::new(name.as_str()).map_err(|_| MujocoError::Load {
+                model: label.to_owned(),
+                message: format!("file name {name:?} contains a NUL byte"),
+            })?;
+            entries.push((c, bytes.as_slice()));
+        }
+        for (name, bytes) in &entries {
+            i32::try_from(bytes.len()).map_err(|_| too_large(&name.to_string_lossy()))?;
+        }
         let mut err = vec![0 as c_char; ERROR_BUF];
         let result = VFS.with(|cell| {
             let mut slot = cell.borrow_mut();
@@ -135,26 +158,42 @@ impl Model {
             });
             handlers::guard(|| {
                 // SAFETY: vfs is a valid mjVFS owned by this thread and holds no file (every
-                // use below removes the one it adds); mj_makeEmptyFileVFS allocates `size`
-                // bytes for the new slot, which we fill with exactly `size` bytes; mj_loadXML
-                // reads the VFS and writes at most ERROR_BUF-1 bytes into `err`.
+                // use below removes the ones it adds); mj_makeEmptyFileVFS allocates `len`
+                // bytes for each new slot (every len fits an i32, checked above), which we
+                // fill with exactly `len` bytes; mj_loadXML reads the VFS and writes at most
+                // ERROR_BUF-1 bytes into `err`.
                 unsafe {
-                    if ffi::mj_makeEmptyFileVFS(vfs.as_mut(), name.as_ptr(), size) != 0 {
-                        return std::ptr::null_mut();
+                    let mut added = 0;
+                    for (name, bytes) in &entries {
+                        if ffi::mj_makeEmptyFileVFS(vfs.as_mut(), name.as_ptr(), bytes.len() as i32)
+                            != 0
+                        {
+                            break;
+                        }
+                        let slot = (vfs.nfile - 1) as usize;
+                        std::ptr::copy_nonoverlapping(
+                            bytes.as_ptr(),
+                            vfs.filedata[slot] as *mut u8,
+                            bytes.len(),
+                        );
+                        added += 1;
                     }
-                    let slot = (vfs.nfile - 1) as usize;
-                    std::ptr::copy_nonoverlapping(
-                        bytes.as_ptr(),
-                        vfs.filedata[slot] as *mut u8,
-                        bytes.len(),
-                    );
-                    let m = ffi::mj_loadXML(
-                        name.as_ptr(),
-                        vfs.as_ref(),
-                        err.as_mut_ptr(),
-                        (ERROR_BUF - 1) as i32,
-                    );
-                    ffi::mj_deleteFileVFS(vfs.as_mut(), name.as_ptr());
+                    let m = if added == entries.len() {
+                        ffi::mj_loadXML(
+                            entries[0].0.as_ptr(),
+                            vfs.as_ref(),
+                            err.as_mut_ptr(),
+                            (ERROR_BUF - 1) as i32,
+                        )
+                    } else {
+                        std::ptr::null_mut()
+                    };
+                    // Last in, first out: MuJoCo 2.2's mj_deleteFileVFS never ends when the
+                    // file is not the VFS's last (its loop that moves the later files
+                    // forward does not advance).
+                    for (name, _) in entries[..added].iter().rev() {
+                        ffi::mj_deleteFileVFS(vfs.as_mut(), name.as_ptr());
+                    }
                     m
                 }
             })

@@ -8,6 +8,7 @@ pub mod rapier;
 use crate::control::ModuleReading;
 use crate::phenotype::Phenotype;
 use crate::physics::PhysicsConfig;
+use crate::terrain::Ground;
 
 /// Errors building or stepping a world. An instability is not an error: see
 /// [`World::unstable`].
@@ -77,22 +78,42 @@ pub trait Backend: Sync {
     type World: World;
     /// Engine name for reports ("mujoco", "rapier").
     fn name(&self) -> &'static str;
-    fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<Self::World, SimError>;
+    /// The robot `body` dropped on `ground` (config `[environment]`).
+    fn build_on(
+        &self,
+        body: &Phenotype,
+        physics: &PhysicsConfig,
+        ground: &Ground,
+    ) -> Result<Self::World, SimError>;
+    /// The robot `body` dropped on the flat floor.
+    fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<Self::World, SimError> {
+        self.build_on(body, physics, &Ground::Flat)
+    }
     /// Whether `build_locked` is implemented (the `locked` failure mode).
     fn locks_joints(&self) -> bool {
         false
     }
-    /// As `build`, with joint `j` of each `(j, angle)` welded at `angle` (rad).
-    fn build_locked(
+    /// As `build_on`, with joint `j` of each `(j, angle)` welded at `angle` (rad).
+    fn build_locked_on(
         &self,
         _body: &Phenotype,
         _physics: &PhysicsConfig,
+        _ground: &Ground,
         _locks: &[(usize, f64)],
     ) -> Result<Self::World, SimError> {
         Err(SimError::Unsupported {
             engine: self.name(),
             what: "locked joints",
         })
+    }
+    /// As `build`, with joint `j` of each `(j, angle)` welded at `angle` (rad).
+    fn build_locked(
+        &self,
+        body: &Phenotype,
+        physics: &PhysicsConfig,
+        locks: &[(usize, f64)],
+    ) -> Result<Self::World, SimError> {
+        self.build_locked_on(body, physics, &Ground::Flat, locks)
     }
 }
 

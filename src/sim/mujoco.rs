@@ -7,6 +7,7 @@ use crate::mjcf;
 use crate::mujoco::{Data, Model, ObjectKind, Snapshot};
 use crate::phenotype::Phenotype;
 use crate::physics::PhysicsConfig;
+use crate::terrain::Ground;
 use std::sync::Arc;
 
 /// Builds MuJoCo worlds.
@@ -44,7 +45,18 @@ pub struct MujocoWorld {
 impl MujocoWorld {
     /// Compiles `xml` (from the MJCF writer) into a world.
     pub fn from_mjcf(xml: &str, label: &str, modules: usize) -> Result<Self, SimError> {
-        let model = Arc::new(Model::from_xml_str(xml, label)?);
+        Self::from_mjcf_with_files(xml, &[], label, modules)
+    }
+
+    /// As [`MujocoWorld::from_mjcf`], with the files the MJCF names (a height field's
+    /// data) given as (name, contents).
+    pub fn from_mjcf_with_files(
+        xml: &str,
+        files: &[(String, Vec<u8>)],
+        label: &str,
+        modules: usize,
+    ) -> Result<Self, SimError> {
+        let model = Arc::new(Model::from_xml_str_with_files(xml, files, label)?);
         let sensor = |name: String| -> Result<usize, SimError> { Ok(model.sensor(&name)?.0) };
         let mut sensors = Vec::with_capacity(modules);
         let mut dofs = Vec::new();
@@ -102,19 +114,30 @@ impl Backend for MujocoBackend {
         true
     }
 
-    fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<MujocoWorld, SimError> {
-        let xml = mjcf::to_mjcf(body, physics, "robot")?;
-        MujocoWorld::from_mjcf(&xml, "robot", body.modules.len())
-    }
-
-    fn build_locked(
+    fn build_on(
         &self,
         body: &Phenotype,
         physics: &PhysicsConfig,
+        ground: &Ground,
+    ) -> Result<MujocoWorld, SimError> {
+        let doc = mjcf::to_mjcf_on(body, physics, ground, "robot")?;
+        MujocoWorld::from_mjcf_with_files(&doc.xml, &doc.files, "robot", body.modules.len())
+    }
+
+    fn build_locked_on(
+        &self,
+        body: &Phenotype,
+        physics: &PhysicsConfig,
+        ground: &Ground,
         locks: &[(usize, f64)],
     ) -> Result<MujocoWorld, SimError> {
-        let xml = mjcf::to_mjcf_locked(body, physics, "robot", locks)?;
-        MujocoWorld::from_mjcf(&xml, "robot (locked joints)", body.modules.len())
+        let doc = mjcf::to_mjcf_locked_on(body, physics, ground, "robot", locks)?;
+        MujocoWorld::from_mjcf_with_files(
+            &doc.xml,
+            &doc.files,
+            "robot (locked joints)",
+            body.modules.len(),
+        )
     }
 }
 

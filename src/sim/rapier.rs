@@ -27,9 +27,9 @@
 
 use super::{gravity_in_frame, Backend, SimError, World, SANE_EXTENT};
 use crate::control::ModuleReading;
-use crate::mjcf::lift_height;
 use crate::phenotype::Phenotype;
 use crate::physics::PhysicsConfig;
+use crate::terrain::Ground;
 use rapier3d_f64::na::Unit;
 use rapier3d_f64::prelude::*;
 use std::sync::Arc;
@@ -170,6 +170,65 @@ impl RapierBackend {
     }
 }
 
+/// The ground's colliders, all on one fixed body (friction set by the caller): the floor
+/// half-space (tilted for a slope, lowered below a field), one cuboid per step, and a
+/// height field triangulated along the same diagonals as MuJoCo's.
+fn ground_colliders(ground: &Ground) -> Vec<ColliderBuilder> {
+    let floor = |normal: Vector, z: f64| {
+        let b = ColliderBuilder::halfspace(Unit::new_unchecked(normal));
+        if z == 0.0 {
+            b
+        } else {
+            b.translation(Vector::new(0.0, 0.0, z))
+        }
+    };
+    match ground {
+        Ground::Flat => vec![floor(Vector::Z, 0.0)],
+        Ground::Plane { normal: n } => vec![floor(Vector::new(n[0], n[1], n[2]), 0.0)],
+        Ground::Steps(boxes) => {
+            let mut v = vec![floor(Vector::Z, 0.0)];
+            for b in boxes {
+                v.push(
+                    ColliderBuilder::cuboid(b.half[0], b.half[1], b.half[2]).position(
+                        Pose::from_parts(
+                            Vector::new(b.centre[0], b.centre[1], b.centre[2]),
+                            Rotation::from_axis_angle(Vector::Z, b.yaw),
+                        ),
+                    ),
+                );
+            }
+            v
+        }
+        Ground::Field(g) => {
+            // Parry's field lies in its local x–z plane with heights along y: row i runs
+            // along local z, column j along x. Turned +90° about x, local z becomes world
+            // −y, so parry row i is MuJoCo's row nrow − 1 − i; the cells' diagonals then
+            // join the same corners as MuJoCo's prisms ((−x, −y) to (+x, +y)).
+            let (nrow, ncol) = (g.nrow, g.ncol);
+            let mut heights = Vec::with_capacity(nrow * ncol);
+            for j in 0..ncol {
+                for i in 0..nrow {
+                    heights.push(g.elevation * g.data[(nrow - 1 - i) * ncol + j] as f64);
+                }
+            }
+            let heights = rapier3d_f64::parry::utils::Array2::new(nrow, ncol, heights);
+            let scale = Vector::new(2.0 * g.half[0], 1.0, 2.0 * g.half[1]);
+            vec![
+                floor(Vector::Z, ground.floor_z()),
+                ColliderBuilder::heightfield_with_flags(
+                    heights,
+                    scale,
+                    HeightFieldFlags::FIX_INTERNAL_EDGES,
+                )
+                .position(Pose::from_parts(
+                    Vector::new(0.0, 0.0, g.z_min),
+                    Rotation::from_axis_angle(Vector::X, std::f64::consts::FRAC_PI_2),
+                )),
+            ]
+        }
+    }
+}
+
 impl Backend for RapierBackend {
     type World = RapierWorld;
 
@@ -177,19 +236,25 @@ impl Backend for RapierBackend {
         "rapier"
     }
 
-    fn build(&self, body: &Phenotype, physics: &PhysicsConfig) -> Result<RapierWorld, SimError> {
-        let lift = Vector::new(0.0, 0.0, lift_height(body, physics.drop_height));
+    fn build_on(
+        &self,
+        body: &Phenotype,
+        physics: &PhysicsConfig,
+        ground: &Ground,
+    ) -> Result<RapierWorld, SimError> {
+        let lift = Vector::new(0.0, 0.0, ground.lift(body, physics.drop_height));
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
         let mut multibody_joints = MultibodyJointSet::new();
         let floor = bodies.insert(RigidBodyBuilder::fixed());
-        colliders.insert_with_parent(
-            ColliderBuilder::halfspace(Unit::new_unchecked(Vector::Z))
-                .friction(physics.friction)
-                .friction_combine_rule(CoefficientCombineRule::Max),
-            floor,
-            &mut bodies,
-        );
+        for c in ground_colliders(ground) {
+            colliders.insert_with_parent(
+                c.friction(physics.friction)
+                    .friction_combine_rule(CoefficientCombineRule::Max),
+                floor,
+                &mut bodies,
+            );
+        }
         let mut handles = Vec::with_capacity(body.modules.len());
         let mut collider_handles = Vec::with_capacity(body.modules.len());
         let mut poses = Vec::with_capacity(body.modules.len());

@@ -25,6 +25,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
+use common::cli::{eval_json, modevo, mujoco_222_python};
+
 const DRIVER: &str = "python/modevo_drive.py";
 
 /// The test robots: the hand-set snake and quadruped, the evolved genomes of tests/golden
@@ -679,35 +683,6 @@ fn driver_torques_are_bit_identical_on_mujoco_2_2_2_states() {
     assert!(checked > 1000, "only {checked} torques compared");
 }
 
-/// Runs the `modevo` binary this test suite builds.
-fn modevo_cli(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_modevo"))
-        .args(args)
-        .output()
-        .expect("modevo runs")
-}
-
-/// `modevo eval GENOME --config CONFIG --json [extra]`: exit code and the printed object.
-fn eval_json(genome: &Path, config: &Path, extra: &[&str]) -> (Option<i32>, Value) {
-    let mut args = vec![
-        "eval",
-        genome.to_str().unwrap(),
-        "--config",
-        config.to_str().unwrap(),
-        "--json",
-    ];
-    args.extend(extra);
-    let o = modevo_cli(&args);
-    let v = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
-        panic!(
-            "{e}: {}{}",
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        )
-    });
-    (o.status.code(), v)
-}
-
 /// `configs/<name>.toml` with its lines `key = …` replaced by `key = value` (every key must
 /// be there, so a changed config fails here rather than silently testing something else),
 /// written into `dir`.
@@ -778,20 +753,6 @@ fn controller_json_states_the_robust_protocol() {
     }
 }
 
-/// A Python with MuJoCo 2.2.2's package — the engine modevo links — if there is one:
-/// `$MODEVO_MUJOCO222_PYTHON`, or the .venv-mujoco222 that scripts/mujoco222-env.sh makes
-/// (`make deps`) where PyPI has the package for an installed Python (3.8–3.10).
-fn mujoco_222_python() -> Option<PathBuf> {
-    let p = std::env::var_os("MODEVO_MUJOCO222_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(".venv-mujoco222/bin/python"));
-    let out = Command::new(&p)
-        .args(["-c", "import mujoco, numpy; print(mujoco.__version__)"])
-        .output()
-        .ok()?;
-    (out.status.success() && String::from_utf8_lossy(&out.stdout).trim() == "2.2.2").then_some(p)
-}
-
 /// The keys `modevo eval --json` and the driver share (not the timings, the engine's name
 /// or the driver's diagnostics), each as its JSON text: equal texts are equal bits.
 fn shared_fields(v: &Value) -> BTreeMap<String, String> {
@@ -843,7 +804,7 @@ fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
     let (mut perturbed, mut invalid) = (0, 0);
     for (label, genome, config) in &cases {
         let out = dir.path().join(label.replace(' ', "_"));
-        let o = modevo_cli(&[
+        let o = modevo(&[
             "export",
             genome.to_str().unwrap(),
             "--out",

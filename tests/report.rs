@@ -11,7 +11,7 @@ use std::process::Command;
 
 mod common;
 
-use common::cli::{assert_clean_failure, modevo, text};
+use common::cli::{assert_clean_failure, eval_json, modevo, text};
 
 const TINY: &str = r#"
 [experiment]
@@ -514,17 +514,9 @@ fn luck_checks_repeat_eval_in_both_engines() {
     )
     .unwrap();
     let eval = |extra: &[&str]| -> serde_json::Value {
-        let mut args = vec![
-            "eval",
-            genome.to_str().unwrap(),
-            "--config",
-            config.to_str().unwrap(),
-            "--json",
-        ];
-        args.extend_from_slice(extra);
-        let o = modevo(&args);
-        assert!(o.status.success(), "{:?}", text(&o));
-        serde_json::from_slice(&o.stdout).unwrap()
+        let (code, v) = eval_json(&genome, &config, extra);
+        assert_eq!(code, Some(0), "{v}");
+        v
     };
     let m = eval(&["--replicates", "8"]);
     let dis: Vec<f64> = m["replicates"]

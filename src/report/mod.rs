@@ -356,6 +356,17 @@ fn summary_md(
             tasks.into_iter().collect::<Vec<_>>().join("; ")
         ));
     }
+    let grounds: std::collections::BTreeSet<String> = runs
+        .iter()
+        .filter(|r| !r.config.environment.is_flat())
+        .map(|r| r.config.environment.describe())
+        .collect();
+    if !grounds.is_empty() {
+        s.push_str(&format!(
+            "\nGround: {} (docs/config.md, `[environment]`; distances are horizontal).\n",
+            grounds.into_iter().collect::<Vec<_>>().join("; ")
+        ));
+    }
     s.push_str(
         "\nBands are across runs, per generation: the line is the median, the dark band the \
          interquartile range, the light band min–max (quartiles by linear interpolation, \

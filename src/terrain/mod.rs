@@ -433,6 +433,52 @@ impl Terrain {
         }
     }
 
+    /// One line for reports: "terrain rugged (amplitude 0.03 m, …)".
+    pub fn describe(&self) -> String {
+        let n = crate::mjcf::num;
+        match self {
+            Terrain::Flat => "terrain flat".into(),
+            Terrain::Slope { angle, direction } => {
+                format!("terrain slope ({}° rising towards {}°)", n(*angle), n(*direction))
+            }
+            Terrain::Rugged {
+                amplitude,
+                wavelength,
+                size,
+                resolution,
+                seed,
+            } => format!(
+                "terrain rugged (amplitude {} m, wavelength {} m, {} m field, {} m grid, seed {seed})",
+                n(*amplitude),
+                n(*wavelength),
+                n(*size),
+                n(*resolution)
+            ),
+            Terrain::Steps {
+                height,
+                depth,
+                start,
+                count,
+                direction,
+            } => format!(
+                "terrain steps ({count} of {} m × {} m from {} m, towards {}°)",
+                n(*height),
+                n(*depth),
+                n(*start),
+                n(*direction)
+            ),
+            Terrain::File {
+                path, size, height, ..
+            } => format!(
+                "terrain file ({}, {} × {} m, × {} m)",
+                path.display(),
+                n(size[0]),
+                n(size[1]),
+                n(*height)
+            ),
+        }
+    }
+
     /// Checks ranges; the error names the key (`environment.<key>`) and the reason.
     pub fn validate(&self) -> Result<(), (String, String)> {
         let bad = |k: &str, r: String| Err((format!("environment.{k}"), r));

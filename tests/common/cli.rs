@@ -1,5 +1,6 @@
 //! Running the `modevo` binary from integration tests.
 
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
@@ -95,4 +96,35 @@ pub fn submit_task_0(dir: &std::path::Path, config: &str, out: &str) -> Output {
         .current_dir(dir)
         .output()
         .unwrap()
+}
+
+/// `modevo eval GENOME --config CONFIG --json [extra]`: exit code and the printed object.
+pub fn eval_json(genome: &Path, config: &Path, extra: &[&str]) -> (Option<i32>, serde_json::Value) {
+    let mut args = vec![
+        "eval",
+        genome.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--json",
+    ];
+    args.extend(extra);
+    let o = modevo(&args);
+    let v = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
+        let (out, err) = text(&o);
+        panic!("{e}: {out}{err}")
+    });
+    (o.status.code(), v)
+}
+
+/// A Python that imports MuJoCo 2.2.2, modevo's engine (`$MODEVO_MUJOCO222_PYTHON`, else
+/// the one scripts/mujoco222-env.sh makes in .venv-mujoco222), if there is one.
+pub fn mujoco_222_python() -> Option<PathBuf> {
+    let p = std::env::var_os("MODEVO_MUJOCO222_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(".venv-mujoco222/bin/python"));
+    let out = Command::new(&p)
+        .args(["-c", "import mujoco, numpy; print(mujoco.__version__)"])
+        .output()
+        .ok()?;
+    (out.status.success() && String::from_utf8_lossy(&out.stdout).trim() == "2.2.2").then_some(p)
 }

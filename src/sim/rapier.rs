@@ -445,6 +445,12 @@ impl RapierWorld {
             .to_array()
     }
 
+    /// World orientation of module `m` as a unit quaternion (w, x, y, z).
+    pub fn module_rotation(&self, m: usize) -> [f64; 4] {
+        let q = *self.state.bodies[self.layout.bodies[m]].rotation();
+        [q.w, q.x, q.y, q.z]
+    }
+
     /// Applies the stored motor torques as body torques ±τ·axis for the next step.
     fn apply_torques(&mut self) {
         let st = &mut self.state;

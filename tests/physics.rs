@@ -12,7 +12,8 @@ use modevo::physics::{ContactModel, FrictionModel, LimitModel, PhysicsConfig};
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
 use modevo::sim::rapier::{RapierBackend, RapierWorld};
 use modevo::sim::{Backend, World};
-use nalgebra::{UnitQuaternion, Vector3};
+use modevo::terrain::{Ground, Terrain};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 const H: f64 = 0.04; // half edge of the test cubes (8 cm)
 const GAP: f64 = 0.01;
@@ -792,7 +793,12 @@ impl Slope {
 /// Downhill positions of the centre of mass every step for 5 s after the tilt.
 fn slope_path<W: World>(w: &mut W, s: Slope) -> Vec<f64> {
     let [dx, dy] = s.downhill();
-    let along = |c: [f64; 3]| c[0] * dx + c[1] * dy;
+    path_along(w, [dx, dy, 0.0])
+}
+
+/// Positions of the centre of mass along the unit vector `u` every step for 5 s, from 0.
+fn path_along<W: World>(w: &mut W, u: [f64; 3]) -> Vec<f64> {
+    let along = |c: [f64; 3]| c[0] * u[0] + c[1] * u[1] + c[2] * u[2];
     let x0 = along(w.com());
     let mut xs = vec![0.0];
     for _ in 0..(5.0 / w.timestep()).round() as usize {
@@ -839,17 +845,24 @@ fn slide((xs, _): &(Vec<f64>, f64), name: &str) -> f64 {
     d.abs()
 }
 
-/// Acceleration down the slope from three points 0.25 s apart (0.2, 0.45, 0.7 s), vs
+/// Acceleration down the 30° slope from three points 0.25 s apart (0.2, 0.45, 0.7 s), vs
 /// g (sin θ − μ cos θ): relative error.
-fn slope_acceleration_error((xs, dt): &(Vec<f64>, f64), name: &str) -> f64 {
+fn slope_acceleration_error(path: &(Vec<f64>, f64), name: &str) -> f64 {
+    let (a, expected) = acceleration_down(path, 30.0, name);
+    relative_error(a, expected)
+}
+
+/// The acceleration from three points of `path` 0.25 s apart (0.2, 0.45, 0.7 s) and
+/// g (sin θ − μ cos θ) on a `theta_deg` slope (m/s²).
+fn acceleration_down((xs, dt): &(Vec<f64>, f64), theta_deg: f64, name: &str) -> (f64, f64) {
     let at = |t: f64| xs[(t / dt).round() as usize];
     let h = 0.25;
     let a = (at(0.7) - 2.0 * at(0.45) + at(0.2)) / (h * h);
-    let t = 30f64.to_radians();
+    let t = theta_deg.to_radians();
     let expected = 9.81 * (t.sin() - 0.5 * t.cos());
     let err = relative_error(a, expected);
-    eprintln!("{name}: {a:.4} m/s² down a 30° slope vs g(sin θ − μ cos θ) = {expected:.4} (error {err:.4})");
-    err
+    eprintln!("{name}: {a:.4} m/s² down a {theta_deg}° slope vs g(sin θ − μ cos θ) = {expected:.4} (error {err:.4})");
+    (a, expected)
 }
 
 #[test]
@@ -1241,4 +1254,359 @@ fn stiff_joint_limits_hold_a_driven_hinge_in_mujoco_as_rapier_does() {
     assert!(!soft.contains("solreflimit"));
     let stiff = mjcf::to_mjcf(&limited_pair(), &limit_physics(LimitModel::Stiff), "rig").unwrap();
     assert!(stiff.contains("solreflimit=\"0.008 1\""), "{stiff}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Terrain (`[environment]`): the ground itself, not tilted gravity, built by each engine's
+// `build_on` from the one `Ground`, with the recommended physics (stick friction, stiff
+// contacts, μ = 0.5; configs/robust.toml). A lone cube must stay put on a real 20° slope,
+// slide at g (sin θ − μ cos θ) down a 35° one, come to rest on a rugged height field
+// without sinking into it, and be stopped by a step taller than half its height.
+
+fn recommended() -> PhysicsConfig {
+    stiff(0.002, stick(PhysicsConfig::default()))
+}
+
+/// The lone cube centred over (x, y), turned by `rotation` (`build_on` lifts it onto the
+/// ground, its lowest point the drop height above it).
+fn cube_at(x: f64, y: f64, rotation: UnitQuaternion<f64>) -> Phenotype {
+    let mut p = lone_cube();
+    p.modules[0].position = Vector3::new(x, y, 0.0);
+    p.modules[0].rotation = rotation;
+    p
+}
+
+/// What the terrain checks need beyond [`World`]: the cube's pose and a push.
+trait Probe: World {
+    /// World position and orientation of module 0.
+    fn pose(&self) -> (Vector3<f64>, UnitQuaternion<f64>);
+    /// Sets module 0's velocity (m/s, world frame), not spinning.
+    fn push(&mut self, v: [f64; 3]);
+}
+
+impl Probe for MujocoWorld {
+    fn pose(&self) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        // The free joint's qpos: position, then the quaternion (w, x, y, z).
+        let q = self.data().qpos();
+        (
+            Vector3::new(q[0], q[1], q[2]),
+            UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[4], q[5], q[6])),
+        )
+    }
+    fn push(&mut self, v: [f64; 3]) {
+        let qvel = self.data_mut().qvel_mut();
+        qvel[..3].copy_from_slice(&v);
+        qvel[3..6].fill(0.0);
+    }
+}
+
+impl Probe for RapierWorld {
+    fn pose(&self) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        let [x, y, z] = self.module_position(0);
+        let [w, i, j, k] = self.module_rotation(0);
+        (
+            Vector3::new(x, y, z),
+            UnitQuaternion::from_quaternion(Quaternion::new(w, i, j, k)),
+        )
+    }
+    fn push(&mut self, v: [f64; 3]) {
+        self.set_root_velocity(v, [0.0; 3]);
+    }
+}
+
+/// `n` × `n` points on each face of the cube (edges and corners included), world frame.
+fn cube_surface<W: Probe>(w: &W, n: usize) -> Vec<Vector3<f64>> {
+    let (c, r) = w.pose();
+    let mut out = Vec::with_capacity(6 * n * n);
+    let t = |i: usize| H * (2.0 * i as f64 / (n - 1) as f64 - 1.0);
+    for axis in 0..3 {
+        for side in [-H, H] {
+            for i in 0..n {
+                for j in 0..n {
+                    let mut p = Vector3::zeros();
+                    p[axis] = side;
+                    p[(axis + 1) % 3] = t(i);
+                    p[(axis + 2) % 3] = t(j);
+                    out.push(c + r * p);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Smallest height of the cube's surface above the ground, min over `n` × `n` points per
+/// face of z − ground height at (x, y) (m): 0 in contact, < 0 sunk in.
+fn ground_gap<W: Probe>(w: &W, ground: &Ground, n: usize) -> f64 {
+    cube_surface(w, n)
+        .iter()
+        .map(|p| p.z - ground.height_at(p.x, p.y))
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The slope terrain rising at `angle` towards `direction` (degrees), its ground, the cube
+/// resting flat on it (turned so that its bottom face is parallel to the plane), and the
+/// downhill unit vector along the plane.
+fn slope_case(angle: f64, direction: f64) -> (Ground, Phenotype, [f64; 3]) {
+    let ground = Terrain::Slope { angle, direction }.ground().unwrap();
+    let Ground::Plane { normal: n } = ground else {
+        panic!("a slope is a plane: {ground:?}")
+    };
+    let tilt =
+        UnitQuaternion::rotation_between(&Vector3::z(), &Vector3::new(n[0], n[1], n[2])).unwrap();
+    let (t, a) = (angle.to_radians(), direction.to_radians());
+    let down = [-t.cos() * a.cos(), -t.cos() * a.sin(), -t.sin()];
+    (ground, cube_at(0.0, 0.0, tilt), down)
+}
+
+/// Largest distance (m) the cube's centre moves from where it is 0.5 s after the drop
+/// over the next 5 s.
+fn creep_on_slope<B: Backend>(backend: &B, angle: f64, direction: f64) -> f64 {
+    let (ground, body, _) = slope_case(angle, direction);
+    let mut w = backend.build_on(&body, &recommended(), &ground).unwrap();
+    w.reset();
+    steps(&mut w, 0.5);
+    let c0 = w.com();
+    let mut worst: f64 = 0.0;
+    for _ in 0..(5.0 / w.timestep()).round() as usize {
+        w.step().unwrap();
+        worst = worst.max(distance(w.com(), c0));
+    }
+    eprintln!(
+        "{}: moved at most {:.4} mm in 5 s on a {angle}° slope (terrain, towards {direction}°)",
+        backend.name(),
+        1e3 * worst
+    );
+    worst
+}
+
+#[test]
+fn a_box_stays_put_on_a_20_degree_terrain_slope_in_both_engines() {
+    for direction in [0.0, 45.0, 200.0] {
+        let mj = creep_on_slope(&MujocoBackend, 20.0, direction);
+        let ra = creep_on_slope(&RapierBackend::default(), 20.0, direction);
+        assert!(mj <= 1e-3 && ra <= 1e-3, "{direction}°: {mj} {ra}");
+    }
+}
+
+/// Measured and expected acceleration (m/s²) down the plane of the cube dropped on it.
+fn slide_on_slope<B: Backend>(backend: &B, angle: f64, direction: f64) -> (f64, f64) {
+    let (ground, body, down) = slope_case(angle, direction);
+    let mut w = backend.build_on(&body, &recommended(), &ground).unwrap();
+    w.reset();
+    let path = path_along(&mut w, down);
+    let name = format!("{} (terrain, towards {direction}°)", backend.name());
+    acceleration_down(&(path, w.timestep()), angle, &name)
+}
+
+#[test]
+fn a_box_slides_down_a_35_degree_terrain_slope_at_g_sin_minus_mu_cos_in_both_engines() {
+    for direction in [0.0, 45.0, 200.0] {
+        let (a, expected) = slide_on_slope(&RapierBackend::default(), 35.0, direction);
+        assert!(
+            relative_error(a, expected) < 0.05,
+            "rapier {direction}°: {a} vs {expected}"
+        );
+        // MuJoCo: −3.3 % along the cube's faces, +0.0 % along its diagonal, but +7.1 %
+        // sliding 20° off its faces (towards 200°): the sliding cube rocks on its edges
+        // (rocking at up to 4 rad/s, contacts lost between steps). Not the terrain: the
+        // same cube dropped on flat ground under gravity tilted the same way slides 4.4 %
+        // too fast (6.9 % from 1 mm), and Rapier is exact on both. Bounded at 10 % there.
+        let (a, expected) = slide_on_slope(&MujocoBackend, 35.0, direction);
+        let bound = if direction == 200.0 { 0.10 } else { 0.05 };
+        assert!(
+            relative_error(a, expected) < bound,
+            "mujoco {direction}°: {a} vs {expected}"
+        );
+    }
+}
+
+/// The rugged field of the checks below: 5 cm peak to valley, bumps 0.3 m apart, 5 cm grid.
+fn rugged_ground() -> Ground {
+    Terrain::Rugged {
+        amplitude: 0.05,
+        wavelength: 0.3,
+        size: 4.0,
+        resolution: 0.05,
+        seed: 3,
+    }
+    .ground()
+    .unwrap()
+}
+
+/// Where the cube is dropped on the field: (x, y, yaw in degrees).
+const DROPS: [(f64, f64, f64); 6] = [
+    (0.0, 0.0, 0.0),
+    (0.37, -0.21, 0.0),
+    (-0.52, 0.44, 30.0),
+    (0.81, 0.93, 0.0),
+    (-1.13, -0.71, 60.0),
+    (1.4, -1.2, 15.0),
+];
+
+/// The cube dropped at (x, y) turned by `yaw` on the field: the deepest it sinks while it
+/// lands and settles (2 s, 7 × 7 points a face), its gap to the ground at rest (41 × 41
+/// points a face: 2 mm apart) and how far it moves over the next second (m).
+fn rest_on_field<B: Backend>(
+    backend: &B,
+    ground: &Ground,
+    (x, y, yaw): (f64, f64, f64),
+) -> (f64, f64, f64)
+where
+    B::World: Probe,
+{
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw.to_radians());
+    let mut w = backend
+        .build_on(&cube_at(x, y, turn), &recommended(), ground)
+        .unwrap();
+    w.reset();
+    let mut deepest = f64::INFINITY;
+    for _ in 0..(2.0 / w.timestep()).round() as usize {
+        w.step().unwrap();
+        deepest = deepest.min(ground_gap(&w, ground, 7));
+    }
+    let c0 = w.com();
+    let mut moved: f64 = 0.0;
+    for _ in 0..(1.0 / w.timestep()).round() as usize {
+        w.step().unwrap();
+        moved = moved.max(distance(w.com(), c0));
+    }
+    let gap = ground_gap(&w, ground, 41);
+    eprintln!(
+        "{} on the rugged field at ({x}, {y}), yaw {yaw}°: deepest {:.3} mm while landing, \
+         at rest gap {:.3} mm, then moved {:.4} mm in 1 s",
+        backend.name(),
+        1e3 * deepest,
+        1e3 * gap,
+        1e3 * moved
+    );
+    (deepest, gap, moved)
+}
+
+#[test]
+fn a_box_dropped_on_the_rugged_field_rests_on_it_in_both_engines() {
+    let ground = rugged_ground();
+    for (name, results) in [
+        (
+            "mujoco",
+            DROPS.map(|d| rest_on_field(&MujocoBackend, &ground, d)),
+        ),
+        (
+            "rapier",
+            DROPS.map(|d| rest_on_field(&RapierBackend::default(), &ground, d)),
+        ),
+    ] {
+        let gaps = results.map(|r| r.1);
+        let lo = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = gaps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let deepest = results.iter().map(|r| r.0).fold(f64::INFINITY, f64::min);
+        let moved = results.iter().map(|r| r.2).fold(0.0, f64::max);
+        eprintln!(
+            "{name}: rest gap {:.3} … {:.3} mm over {} drops, deepest {:.3} mm, moved ≤ {:.4} mm",
+            1e3 * lo,
+            1e3 * hi,
+            DROPS.len(),
+            1e3 * deepest,
+            1e3 * moved
+        );
+        // On it, not in it: within 1 mm of the surface at rest (measured −0.13…−0.01 mm),
+        // never more than 3 mm into it while landing (MuJoCo −2.1 mm, Rapier −0.4 mm).
+        assert!(lo > -1e-3 && hi < 1e-3, "{name}: {gaps:?}");
+        assert!(deepest > -3e-3, "{name}: {deepest}");
+        // At rest: MuJoCo ≤ 0.002 mm in the last second; Rapier creeps steadily on the
+        // field's triangles (0.05–0.43 mm/s where the local slope is 3–12°, far below the
+        // friction angle; 0.01 mm in 5 s on a 20° half-space), which this bounds.
+        assert!(moved < 1e-3, "{name}: {moved}");
+    }
+}
+
+/// The staircase of the check below: 5 cm steps (more than the cube's half height), the
+/// first edge 0.3 m ahead along +x.
+fn steps_ground() -> (Ground, f64) {
+    let ground = Terrain::Steps {
+        height: 0.05,
+        depth: 0.25,
+        start: 0.3,
+        count: 3,
+        direction: 0.0,
+    }
+    .ground()
+    .unwrap();
+    let Ground::Steps(boxes) = &ground else {
+        panic!("steps are boxes: {ground:?}")
+    };
+    let edge = boxes[0].centre[0] - boxes[0].half[0];
+    (ground, edge)
+}
+
+/// The cube settled 0.5 s at the start, then launched at `speed` (m/s) along +x into the
+/// first step: how far (m) its front (its surface's largest x) gets past the step's edge
+/// at most over the next 1.5 s and at the end, and its highest centre (m).
+fn overshoot_at_step<B: Backend>(backend: &B, speed: f64) -> (f64, f64, f64)
+where
+    B::World: Probe,
+{
+    let (ground, edge) = steps_ground();
+    let mut w = backend
+        .build_on(&lone_cube(), &recommended(), &ground)
+        .unwrap();
+    w.reset();
+    steps(&mut w, 0.5);
+    w.push([speed, 0.0, 0.0]);
+    let front = |w: &B::World| {
+        cube_surface(w, 2)
+            .iter()
+            .map(|p| p.x - edge)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let (mut most, mut top) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for _ in 0..(1.5 / w.timestep()).round() as usize {
+        w.step().unwrap();
+        most = most.max(front(&w));
+        top = top.max(w.com()[2]);
+    }
+    let end = front(&w);
+    eprintln!(
+        "{}: launched at {speed} m/s into a 5 cm step: front {:.3} mm past its edge at most, \
+         {:.3} mm at the end; centre at most {:.1} mm high",
+        backend.name(),
+        1e3 * most,
+        1e3 * end,
+        1e3 * top
+    );
+    (most, end, top)
+}
+
+#[test]
+fn a_step_taller_than_half_the_box_stops_it_in_both_engines() {
+    // 2 and 3 m/s reach the step at 1.2 and 2.5 m/s (μg = 4.9 m/s² over 0.26 m).
+    for speed in [2.0, 3.0] {
+        for (name, (most, end, top)) in [
+            ("mujoco", overshoot_at_step(&MujocoBackend, speed)),
+            (
+                "rapier",
+                overshoot_at_step(&RapierBackend::default(), speed),
+            ),
+        ] {
+            // It reaches the step (the check is not empty), stays below its top (centre
+            // under 5 + 4 cm) and ends at its face or rebounded from it (Rapier 1.3 mm
+            // at 2 m/s). During the impact MuJoCo's soft
+            // constraint gives way by millimetres, as it does under a landing cube
+            // (its time constant, 8 ms, times the impact speed): 4.2 and 7.8 mm at 2 and
+            // 3 m/s; Rapier 0.7 and 1.1 mm.
+            let bound = if name == "mujoco" { 1e-2 } else { 2e-3 };
+            assert!(
+                most > -1e-3 && most < bound && end < 5e-4 && top < 0.05 + H,
+                "{name} {speed} m/s: {most} {end} {top}"
+            );
+        }
+    }
 }

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import modevo
-from conftest import cli_json
+from conftest import ROOT, cli_json
 
 FIELDS = ["dis", "rem", "stable", "note", "start", "intact_final", "direction", "target"]
 
@@ -148,3 +148,19 @@ def test_replicates_exposed(genomes, quick_config_path):
     assert sorted(r["dis"] for r in e.replicates)[1] == e.dis  # the median of three
     [w] = modevo.evaluate(g, config.replace(evaluation__aggregate="worst"))
     assert min(r["dis"] for r in w.replicates) == w.dis  # the worst of three
+
+
+def test_terrain_reaches_python_evaluate(cli, genomes, tmp_path):
+    """A config's `[environment]` (here a rugged field) is the ground Python evaluates on,
+    bit for bit as `modevo eval --json`, and it is not the flat floor's result."""
+    base = (ROOT / "configs" / "quick.toml").read_text()
+    rugged = tmp_path / "rugged.toml"
+    rugged.write_text(base + '\n[environment]\nterrain = "rugged"\namplitude = 0.04\n')
+    g, path = genomes[0]
+    on_field = modevo.evaluate([g], modevo.Config.load(rugged), threads=1)[0]
+    flat = modevo.evaluate([g], modevo.Config.load(ROOT / "configs" / "quick.toml"), threads=1)[0]
+    want = cli_json(cli, "eval", path, "--config", rugged, "--json")
+    got = as_cli(on_field)
+    for k in ["dis", "rem", "intact_final"]:
+        assert got[k] == want[k], k
+    assert on_field.intact_final != flat.intact_final

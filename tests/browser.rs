@@ -425,6 +425,48 @@ fn a_robot_page_plays_its_runs_in_chromium() {
     );
     let px = c.shoot("#view", &art.join("robot_failure.png"));
     assert_not_blank(&px, "the failure playback");
+    assert_eq!(
+        c.eval("window.modevoView.groundVertices()"),
+        json!(0),
+        "flat ground is the floor, not a mesh"
+    );
+    c.assert_no_errors();
+}
+
+/// On a rugged field (config `[environment]`) the page draws the ground's mesh in place of
+/// the floor, and the robot plays on it.
+#[test]
+fn a_robot_on_rugged_ground_is_drawn_on_its_ground() {
+    let Some(mut c) = browser() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("rugged.toml");
+    std::fs::write(
+        &cfg,
+        format!("{SHORT}[environment]\nterrain = \"rugged\"\namplitude = 0.05\n"),
+    )
+    .unwrap();
+    let page = tmp.path().join("rugged.html");
+    ok(&modevo(&[
+        "view",
+        walker().to_str().unwrap(),
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        page.to_str().unwrap(),
+    ]));
+    c.open(&page);
+    c.assert_no_errors();
+    let n = (2.0 * modevo::report::view::GROUND_HALF / modevo::report::view::GROUND_STEP).round()
+        as u64
+        + 1;
+    assert_eq!(c.eval("window.modevoView.groundVertices()"), json!(n * n));
+    let px = c.shoot("#view", &artifacts().join("robot_rugged.png"));
+    assert_not_blank(&px, "the rugged page's canvas");
+    let (a, b) = c.frames_from_start();
+    assert!(
+        a == 0 && b > a,
+        "playback did not advance: frame {a} then {b}"
+    );
     c.assert_no_errors();
 }
 

@@ -16,6 +16,7 @@ use crate::mujoco::ObjectKind;
 use crate::phenotype::Phenotype;
 use crate::sim::mujoco::{MujocoBackend, MujocoWorld};
 use crate::sim::World;
+use crate::terrain::Ground;
 use serde::Serialize;
 
 /// Default playback rate (Hz): poses are sampled every round(control rate / this) control
@@ -82,6 +83,49 @@ pub struct Playback {
     pub direction: [f64; 2],
     pub target: [f64; 2],
     pub runs: Vec<RunRecord>,
+    /// The ground around the start when it is not flat (config `[environment]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ground: Option<GroundMesh>,
+}
+
+/// The ground's heights on a square grid around the start, for drawing: point (r, c) is at
+/// (x0 + c·step, y0 + r·step) and height z[r·n + c] / 10⁴ m (its cells split along the same
+/// diagonal as the engines').
+#[derive(Clone, Debug, Serialize)]
+pub struct GroundMesh {
+    pub x0: f64,
+    pub y0: f64,
+    pub step: f64,
+    pub n: usize,
+    pub z: Vec<i32>,
+}
+
+/// Half-width (m) of the ground drawn around the start.
+pub const GROUND_HALF: f64 = 1.6;
+/// Grid spacing (m) of the ground drawn.
+pub const GROUND_STEP: f64 = 0.02;
+
+/// The ground of `protocol` around `start`, sampled for drawing; None on flat ground.
+pub fn ground_mesh(ground: &Ground, start: [f64; 3]) -> Option<GroundMesh> {
+    if ground.is_flat() {
+        return None;
+    }
+    let n = (2.0 * GROUND_HALF / GROUND_STEP).round() as usize + 1;
+    let (x0, y0) = (start[0] - GROUND_HALF, start[1] - GROUND_HALF);
+    let mut z = Vec::with_capacity(n * n);
+    for r in 0..n {
+        for c in 0..n {
+            let h = ground.height_at(x0 + c as f64 * GROUND_STEP, y0 + r as f64 * GROUND_STEP);
+            z.push((h * 1e4).round() as i32);
+        }
+    }
+    Some(GroundMesh {
+        x0,
+        y0,
+        step: GROUND_STEP,
+        n,
+        z,
+    })
 }
 
 /// The shapes of a body's modules.
@@ -143,6 +187,7 @@ pub fn record(robot: &Robot, protocol: &Protocol, hz: f64) -> Result<Playback, R
         direction: objectives.direction,
         target: objectives.target,
         runs,
+        ground: ground_mesh(&protocol.ground, start),
     })
 }
 

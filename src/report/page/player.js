@@ -71,6 +71,52 @@
     scene.add(grid);
   });
 
+  const grids = scene.children.filter((o) => o.isLineSegments);
+  // Ground that is not flat (a slope, a field, steps): a mesh of the robot's heights, in
+  // place of the floor and its grids.
+  let groundMesh = null;
+  let groundData = null;
+  /** Height of the drawn ground at (x, y): the nearest grid point's (0 on flat ground). */
+  function groundZ(x, y) {
+    const g = groundData;
+    if (!g) return 0;
+    const c = Math.min(g.n - 1, Math.max(0, Math.round((x - g.x0) / g.step)));
+    const r = Math.min(g.n - 1, Math.max(0, Math.round((y - g.y0) / g.step)));
+    return g.z[r * g.n + c] * 1e-4;
+  }
+  function setGround(g) {
+    groundData = g;
+    if (groundMesh) { scene.remove(groundMesh); groundMesh.geometry.dispose(); groundMesh = null; }
+    floor.visible = !g;
+    grids.forEach((l) => { l.visible = !g; });
+    if (!g) return;
+    const n = g.n;
+    const pos = new Float32Array(3 * n * n);
+    for (let r = 0; r < n; r++) {
+      for (let c = 0; c < n; c++) {
+        const k = r * n + c;
+        pos[3 * k] = g.x0 + c * g.step;
+        pos[3 * k + 1] = g.y0 + r * g.step;
+        pos[3 * k + 2] = g.z[k] * 1e-4;
+      }
+    }
+    // Two triangles per cell, split along the (−x, −y)–(+x, +y) diagonal as the engines do.
+    const idx = [];
+    for (let r = 0; r + 1 < n; r++) {
+      for (let c = 0; c + 1 < n; c++) {
+        const a = r * n + c, b = a + 1, d = a + n, e = d + 1;
+        idx.push(a, b, e, a, e, d);
+      }
+    }
+    const geom = new THREE.BufferGeometry();
+    geom.setAttribute('position', new THREE.BufferAttribute(pos, 3));
+    geom.setIndex(idx);
+    geom.computeVertexNormals();
+    groundMesh = new THREE.Mesh(geom, new THREE.MeshLambertMaterial({ color: 0xb0a68e }));
+    groundMesh.renderOrder = -2;
+    scene.add(groundMesh);
+  }
+
   const startMark = new THREE.Mesh(new THREE.CircleGeometry(0.03, 24),
     new THREE.MeshBasicMaterial({ color: 0x2ca02c }));
   startMark.position.z = 0.001;
@@ -172,7 +218,8 @@
   function setPath(dec) {
     const pts = [];
     for (let k = 0; k < dec.n; k++) {
-      pts.push(new THREE.Vector3(dec.com[3 * k], dec.com[3 * k + 1], 0.002));
+      const x = dec.com[3 * k], y = dec.com[3 * k + 1];
+      pts.push(new THREE.Vector3(x, y, groundZ(x, y) + (groundData ? 0.004 : 0.002)));
     }
     pathAll.geometry.dispose();
     pathAll.geometry = new THREE.BufferGeometry().setFromPoints(pts);
@@ -189,8 +236,8 @@
     buildBody(shapes, run.failed_modules);
     setPath(dec);
     const p = r.playback;
-    startMark.position.set(p.start[0], p.start[1], 0.001);
-    target.position.set(p.target[0], p.target[1], 0);
+    startMark.position.set(p.start[0], p.start[1], groundZ(p.start[0], p.start[1]) + (groundData ? 0.004 : 0.001));
+    target.position.set(p.target[0], p.target[1], groundZ(p.target[0], p.target[1]) + (groundData ? 0.003 : 0));
     const last = run.t[run.t.length - 1];
     state.time = Math.min(state.time, last);
     $('info').textContent = `${run.label}: ${run.stable ? '' : 'UNSTABLE, '}` +
@@ -217,6 +264,7 @@
     const s = r.playback.modules.reduce((m, x) => Math.max(m, x.size[0], x.size[1], x.size[2]), 0);
     orbit.dist = Math.max(0.5, 3.5 * s * Math.sqrt(r.playback.modules.length));
     state.time = 0;
+    setGround(r.playback.ground || null);
     setRun(0);
     document.querySelectorAll('.pt').forEach((c) => {
       c.classList.toggle('selected', Number(c.dataset.robot) === i);
@@ -360,6 +408,10 @@
   // ---- what the tests read --------------------------------------------------------------
   window.modevoView = {
     state,
+    /** Vertices of the ground mesh drawn (0: the flat floor). */
+    groundVertices() {
+      return groundMesh ? groundMesh.geometry.getAttribute('position').count : 0;
+    },
     /** The centre-of-mass path drawn for the current run (x, y per sample). */
     drawnPath() {
       const a = pathAll.geometry.getAttribute('position').array;

@@ -647,6 +647,49 @@ fn bench_configs_compares_the_cost_per_generation() {
     assert_clean_failure(&o, "nope.toml");
 }
 
+/// `bench --terrains`: the time per step of the walker on every benchmark terrain in both
+/// engines, flat first and its ratio 1; a robot that cannot be read is named.
+#[test]
+fn bench_terrains_times_every_terrain_against_flat() {
+    let o = modevo(&[
+        "bench",
+        "--terrains",
+        "--seconds",
+        "0.1",
+        "--repeats",
+        "1",
+        "--json",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");
+    assert_eq!(v["modules"].as_u64(), Some(7), "{out}");
+    let costs = v["costs"].as_array().unwrap();
+    let names: Vec<&str> = costs
+        .iter()
+        .map(|c| c["terrain"].as_str().unwrap())
+        .collect();
+    for t in ["flat", "slope_10", "rugged_0.05", "rugged_0.02", "steps"] {
+        assert_eq!(names.iter().filter(|n| **n == t).count(), 2, "{t}: {out}");
+    }
+    for c in costs {
+        assert_eq!(c["steps"].as_u64(), Some(50), "{out}");
+        assert!(c["best_us_per_step"].as_f64().unwrap() > 0.0, "{out}");
+        assert!(c["ratio_to_flat"].as_f64().unwrap().is_finite(), "{out}");
+        if c["terrain"] == "flat" {
+            assert_eq!(c["ratio_to_flat"].as_f64(), Some(1.0), "{out}");
+        }
+    }
+    let o = modevo(&[
+        "bench",
+        "--terrains",
+        "--genome",
+        "nope.json",
+        "--no-rapier",
+    ]);
+    assert_clean_failure(&o, "nope.json");
+}
+
 /// `bench --steps` is bounded: the controls of every step are drawn up front, and
 /// `--steps 2147483648` aborted asking for 64 GiB.
 #[test]

@@ -23,6 +23,9 @@ use std::time::Instant;
 
 /// The benchmark model shipped with modevo.
 pub(crate) const DEFAULT_MODEL: &str = "benches/models/snake5.xml";
+/// The robot and config of `bench --terrains` by default.
+const DEFAULT_TERRAIN_GENOME: &str = "tests/golden/walker_genome.json";
+const DEFAULT_TERRAIN_CONFIG: &str = "configs/quick.toml";
 
 /// Largest `--steps`: 500× the default. The controls of every step are drawn before the
 /// timing starts (`--steps 2147483648` asked for 64 GiB at once).
@@ -76,6 +79,23 @@ pub(crate) struct BenchArgs {
     /// With `--configs`: the master seed of every config.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Instead of the benchmarks above: the wall time per physics step of one robot on
+    /// flat ground, a 10° slope, the rugged field at 0.05 m and 0.02 m resolution and the
+    /// staircase, in MuJoCo and Rapier (`--no-rapier`: MuJoCo only), interleaved, and each
+    /// one's ratio to flat ground in the same engine.
+    #[arg(long, conflicts_with = "configs")]
+    terrains: bool,
+    /// With `--terrains`: the robot (default: the 7-module walker of tests/golden/).
+    #[arg(long, requires = "terrains")]
+    genome: Option<PathBuf>,
+    /// With `--terrains`: the config whose physics, controller and settle time are used,
+    /// its `[environment]` replaced by each terrain (default: configs/quick.toml).
+    #[arg(long, requires = "terrains")]
+    config: Option<PathBuf>,
+    /// With `--terrains`: simulated seconds of each timed run, after an untimed passive
+    /// settle.
+    #[arg(long, default_value_t = 2.0)]
+    seconds: f64,
 }
 
 #[derive(Serialize)]
@@ -180,6 +200,9 @@ fn testspeed(model: &Path, steps: u64, noise: f64) -> Result<f64> {
 pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
     if !a.configs.is_empty() {
         return configs(&a);
+    }
+    if a.terrains {
+        return terrains(&a);
     }
     if a.steps == 0 || a.repeats == 0 {
         bail!("--steps and --repeats must be at least 1");
@@ -320,6 +343,58 @@ fn configs(a: &BenchArgs) -> Result<Outcome> {
             c.runs,
             c.mean_cpu_s,
             ratio
+        );
+    }
+    Ok(Outcome::Ok)
+}
+
+/// `modevo bench --terrains`.
+fn terrains(a: &BenchArgs) -> Result<Outcome> {
+    if !(a.seconds > 0.0 && a.seconds <= 600.0) || a.repeats == 0 || a.repeats > MAX_REPEATS {
+        bail!(
+            "--seconds must be in (0, 600] and --repeats in 1…{MAX_REPEATS}, got {} and {}",
+            a.seconds,
+            a.repeats
+        );
+    }
+    let genome = a
+        .genome
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_TERRAIN_GENOME));
+    let config = a
+        .config
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_TERRAIN_CONFIG));
+    let b = super::bench_eval::terrain_bench(&genome, &config, a.seconds, a.repeats, !a.no_rapier)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&b)?);
+        return Ok(Outcome::Ok);
+    }
+    println!(
+        "{} ({} modules, {} joints) with {}: {} s driven after the settle, best of {}, one thread; CPU time of the stepping thread",
+        b.genome, b.modules, b.joints, b.config, b.seconds, b.repeats
+    );
+    println!(
+        "{:<12} {:<7} {:>7} {:>9} {:>13}  all (µs/step; wall)",
+        "terrain", "engine", "steps", "µs/step", "terrain_cost"
+    );
+    for c in &b.costs {
+        let all: Vec<String> = c.us_per_step.iter().map(|u| format!("{u:.1}")).collect();
+        let wall: Vec<String> = c
+            .wall_us_per_step
+            .iter()
+            .map(|u| format!("{u:.1}"))
+            .collect();
+        println!(
+            "{:<12} {:<7} {:>7} {:>9.1} {:>13.2}  {}; {}{}",
+            c.terrain,
+            c.engine,
+            c.steps,
+            c.best_us_per_step,
+            c.ratio_to_flat,
+            all.join(", "),
+            wall.join(", "),
+            if c.stable { "" } else { " (unstable)" }
         );
     }
     Ok(Outcome::Ok)

@@ -376,3 +376,230 @@ impl Drop for TempFolder {
         let _ = std::fs::remove_dir_all(&self.0);
     }
 }
+
+/// One (terrain, engine) cell of [`terrain_bench`].
+#[derive(Serialize)]
+pub(crate) struct TerrainCost {
+    /// Short name of the terrain ("flat", "slope", "rugged_0.05", …).
+    pub terrain: String,
+    /// The `[environment]` section it stands for, as TOML on one line.
+    pub environment: String,
+    pub engine: &'static str,
+    /// Physics steps of one measurement (fewer than asked if the robot blew up).
+    pub steps: u64,
+    /// CPU time of the stepping thread per step of each measurement (µs), in the order
+    /// taken (the thread's run time from /proc/thread-self/schedstat: on a loaded machine
+    /// wall time also counts the time other processes had the core).
+    pub us_per_step: Vec<f64>,
+    /// The fastest of them (µs).
+    pub best_us_per_step: f64,
+    /// Wall time per step of the same measurements (µs).
+    pub wall_us_per_step: Vec<f64>,
+    /// `best_us_per_step` ÷ the same engine's on flat ground.
+    pub ratio_to_flat: f64,
+    /// False if a measurement's run became unstable.
+    pub stable: bool,
+}
+
+/// What [`terrain_bench`] measured.
+#[derive(Serialize)]
+pub(crate) struct TerrainBench {
+    pub genome: String,
+    pub config: String,
+    pub modules: usize,
+    pub joints: usize,
+    /// Simulated seconds of each measurement (after an untimed passive settle).
+    pub seconds: f64,
+    pub repeats: u32,
+    pub costs: Vec<TerrainCost>,
+}
+
+/// The terrains `bench --terrains` compares, flat first: a 10° slope, the default rugged
+/// field at its default resolution (0.05 m) and at 0.02 m, and the default staircase.
+pub(crate) fn bench_terrains() -> Vec<(&'static str, crate::terrain::Terrain)> {
+    use crate::terrain::Terrain;
+    let rugged = |resolution: f64| {
+        let Ok(Terrain::Rugged {
+            amplitude,
+            wavelength,
+            size,
+            seed,
+            ..
+        }) = toml::from_str::<Terrain>("terrain = \"rugged\"")
+        else {
+            unreachable!("the rugged defaults parse")
+        };
+        Terrain::Rugged {
+            amplitude,
+            wavelength,
+            size,
+            resolution,
+            seed,
+        }
+    };
+    let steps = toml::from_str::<Terrain>("terrain = \"steps\"").expect("the step defaults parse");
+    vec![
+        ("flat", Terrain::Flat),
+        (
+            "slope_10",
+            Terrain::Slope {
+                angle: 10.0,
+                direction: 0.0,
+            },
+        ),
+        ("rugged_0.05", rugged(0.05)),
+        ("rugged_0.02", rugged(0.02)),
+        ("steps", steps),
+    ]
+}
+
+/// One timed run: the robot built on `p.ground`, settled passively (untimed), then driven
+/// intact by its controllers for `seconds`; (thread CPU seconds, wall seconds, steps,
+/// stable).
+fn timed_run<B: Backend>(
+    backend: &B,
+    robot: &Robot,
+    p: &Protocol,
+    seconds: f64,
+) -> Result<(f64, f64, u64, bool)> {
+    let mut world = backend.build_on(&robot.body, &p.physics, &p.ground)?;
+    world.reset();
+    let zeros = vec![0.0; world.joints()];
+    world.set_torques(&zeros);
+    let settle = (p.eval.settle_time / world.timestep()).round() as usize;
+    for _ in 0..settle {
+        world.step()?;
+    }
+    let mut ctrl = Controller::new(&robot.genome, &robot.body, p.limits(), &p.control);
+    let damage = crate::eval::Damage::none(robot.body.joints.len());
+    let mut steps = 0u64;
+    let cpu = thread_cpu_seconds()?;
+    let t = Instant::now();
+    let stable = drive(
+        &mut world,
+        &mut ctrl,
+        &damage,
+        seconds,
+        p.control.rate,
+        |_, _| steps += 1,
+    )?;
+    let wall = t.elapsed().as_secs_f64();
+    Ok((thread_cpu_seconds()? - cpu, wall, steps, stable))
+}
+
+/// The calling thread's CPU time so far (s), from /proc/thread-self/schedstat (its first
+/// field: nanoseconds on the CPU).
+fn thread_cpu_seconds() -> Result<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat")
+        .context("cannot read /proc/thread-self/schedstat (the CPU time per step needs Linux)")?;
+    s.split_whitespace()
+        .next()
+        .and_then(|v| v.parse::<u64>().ok())
+        .map(|ns| ns as f64 * 1e-9)
+        .context("unexpected /proc/thread-self/schedstat")
+}
+
+/// The wall time per physics step of one robot on each of [`bench_terrains`], in MuJoCo
+/// and (with `rapier`) Rapier, on the calling thread, interleaved (every terrain and
+/// engine once, then again `repeats` times) so that a machine's load drifts over all of
+/// them alike; the best measurement of each, and its ratio to the same engine on flat
+/// ground. The physics, controller and protocol times are the config's, its
+/// `[environment]` replaced.
+pub(crate) fn terrain_bench(
+    genome: &std::path::Path,
+    config: &std::path::Path,
+    seconds: f64,
+    repeats: u32,
+    rapier: bool,
+) -> Result<TerrainBench> {
+    let c = Config::load(config)?;
+    let g = match Genome::load_file(genome)? {
+        crate::genome::GenomeFile::One(g) => g,
+        crate::genome::GenomeFile::List(l) => l
+            .into_iter()
+            .next()
+            .with_context(|| format!("{} holds no genome", genome.display()))?,
+    };
+    let robot = Robot::develop(&g, &c.develop());
+    let mut cells = Vec::new();
+    for (name, t) in bench_terrains() {
+        let mut ci = c.clone();
+        ci.environment = t;
+        let env = ci
+            .environment
+            .ground()
+            .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+        let mut p = ci.protocol();
+        p.ground = std::sync::Arc::new(env);
+        let environment = toml::to_string(&ci.environment)
+            .unwrap_or_default()
+            .lines()
+            .collect::<Vec<_>>()
+            .join(", ");
+        let mut engines = vec!["mujoco"];
+        if rapier && cfg!(feature = "rapier") {
+            engines.push("rapier");
+        }
+        for engine in engines {
+            cells.push((
+                TerrainCost {
+                    terrain: name.to_owned(),
+                    environment: environment.clone(),
+                    engine,
+                    steps: 0,
+                    us_per_step: vec![],
+                    best_us_per_step: f64::INFINITY,
+                    wall_us_per_step: vec![],
+                    ratio_to_flat: f64::NAN,
+                    stable: true,
+                },
+                p.clone(),
+            ));
+        }
+    }
+    for _ in 0..repeats.max(1) {
+        for (cost, p) in &mut cells {
+            let (cpu, wall, steps, stable) = match cost.engine {
+                #[cfg(feature = "rapier")]
+                "rapier" => timed_run(
+                    &crate::sim::rapier::RapierBackend::default(),
+                    &robot,
+                    p,
+                    seconds,
+                )?,
+                _ => timed_run(&MujocoBackend, &robot, p, seconds)?,
+            };
+            let per = |s: f64| s * 1e6 / steps.max(1) as f64;
+            let us = per(cpu);
+            cost.steps = steps;
+            cost.stable &= stable;
+            cost.us_per_step.push((us * 100.0).round() / 100.0);
+            cost.wall_us_per_step
+                .push((per(wall) * 100.0).round() / 100.0);
+            cost.best_us_per_step = cost.best_us_per_step.min(us);
+        }
+    }
+    let mut costs: Vec<TerrainCost> = cells.into_iter().map(|(c, _)| c).collect();
+    let flat: Vec<(&'static str, f64)> = costs
+        .iter()
+        .filter(|c| c.terrain == "flat")
+        .map(|c| (c.engine, c.best_us_per_step))
+        .collect();
+    for c in &mut costs {
+        let base = flat
+            .iter()
+            .find(|(e, _)| *e == c.engine)
+            .map_or(f64::NAN, |f| f.1);
+        c.ratio_to_flat = (c.best_us_per_step / base * 1000.0).round() / 1000.0;
+        c.best_us_per_step = (c.best_us_per_step * 100.0).round() / 100.0;
+    }
+    Ok(TerrainBench {
+        genome: genome.display().to_string(),
+        config: config.display().to_string(),
+        modules: robot.body.modules.len(),
+        joints: robot.body.joints.len(),
+        seconds,
+        repeats: repeats.max(1),
+        costs,
+    })
+}

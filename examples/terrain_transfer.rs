@@ -49,6 +49,9 @@ struct Condition {
     rapier: bool,
 }
 
+/// One robot on one ground: MuJoCo, and Rapier where it ran.
+type Pair = (EngineResult, Option<EngineResult>);
+
 fn rugged(amplitude: f64, seed: u64) -> Terrain {
     let text = format!("terrain = \"rugged\"\namplitude = {amplitude}\nseed = {seed}\n");
     toml::from_str(&text).expect("a rugged terrain parses")
@@ -232,7 +235,7 @@ fn main() {
     let how = config.evaluation.aggregate;
     let of = |e: &Evaluation| EngineResult::of(e, how);
     // Per condition (home first), per robot: (MuJoCo, Rapier if run).
-    let mut table: Vec<(String, Vec<(EngineResult, Option<EngineResult>)>)> = vec![(
+    let mut table: Vec<(String, Vec<Pair>)> = vec![(
         home_name.clone(),
         home_eval
             .iter()

@@ -16,16 +16,16 @@
 
 mod common;
 
+#[path = "common/edited_mujoco.rs"]
+mod edited_mujoco;
+use edited_mujoco::Edited;
 use modevo::crossval::EngineResult;
 use modevo::crossval::{median, spearman};
 use modevo::eval::{evaluate, Protocol, Robot};
-use modevo::mjcf;
-use modevo::phenotype::Phenotype;
 use modevo::physics::{ContactModel, FrictionModel, PhysicsConfig};
-use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
+use modevo::sim::mujoco::MujocoBackend;
 use modevo::sim::rapier::{RapierBackend, RapierSettings};
-use modevo::sim::{Backend, SimError};
-use modevo::terrain::Ground;
+use modevo::sim::Backend;
 
 /// A named change of the physics config (both engines), of Rapier's settings, of the
 /// MJCF MuJoCo gets, or of all three.
@@ -38,26 +38,6 @@ type CombinedChange = (
     fn(String) -> String,
     fn(&mut RapierSettings),
 );
-
-/// MuJoCo with an edit of the emitted MJCF (e.g. another contact model).
-struct EditedMujoco(fn(String) -> String);
-
-impl Backend for EditedMujoco {
-    type World = MujocoWorld;
-    fn name(&self) -> &'static str {
-        "mujoco"
-    }
-    fn build_on(
-        &self,
-        body: &Phenotype,
-        physics: &PhysicsConfig,
-        ground: &Ground,
-    ) -> Result<MujocoWorld, SimError> {
-        let doc = mjcf::to_mjcf_on(body, physics, ground, "robot")?;
-        let xml = (self.0)(doc.xml);
-        MujocoWorld::from_mjcf_with_files(&xml, &doc.files, "robot", body.modules.len())
-    }
-}
 
 /// Each robot's (dis, worst failure progress) in one engine.
 fn results<B: Backend>(b: &B, robots: &[Robot], p: &Protocol) -> Vec<(f64, f64)> {
@@ -227,7 +207,7 @@ fn main() {
         ("mujoco: explicit hinge damping (tendons)", explicit_damping),
     ];
     for (name, f) in mujoco.into_iter().filter(|(n, _)| wanted(n)) {
-        row(name, &results(&EditedMujoco(f), &robots, &base), &ra0);
+        row(name, &results(&Edited(f), &robots, &base), &ra0);
     }
     // Changes to both engines at once: physics, MuJoCo's MJCF and Rapier's settings
     // (stiffer contacts in both are the `contacts = "stiff"` rows above).
@@ -276,7 +256,7 @@ fn main() {
         physics(&mut p.physics);
         row(
             name,
-            &results(&EditedMujoco(mjcf), &robots, &p),
+            &results(&Edited(mjcf), &robots, &p),
             &results(&with(rapier), &robots, &p),
         );
     }

@@ -19,6 +19,9 @@
 
 mod common;
 
+#[path = "common/edited_mujoco.rs"]
+mod edited_mujoco;
+use edited_mujoco::Edited;
 use modevo::eval::{evaluate, Protocol, Robot};
 use modevo::genome::Genome;
 use modevo::mjcf;
@@ -26,8 +29,7 @@ use modevo::mujoco::{Data, Model};
 use modevo::phenotype::{develop, DevelopConfig, Joint, Module, Phenotype};
 use modevo::physics::PhysicsConfig;
 use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
-use modevo::sim::{Backend, SimError, World};
-use modevo::terrain::Ground;
+use modevo::sim::{Backend, World};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::sync::Arc;
 use std::time::Instant;
@@ -36,26 +38,6 @@ const H: f64 = 0.04;
 const GAP: f64 = 0.01;
 
 type Edit = Box<dyn Fn(String) -> String + Send + Sync>;
-
-/// MuJoCo with an edit of the emitted MJCF.
-struct Edited<'a>(&'a (dyn Fn(String) -> String + Send + Sync));
-
-impl Backend for Edited<'_> {
-    type World = MujocoWorld;
-    fn name(&self) -> &'static str {
-        "mujoco"
-    }
-    fn build_on(
-        &self,
-        body: &Phenotype,
-        physics: &PhysicsConfig,
-        ground: &Ground,
-    ) -> Result<MujocoWorld, SimError> {
-        let doc = mjcf::to_mjcf_on(body, physics, ground, "robot")?;
-        let xml = (self.0)(doc.xml);
-        MujocoWorld::from_mjcf_with_files(&xml, &doc.files, "robot", body.modules.len())
-    }
-}
 
 fn cube(i: usize, n: usize, pos: Vector3<f64>) -> Module {
     Module {

@@ -462,7 +462,14 @@ fn a_robot_on_rugged_ground_is_drawn_on_its_ground() {
     assert_eq!(c.eval("window.modevoView.groundVertices()"), json!(n * n));
     let px = c.shoot("#view", &artifacts().join("robot_rugged.png"));
     assert_not_blank(&px, "the rugged page's canvas");
-    let (a, b) = c.frames_from_start();
+    // Software GL draws the mesh slowly when every core is busy: give playback 3 s.
+    let (a, mut b) = c.frames_from_start();
+    for _ in 0..5 {
+        if b > a {
+            break;
+        }
+        b = c.frame_after(500);
+    }
     assert!(
         a == 0 && b > a,
         "playback did not advance: frame {a} then {b}"

@@ -654,8 +654,9 @@ fn bench_terrains_times_every_terrain_against_flat() {
     let o = modevo(&[
         "bench",
         "--terrains",
+        // The thread's run time advances by scheduler ticks (4 ms): a 1 s run is ≥ 6 of them.
         "--seconds",
-        "0.1",
+        "1",
         "--repeats",
         "1",
         "--json",
@@ -673,7 +674,7 @@ fn bench_terrains_times_every_terrain_against_flat() {
         assert_eq!(names.iter().filter(|n| **n == t).count(), 2, "{t}: {out}");
     }
     for c in costs {
-        assert_eq!(c["steps"].as_u64(), Some(50), "{out}");
+        assert_eq!(c["steps"].as_u64(), Some(500), "{out}");
         assert!(c["best_us_per_step"].as_f64().unwrap() > 0.0, "{out}");
         assert!(c["ratio_to_flat"].as_f64().unwrap().is_finite(), "{out}");
         if c["terrain"] == "flat" {

@@ -488,7 +488,9 @@ fn timed_run<B: Backend>(
 }
 
 /// The calling thread's CPU time so far (s), from /proc/thread-self/schedstat (its first
-/// field: nanoseconds on the CPU).
+/// field: nanoseconds on the CPU). Read by the running thread itself, the kernel updates it
+/// at scheduler ticks (4 ms here), so a measurement needs many ticks: 1 s of simulated
+/// time or more.
 fn thread_cpu_seconds() -> Result<f64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat")
         .context("cannot read /proc/thread-self/schedstat (the CPU time per step needs Linux)")?;

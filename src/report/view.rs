@@ -103,7 +103,7 @@ pub struct GroundMesh {
 /// Half-width (m) of the ground drawn around the start.
 pub const GROUND_HALF: f64 = 1.6;
 /// Grid spacing (m) of the ground drawn.
-pub const GROUND_STEP: f64 = 0.02;
+pub const GROUND_STEP: f64 = 0.04;
 
 /// The ground of `protocol` around `start`, sampled for drawing; None on flat ground.
 pub fn ground_mesh(ground: &Ground, start: [f64; 3]) -> Option<GroundMesh> {

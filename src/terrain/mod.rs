@@ -853,9 +853,10 @@ mod tests {
         assert_eq!(g.height_at(-1.0, -1.0), Some(0.0));
         // On the diagonal from (−1, −1) to (0, 0): half way up.
         assert!((g.height_at(-0.5, -0.5).unwrap() - 0.5).abs() < 1e-12);
-        // Across the other diagonal of that cell, (−1, 0)–(0, −1), the surface folds: at its
-        // middle the height is the diagonal's, not the corners' average.
-        assert!((g.height_at(-0.5, -0.5).unwrap() - 0.25).abs() > 0.2);
+        // (−0.75, −0.25) lies on the cell's other diagonal, (−1, 0)–(0, −1), whose ends are
+        // both at 0: split along that one the surface would be 0 there; split as the
+        // engines split it, the point is in the triangle that holds (0, 0) and sits at 0.25.
+        assert!((g.height_at(-0.75, -0.25).unwrap() - 0.25).abs() < 1e-12);
         assert_eq!(g.height_at(1.0, 1.0), Some(0.5));
         assert_eq!(g.height_at(1.5, 0.0), None);
         assert_eq!(g.max_over(-0.2, 0.2, -0.2, 0.2), Some(1.0));

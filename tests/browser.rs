@@ -9,8 +9,7 @@
 //! installs Debian's `chromium`, so under `make test` these tests run.
 
 use modevo::config::Config;
-use modevo::eval::{Evaluation, FailureMode, FailureOutcome};
-use modevo::experiment::{Individual, RunInfo, CSV_HEADER};
+use modevo::experiment::CSV_HEADER;
 use modevo::genome::examples::{quadruped_genome, snake_genome};
 use modevo::genome::Genome;
 use serde_json::{json, Value};
@@ -25,6 +24,7 @@ use tungstenite::{Message, WebSocket};
 mod common;
 
 use common::cli::{modevo, ok};
+use common::synthetic::{front_line, front_robot, start_run, write_costs};
 
 /// The Chromium binary: `$MODEVO_CHROMIUM`, else `chromium` / `chromium-browser` /
 /// `google-chrome` on PATH.
@@ -477,49 +477,15 @@ fn a_robot_on_rugged_ground_is_drawn_on_its_ground() {
     c.assert_no_errors();
 }
 
-/// A front robot with objectives (dis, worst progress along +x) as a run stores it.
-fn individual(genome: Genome, dis: f64, worst: f64) -> Individual {
-    let failure = |joint: usize, progress: f64| FailureOutcome {
-        joint,
-        mode: FailureMode::Passive,
-        joints: vec![joint],
-        final_xy: [progress, 0.0],
-        rem: 1.0 - progress,
-        progress,
-    };
-    Individual {
-        genome,
-        evaluation: Evaluation {
-            dis,
-            rem: 1.0 - worst,
-            start: [0.0, 0.0],
-            intact_final: [dis, 0.0],
-            direction: [1.0, 0.0],
-            target: [1.0, 0.0],
-            failures: vec![failure(0, worst), failure(1, dis)],
-            stable: true,
-            note: None,
-            wall_time_s: 0.0,
-            complete: true,
-            replicates: vec![],
-        },
-    }
-}
-
 /// A finished run folder whose front holds three different robots.
 fn run_folder(dir: &Path) {
-    std::fs::create_dir_all(dir).unwrap();
-    let info = RunInfo {
-        experiment: "browser".into(),
-        run_index: 0,
-        seed: 3,
-        modevo_version: "test".into(),
-        mujoco_version: "2.2.2".into(),
-        started: "2024-01-01T00:00:00Z".into(),
-    };
-    std::fs::write(dir.join("run.json"), serde_json::to_string(&info).unwrap()).unwrap();
-    let config = Config::from_toml(SHORT, "short").unwrap();
-    std::fs::write(dir.join("config.toml"), config.to_toml()).unwrap();
+    start_run(
+        dir,
+        "browser",
+        0,
+        3,
+        &Config::from_toml(SHORT, "short").unwrap(),
+    );
     let mut csv = format!("{CSV_HEADER}\n");
     for g in 0..2 {
         csv.push_str(&format!(
@@ -530,30 +496,17 @@ fn run_folder(dir: &Path) {
     std::fs::write(dir.join("generations.csv"), csv).unwrap();
     let walker = Genome::load(walker()).unwrap();
     let front = vec![
-        individual(walker, 0.50, 0.10),
-        individual(quadruped_genome(), 0.30, 0.25),
-        individual(snake_genome(), 0.10, 0.08),
+        front_robot(walker, 0.50, 0.10),
+        front_robot(quadruped_genome(), 0.30, 0.25),
+        front_robot(snake_genome(), 0.10, 0.08),
     ];
     // The history files, consistent with the rows (front_size 3).
-    let (mut fronts, mut costs) = (String::new(), String::new());
-    for g in 0..2 {
-        for (k, ind) in front.iter().enumerate() {
-            fronts.push_str(&format!(
-                "{{\"generation\":{g},\"index\":{k},\"dis\":{},\"rem\":{},\"worst_progress\":{},\
-                 \"stable\":true,\"failures\":[],\"genome\":{}}}\n",
-                ind.evaluation.dis,
-                ind.evaluation.rem,
-                ind.worst_progress(),
-                serde_json::to_string(&ind.genome).unwrap()
-            ));
-        }
-        costs.push_str(&format!(
-            "{{\"generation\":{g},\"robots\":4,\"runs_simulated\":40,\"runs_skipped\":10,\
-             \"reused_phenotype\":0,\"cut_after\":[],\"duplicates_replaced\":0}}\n"
-        ));
-    }
+    let fronts: String = (0..2)
+        .flat_map(|g| front.iter().enumerate().map(move |(k, ind)| (g, k, ind)))
+        .map(|(g, k, ind)| front_line(g, k, ind))
+        .collect();
     std::fs::write(dir.join("fronts.jsonl"), fronts).unwrap();
-    std::fs::write(dir.join("costs.jsonl"), costs).unwrap();
+    write_costs(dir, 0..2);
     std::fs::write(
         dir.join("final_front.json"),
         serde_json::to_string_pretty(&front).unwrap(),

@@ -2,8 +2,7 @@
 //! band statistics, and clear messages for bad input.
 
 use modevo::config::Config;
-use modevo::eval::{Evaluation, FailureMode, FailureOutcome};
-use modevo::experiment::{Individual, RunInfo, CSV_HEADER};
+use modevo::experiment::{Individual, CSV_HEADER};
 use modevo::genome::examples::snake_genome;
 use modevo::report::{band, bands_per_generation};
 use std::path::Path;
@@ -12,6 +11,7 @@ use std::process::Command;
 mod common;
 
 use common::cli::{assert_clean_failure, eval_json, modevo, text};
+use common::synthetic::{front_line, front_robot, start_run, write_costs};
 
 const TINY: &str = r#"
 [experiment]
@@ -27,60 +27,16 @@ duration = 1.0
 max_modules = 6
 "#;
 
-/// A front robot: intact distance `dis`, worst failure progress `worst` along +x.
+/// A front robot of the snake: intact distance `dis`, worst failure progress `worst`.
 fn individual(dis: f64, worst: f64) -> Individual {
-    let rem = 1.0 - worst;
-    Individual {
-        genome: snake_genome(),
-        evaluation: Evaluation {
-            dis,
-            rem,
-            start: [0.0, 0.0],
-            intact_final: [dis, 0.0],
-            direction: [1.0, 0.0],
-            target: [1.0, 0.0],
-            failures: vec![
-                FailureOutcome {
-                    joint: 0,
-                    mode: FailureMode::Passive,
-                    joints: vec![0],
-                    final_xy: [worst, 0.0],
-                    rem,
-                    progress: worst,
-                },
-                FailureOutcome {
-                    joint: 1,
-                    mode: FailureMode::Passive,
-                    joints: vec![1],
-                    final_xy: [dis, 0.0],
-                    rem: 1.0 - dis,
-                    progress: dis,
-                },
-            ],
-            stable: true,
-            note: None,
-            wall_time_s: 0.0,
-            complete: true,
-            replicates: vec![],
-        },
-    }
+    front_robot(snake_genome(), dis, worst)
 }
 
 /// generations.csv rows: (generation, best_dis, best_dis_worst_progress, best_rem_dis,
 /// best_rem_worst_progress, hypervolume).
 fn write_run(dir: &Path, index: usize, rows: &[(usize, f64, f64, f64, f64, f64)]) {
-    std::fs::create_dir_all(dir).unwrap();
-    let info = RunInfo {
-        experiment: "tiny".into(),
-        run_index: index,
-        seed: 100 + index as u64,
-        modevo_version: "test".into(),
-        mujoco_version: "2.2.2".into(),
-        started: "2024-01-01T00:00:00Z".into(),
-    };
-    std::fs::write(dir.join("run.json"), serde_json::to_string(&info).unwrap()).unwrap();
     let config = Config::from_toml(TINY, "tiny").unwrap();
-    std::fs::write(dir.join("config.toml"), config.to_toml()).unwrap();
+    start_run(dir, "tiny", index, 100 + index as u64, &config);
     let mut csv = format!("{CSV_HEADER}\n");
     for &(g, bd, bdw, brd, brw, hv) in rows {
         csv.push_str(&format!(
@@ -91,31 +47,12 @@ fn write_run(dir: &Path, index: usize, rows: &[(usize, f64, f64, f64, f64, f64)]
     }
     std::fs::write(dir.join("generations.csv"), csv).unwrap();
     // The other history files, consistent with the rows (front_size 2).
-    let mut fronts = String::new();
-    let mut costs = String::new();
-    for &(g, ..) in rows {
-        for k in 0..2 {
-            fronts.push_str(&front_line(g, k, &individual(0.1, 0.05)));
-        }
-        costs.push_str(&format!(
-            "{{\"generation\":{g},\"robots\":4,\"runs_simulated\":40,\"runs_skipped\":10,\
-             \"reused_phenotype\":0,\"cut_after\":[],\"duplicates_replaced\":0}}\n"
-        ));
-    }
+    let fronts: String = rows
+        .iter()
+        .flat_map(|&(g, ..)| (0..2).map(move |k| front_line(g, k, &individual(0.1, 0.05))))
+        .collect();
     std::fs::write(dir.join("fronts.jsonl"), fronts).unwrap();
-    std::fs::write(dir.join("costs.jsonl"), costs).unwrap();
-}
-
-/// A `fronts.jsonl` line as the runner writes it.
-fn front_line(g: usize, k: usize, ind: &Individual) -> String {
-    format!(
-        "{{\"generation\":{g},\"index\":{k},\"dis\":{},\"rem\":{},\"worst_progress\":{},\
-         \"stable\":true,\"failures\":[],\"genome\":{}}}\n",
-        ind.evaluation.dis,
-        ind.evaluation.rem,
-        ind.worst_progress(),
-        serde_json::to_string(&ind.genome).unwrap()
-    )
+    write_costs(dir, rows.iter().map(|&(g, ..)| g));
 }
 
 /// An experiment folder: run_000 finished (final_front.json), run_001 still running (its

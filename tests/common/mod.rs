@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod run_folder;
+pub mod synthetic;
 
 use modevo::genome::{
     Face, Genome, JointAxis, JointGene, Mlp, Node, SensorChannel, GENOME_FORMAT_VERSION,

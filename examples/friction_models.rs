@@ -493,6 +493,20 @@ fn main() {
                 joint("solreffriction=\"0.004 1\" solimpfriction=\"0.9999 0.9999 0.001\""),
             ),
         ),
+        (
+            "elliptic + impratio 10 + joints solreffriction 2 dt + solimpfriction 0.9999",
+            both(
+                opt("cone=\"elliptic\" impratio=\"10\""),
+                joint("solreffriction=\"0.004 1\" solimpfriction=\"0.9999 0.9999 0.001\""),
+            ),
+        ),
+        (
+            "elliptic + impratio 100 + joints solreffriction 2 dt + solimpfriction 0.9999",
+            both(
+                opt("cone=\"elliptic\" impratio=\"100\""),
+                joint("solreffriction=\"0.004 1\" solimpfriction=\"0.9999 0.9999 0.001\""),
+            ),
+        ),
     ];
     let edit_of = |_name: &str, e: &Edit, x: String| -> String { e(x) };
     let slope_mu = 0.5;
@@ -551,6 +565,7 @@ fn main() {
         "noslip_iterations 10",
         "noslip 3 + elliptic + joints solreffriction 2 dt",
         "impratio 100 + joints solreffriction 2 dt + solimpfriction 0.9999",
+        "elliptic + impratio",
         "stick = ",
     ];
     for (name, e) in candidates

@@ -105,6 +105,55 @@ def gravity_in_frame(w, x, y, z):
     return (-(2.0 * (x * z - w * y)), -(2.0 * (y * z + w * x)), -(1.0 - 2.0 * (x * x + y * y)))
 
 
+def ground_height(m, x, y):
+    """Height (m) of the ground's top surface at (x, y), from the scene's world geoms
+    (docs/export.md, "Ground"): the `floor` plane (tilted on a slope, lowered under a
+    field), the boxes `step1` … on it, or the `terrain` height field, whose cells split along
+    their (-x, -y)-(+x, +y) diagonal; beyond a field's edge, the floor."""
+    def geom(name):
+        return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+
+    def frame(g):
+        mat = np.zeros(9)
+        mujoco.mju_quat2Mat(mat, m.geom_quat[g])
+        return m.geom_pos[g], mat
+
+    p, mat = frame(geom("floor"))
+    # The plane through p with upward normal n (the rotation's z column).
+    n = (mat[2], mat[5], mat[8])
+    h = float(p[2]) - (n[0] * (x - p[0]) + n[1] * (y - p[1])) / n[2]
+    k = 1
+    while (g := geom(f"step{k}")) >= 0:
+        c, mat = frame(g)
+        half = m.geom_size[g]
+        px, py = x - c[0], y - c[1]
+        lx, ly = mat[0] * px + mat[3] * py, mat[1] * px + mat[4] * py
+        if abs(lx) <= half[0] and abs(ly) <= half[1]:
+            h = max(h, float(c[2] + half[2]))
+        k += 1
+    g = geom("terrain")
+    if g >= 0:
+        f = int(m.geom_dataid[g])
+        hx, hy, elevation = (float(v) for v in m.hfield_size[f][:3])
+        nrow, ncol = int(m.hfield_nrow[f]), int(m.hfield_ncol[f])
+        data = m.hfield_data[m.hfield_adr[f]:m.hfield_adr[f] + nrow * ncol]
+        z_min = float(m.geom_pos[g][2])
+        u = (x + hx) / (2.0 * hx / (ncol - 1))
+        v = (y + hy) / (2.0 * hy / (nrow - 1))
+        if 0.0 <= u <= ncol - 1 and 0.0 <= v <= nrow - 1:
+            c, r = min(math.floor(u), ncol - 2), min(math.floor(v), nrow - 2)
+            u, v = u - c, v - r
+
+            def point(r, c):
+                return z_min + elevation * float(data[r * ncol + c])
+
+            h00, h10 = point(r, c), point(r, c + 1)
+            h01, h11 = point(r + 1, c), point(r + 1, c + 1)
+            h = (h00 + v * (h01 - h00) + u * (h11 - h01) if v >= u
+                 else h00 + u * (h10 - h00) + v * (h11 - h10))
+    return h
+
+
 class Robot:
     """The model, the controller file and the name → address maps of one export."""
 
@@ -491,6 +540,12 @@ def evaluate(folder, settle_time=None, duration=None, record=False, tolerance=No
         return finish(out, [worst(str(e))], reps, how, driver, t_wall), trajectories
     start = snap.subtree_com[0].tolist()
     i = start[:2]
+
+    def drop(a, b):
+        """How much lower above the ground under it the centre of mass is at b than at a."""
+        return ((a[2] - ground_height(r.m, a[0], a[1]))
+                - (b[2] - ground_height(r.m, b[0], b[1])))
+
     driver["first_self_contact"] = {"settle": touch, "runs": []}
     if r.joints == 0:
         dis, rem, dvec, o, _ = objectives(i, i, [], p)
@@ -541,8 +596,8 @@ def evaluate(folder, settle_time=None, duration=None, record=False, tolerance=No
         invalid = None
         if not stable:
             invalid = note or ""
-        elif p.get("max_com_drop") is not None and start[2] - ends[0][2] > p["max_com_drop"]:
-            invalid = (f"toppled: the centre of mass dropped {start[2] - ends[0][2]:.3f} m in "
+        elif p.get("max_com_drop") is not None and drop(start, ends[0]) > p["max_com_drop"]:
+            invalid = (f"toppled: the centre of mass dropped {drop(start, ends[0]):.3f} m in "
                        f"the intact run (evaluation.max_com_drop = {p['max_com_drop']} m)")
         if invalid is not None:
             evals.append(worst(invalid, i))

@@ -241,6 +241,76 @@ fn flat_ground_written_out_is_the_default() {
     }
 }
 
+/// The toppling guard measures the centre of mass's height above the ground under it, not
+/// world z: the walker sliding down a 30° slope drops far more than the guard's 5 cm in
+/// world z and is not toppled; the tower falling over on a 3° slope or a rugged field is;
+/// and the reference driver judges all three alike.
+#[test]
+fn the_toppling_guard_measures_height_above_the_ground() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let guarded = TINY.replace("[evaluation]\n", "[evaluation]\nmax_com_drop = 0.05\n");
+    let py222 = mujoco_222_python();
+    for (name, environment, genome, toppled) in [
+        ("steep", "slope\"\nangle = 30", "walker", false),
+        ("gentle", "slope\"\nangle = 3", "tower", true),
+        // The note's drop (to the mm) holds the field's height at both ends.
+        (
+            "rugged",
+            "rugged\"\namplitude = 0.03\nsize = 3",
+            "tower",
+            true,
+        ),
+    ] {
+        let cfg = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &cfg,
+            format!("{guarded}[environment]\nterrain = \"{environment}\n"),
+        )
+        .unwrap();
+        let genome = format!("tests/golden/{genome}_genome.json");
+        let genome = Path::new(&genome);
+        let csv = dir.join(format!("{name}.csv"));
+        let (code, mine) = eval_json(genome, &cfg, &["--trajectory", csv.to_str().unwrap()]);
+        // An invalid robot's evaluation exits 2.
+        assert_eq!(code, Some(if toppled { 2 } else { 0 }), "{name}: {mine}");
+        let note = mine["note"].as_str().unwrap_or("");
+        assert_eq!(note.starts_with("toppled"), toppled, "{name}: {mine}");
+        assert_eq!(mine["stable"], !toppled, "{name}: {mine}");
+        // The intact run's centre of mass in world z: far below its start either way.
+        let z: Vec<f64> = read(&csv)
+            .lines()
+            .skip(1)
+            .filter(|l| l.starts_with("intact,"))
+            .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+            .collect();
+        let world_drop = z[0] - z[z.len() - 1];
+        assert!(world_drop > 0.05, "{name}: world drop {world_drop}");
+        let export = dir.join(format!("{name}_export"));
+        ok(&modevo(&[
+            "export",
+            genome.to_str().unwrap(),
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            export.to_str().unwrap(),
+        ]));
+        let py = py222.clone().unwrap_or_else(|| PathBuf::from("python3"));
+        let d = Command::new(&py)
+            .args(["python/modevo_drive.py", export.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let theirs: serde_json::Value = serde_json::from_slice(&d.stdout)
+            .unwrap_or_else(|e| panic!("{name}: {e}: {}", String::from_utf8_lossy(&d.stderr)));
+        assert_eq!(theirs["stable"], mine["stable"], "{name}: {theirs}");
+        if py222.is_some() {
+            for k in ["dis", "rem", "note", "failures"] {
+                assert_eq!(mine[k], theirs[k], "{name}: `{k}` differs on MuJoCo 2.2.2");
+            }
+        }
+    }
+}
+
 /// Bad `[environment]` sections: exit 1, the file, the key and the reason, no panic.
 #[test]
 fn bad_environments_name_the_file_and_key() {

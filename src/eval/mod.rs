@@ -901,9 +901,12 @@ fn finish<W: World>(
 }
 
 /// The opt-in toppling guard: a fall is not locomotion. `Some(why)` when the intact run's
-/// centre of mass ended more than `evaluation.max_com_drop` below the settled start.
+/// centre of mass ended more than `evaluation.max_com_drop` lower above the ground under it
+/// than it started: its height over the ground's surface at its own (x, y), so that walking
+/// down a slope or off a step is not a fall (on flat ground: world z, bit for bit).
 fn toppled<W: World>(s: &Settled<W>, intact: &RunOutcome, p: &Protocol) -> Option<String> {
-    let drop = s.start[2] - intact.final_com[2];
+    let above = |c: &[f64; 3]| c[2] - p.ground.height_at(c[0], c[1]);
+    let drop = above(&s.start) - above(&intact.final_com);
     p.eval.max_com_drop.filter(|&d| drop > d).map(|d| {
         format!(
             "toppled: the centre of mass dropped {drop:.3} m in the intact run \

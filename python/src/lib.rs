@@ -10,11 +10,11 @@ use modevo::control::ModuleReading;
 use modevo::eval::episode::{
     failure_problem, reading_from, GLOBAL_OBSERVATION, MODULE_OBSERVATION, RAW_READINGS,
 };
+use modevo::eval::json::{evaluation_json, Placeholders, Size};
 use modevo::eval::{
-    damage::{joints_label, median},
-    evaluate_with_runs, Actuation, Aggregate, ControllerPolicy, Episode, EpisodeError, EvalConfig,
-    Evaluation, Failure, FailureMode, FailureOutcome, FailureSet, Measured, ObjectiveParams,
-    Objectives, Protocol, Replicate, Robot, RunKind, RunPath, TaskRef, Trajectory, UNSTABLE_REM,
+    evaluate_with_runs, Actuation, ControllerPolicy, Episode, EpisodeError, EvalConfig, Evaluation,
+    Failure, FailureMode, FailureOutcome, FailureSet, Measured, ObjectiveParams, Objectives,
+    Protocol, Replicate, Robot, RunKind, RunPath, TaskRef, Trajectory, UNSTABLE_REM,
 };
 use modevo::experiment::{ExternalObjectives, GenerationSummary, Individual, Run, Simulated};
 use modevo::genome::SENSOR_SLOTS;
@@ -603,39 +603,6 @@ fn or_nan(valid: bool, x: f64) -> f64 {
     }
 }
 
-/// JSON null for NaN (JSON has no NaN).
-fn num(x: f64) -> Value {
-    if x.is_nan() {
-        Value::Null
-    } else {
-        json!(x)
-    }
-}
-
-/// True when the robot was settled, so that `start` is where it came to rest: always for
-/// a valid robot; for an invalid one, when a run (not the drop and settle) blew up or the
-/// toppling guard caught it (its note names the run or says "toppled", possibly after
-/// "replicate k: "), as `modevo::eval::runs_of` tells them apart.
-fn settled(e: &Evaluation) -> bool {
-    let Some(note) = e.note.as_deref().filter(|_| !e.stable) else {
-        return true;
-    };
-    let note = match note.strip_prefix("replicate ") {
-        Some(rest) => rest.split_once(": ").map_or(note, |(_, why)| why),
-        None => note,
-    };
-    ["Intact", "Damaged", "toppled"]
-        .iter()
-        .any(|k| note.starts_with(k))
-}
-
-/// (max − min) / |median| of a sample: the relative spread of `eval --json`.
-fn spread(v: &[f64]) -> f64 {
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (hi - lo) / median(v.to_vec()).abs()
-}
-
 impl PyEvaluation {
     fn new(
         inner: Evaluation,
@@ -654,97 +621,22 @@ impl PyEvaluation {
         }
     }
 
-    /// `modevo eval --json`'s object (format 2, src/cli/robot.rs), `replicates` and
+    /// `modevo eval --json`'s object (format 2, src/eval/json.rs), `replicates` and
     /// `spread` included when there are replicates, with null for every placeholder of an
     /// invalid robot (docs/python.md, "Invalid robots").
     fn cli_json(&self) -> Value {
-        let e = &self.inner;
-        let valid = e.stable;
-        let pos = |ok: bool, p: [f64; 2]| if ok { json!(p) } else { Value::Null };
-        let reps = self.eval.replicates.max(1);
-        let invalid = e.replicates.iter().position(|r| !r.stable);
-        let aggregate = (reps > 1).then(|| {
-            json!({
-                "how": match self.eval.aggregate {
-                    Aggregate::Median => "median",
-                    Aggregate::Worst => "worst",
-                },
-                "replicates": reps,
-                "fields": ["dis", "rem", "stable", "note"],
-                "invalid_replicate": invalid,
-            })
-        });
-        let (dis, rem, worst_progress, stable) = match e.replicates.first() {
-            Some(r) => (r.dis, r.rem, r.worst_progress, r.stable),
-            None => (e.dis, e.rem, e.worst_failure_progress(), e.stable),
+        let size = Size {
+            modules: self.modules,
+            joints: self.joints,
         };
-        let failures: Vec<Value> = e
-            .failures
-            .iter()
-            .map(|f| {
-                let joints = if f.joints.is_empty() {
-                    vec![f.joint]
-                } else {
-                    f.joints.clone()
-                };
-                let joint = match joints.as_slice() {
-                    [j] => json!(j),
-                    js => json!(joints_label(js)),
-                };
-                json!({
-                    "mode": f.mode.name(), "joints": joints, "joint": joint,
-                    "final": f.final_xy, "rem": f.rem, "progress": f.progress,
-                })
-            })
-            .collect();
-        let mut v = json!({
-            "format": 2,
-            "engine": self.engine,
-            "dis": num(or_nan(valid, e.dis)),
-            "rem": num(or_nan(valid, e.rem)),
-            "stable": e.stable,
-            "note": e.note,
-            "start": pos(settled(e), e.start),
-            "intact_final": pos(valid, e.intact_final),
-            "direction": pos(valid, e.direction),
-            "target": pos(valid, e.target),
-            "modules": self.modules,
-            "joints": self.joints,
-            "failures": failures,
-            "aggregate": aggregate,
-            "nominal": {
-                "dis": num(or_nan(stable, dis)),
-                "rem": num(or_nan(stable, rem)),
-                "worst_progress": num(or_nan(stable, worst_progress)),
-                "stable": stable,
-                "fields": ["start", "intact_final", "direction", "target", "failures"],
-            },
-            "wall_time_s": e.wall_time_s,
-        });
-        if !e.replicates.is_empty() {
-            v["replicates"] = e
-                .replicates
-                .iter()
-                .map(|r| {
-                    json!({
-                        "dis": num(or_nan(r.stable, r.dis)),
-                        "rem": num(or_nan(r.stable, r.rem)),
-                        "worst_progress": num(or_nan(r.stable, r.worst_progress)),
-                        "stable": r.stable,
-                    })
-                })
-                .collect();
-            let col = |f: fn(&Replicate) -> f64| -> Value {
-                let v: Vec<f64> = e.replicates.iter().map(f).collect();
-                num(or_nan(invalid.is_none(), spread(&v)))
-            };
-            v["spread"] = json!({
-                "dis": col(|r| r.dis),
-                "rem": col(|r| r.rem),
-                "worst_progress": col(|r| r.worst_progress),
-            });
-        }
-        v
+        evaluation_json(
+            &self.inner,
+            &self.eval,
+            &self.engine,
+            size,
+            self.inner.wall_time_s,
+            Placeholders::Null,
+        )
     }
 
     /// The pickled form: the exact JSON of everything but the trajectories, and the
@@ -878,7 +770,7 @@ impl PyEvaluation {
     /// be dropped and settled.
     #[getter]
     fn start(&self) -> Option<[f64; 2]> {
-        settled(&self.inner).then_some(self.inner.start)
+        self.inner.settled().then_some(self.inner.start)
     }
 
     /// Centre of mass (x, y) at the end of the intact run. None for an invalid robot.

@@ -2,7 +2,8 @@
 
 use super::Outcome;
 use crate::config::Config;
-use crate::eval::{damage::joints_label, evaluate_with_runs, Aggregate, Evaluation, Robot};
+use crate::eval::json::{evaluation_json, spread, Placeholders, Size};
+use crate::eval::{damage::joints_label, evaluate_with_runs, Robot};
 use crate::export::export_robot_with_protocol;
 use crate::genome::Genome;
 use crate::mjcf;
@@ -11,7 +12,6 @@ use crate::sim::mujoco::MujocoBackend;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use rand::SeedableRng;
-use serde_json::json;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -164,95 +164,6 @@ pub(crate) fn export(a: ExportArgs) -> Result<Outcome> {
     Ok(Outcome::Ok)
 }
 
-/// Version of `modevo eval --json`'s shape (its `format` field, docs/export.md, "modevo
-/// eval --json"): 2 since it says which fields are the aggregate over the replicates and
-/// which the nominal run's, and names every joint of a failure. Without the field: 1.
-pub(crate) const EVAL_JSON_FORMAT: u32 = 2;
-
-/// The fields of `eval --json` that are the aggregate over the replicates (docs/export.md).
-const AGGREGATED_FIELDS: [&str; 4] = ["dis", "rem", "stable", "note"];
-
-/// The fields of `eval --json` that are the nominal run's (replicate 0), unless an invalid
-/// replicate decided the evaluation.
-const NOMINAL_FIELDS: [&str; 5] = ["start", "intact_final", "direction", "target", "failures"];
-
-/// `modevo eval --json`'s object (format [`EVAL_JSON_FORMAT`]), without the replicates'
-/// `replicates` and `spread`.
-fn eval_json(
-    e: &Evaluation,
-    cfg: &crate::eval::EvalConfig,
-    engine: &str,
-    robot: &Robot,
-    wall: f64,
-) -> serde_json::Value {
-    let reps = cfg.replicates.max(1);
-    // The replicate whose invalidity decided the evaluation (`aggregate` in src/eval).
-    let invalid = e.replicates.iter().position(|r| !r.stable);
-    let aggregate = (reps > 1).then(|| {
-        json!({
-            "how": match cfg.aggregate {
-                Aggregate::Median => "median",
-                Aggregate::Worst => "worst",
-            },
-            "replicates": reps,
-            "fields": AGGREGATED_FIELDS,
-            "invalid_replicate": invalid,
-        })
-    });
-    let (dis, rem, worst_progress, stable) = match e.replicates.first() {
-        Some(r) => (r.dis, r.rem, r.worst_progress, r.stable),
-        None => (e.dis, e.rem, e.worst_failure_progress(), e.stable),
-    };
-    let failures: Vec<serde_json::Value> = e
-        .failures
-        .iter()
-        .map(|f| {
-            let joints = if f.joints.is_empty() {
-                vec![f.joint]
-            } else {
-                f.joints.clone()
-            };
-            // A single joint stays a number, as in format 1; a pair is "a+b".
-            let joint = match joints.as_slice() {
-                [j] => json!(j),
-                js => json!(joints_label(js)),
-            };
-            json!({
-                "mode": f.mode.name(), "joints": joints, "joint": joint,
-                "final": f.final_xy, "rem": f.rem, "progress": f.progress,
-            })
-        })
-        .collect();
-    json!({
-        "format": EVAL_JSON_FORMAT,
-        "engine": engine,
-        "dis": e.dis,
-        "rem": e.rem,
-        "stable": e.stable,
-        "note": e.note,
-        "start": e.start,
-        "intact_final": e.intact_final,
-        "direction": e.direction,
-        "target": e.target,
-        "modules": robot.body.modules.len(),
-        "joints": robot.body.joints.len(),
-        "failures": failures,
-        "aggregate": aggregate,
-        "nominal": {
-            "dis": dis, "rem": rem, "worst_progress": worst_progress, "stable": stable,
-            "fields": NOMINAL_FIELDS,
-        },
-        "wall_time_s": wall,
-    })
-}
-
-/// (max − min) / |median| of a sample: the relative spread of replicates.
-fn spread(v: &[f64]) -> f64 {
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (hi - lo) / crate::eval::damage::median(v.to_vec()).abs()
-}
-
 /// Largest `random --count`: a hundred thousand genomes and robots (two files each).
 const MAX_RANDOM_COUNT: usize = 100_000;
 
@@ -324,11 +235,18 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     });
     let mut out = std::io::stdout().lock();
     if a.json {
-        let mut v = eval_json(&e, &config.evaluation, a.engine.name(), &robot, wall);
-        if let Some([d, r, w]) = spreads {
-            v["replicates"] = json!(e.replicates);
-            v["spread"] = json!({ "dis": d, "rem": r, "worst_progress": w });
-        }
+        let size = Size {
+            modules: robot.body.modules.len(),
+            joints: robot.body.joints.len(),
+        };
+        let v = evaluation_json(
+            &e,
+            &config.evaluation,
+            a.engine.name(),
+            size,
+            wall,
+            Placeholders::Kept,
+        );
         writeln!(out, "{v}")?;
     } else {
         writeln!(

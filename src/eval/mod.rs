@@ -6,6 +6,7 @@
 
 pub mod damage;
 pub mod episode;
+pub mod json;
 pub mod race;
 pub mod trial;
 
@@ -319,6 +320,27 @@ pub struct Replicate {
 }
 
 impl Evaluation {
+    /// Whether the robot came to rest, so that `start` is where it did: always for a valid
+    /// robot; for an invalid one, when a run blew up or the toppling guard caught it (its
+    /// note names the run or says "toppled", after "replicate k: " where a replicate
+    /// decided), not the drop and settle.
+    pub fn settled(&self) -> bool {
+        if self.stable {
+            return true;
+        }
+        let Some(n) = self.note.as_deref() else {
+            return false;
+        };
+        // An invalid replicate's note is "replicate k: <the run's note>" (`aggregate`).
+        let n = match n.strip_prefix("replicate ") {
+            Some(rest) => rest.split_once(": ").map_or(n, |(_, why)| why),
+            None => n,
+        };
+        ["Intact", "Damaged", "toppled"]
+            .iter()
+            .any(|k| n.starts_with(k))
+    }
+
     /// Smallest forward progress over the failure runs, capped at the intact distance
     /// (so worst progress / dis ≤ 1): the paper's red curves, as the reports and
     /// generations.csv give them (docs/report.md).
@@ -921,18 +943,7 @@ fn toppled<W: World>(s: &Settled<W>, intact: &RunOutcome, p: &Protocol) -> Optio
 /// every replicate.
 pub fn runs_of(robot: &Robot, e: &Evaluation, p: &Protocol) -> usize {
     let joints = robot.body.joints.len();
-    let run_note = |n: &str| {
-        // An invalid replicate's note is "replicate k: <the run's note>" (`aggregate`).
-        let n = match n.strip_prefix("replicate ") {
-            Some(rest) => rest.split_once(": ").map_or(n, |(_, why)| why),
-            None => n,
-        };
-        ["Intact", "Damaged", "toppled"]
-            .iter()
-            .any(|k| n.starts_with(k))
-    };
-    let settle_failed = !e.stable && !e.note.as_deref().is_some_and(run_note);
-    if joints == 0 || settle_failed {
+    if joints == 0 || !e.settled() {
         0
     } else {
         p.eval.replicates.max(1) * (1 + p.failures(joints).len())

@@ -172,7 +172,7 @@ fn main() {
     for (name, f) in rapier.into_iter().filter(|(n, _)| wanted(n)) {
         row(name, &mj0, &results(&with(f), &robots, &base));
     }
-    let mujoco: [MjcfChange; 7] = [
+    let mujoco: [MjcfChange; 9] = [
         // "stick" already uses the elliptic cone: then the change is back to pyramidal.
         ("mujoco: the other friction cone", |x| {
             if x.contains("cone=\"elliptic\"") {
@@ -205,6 +205,15 @@ fn main() {
         // The same damping made explicit: on a fixed tendon per hinge (2.2's Euler treats
         // only joint damping implicitly), so the constraint solver sees it.
         ("mujoco: explicit hinge damping (tendons)", explicit_damping),
+        // friction_model = "stick" holds the hinges' dry friction with a time constant of
+        // 2 timesteps (the stiffest MuJoCo integrates) and noslip; stiff contacts and
+        // limits use 4, since a contact at 2 chatters.
+        ("mujoco: hinge dry friction at 4 dt (solreffriction)", |x| {
+            x.replace("solreffriction=\"0.004 1\"", "solreffriction=\"0.008 1\"")
+        }),
+        ("mujoco: no noslip", |x| {
+            x.replace("noslip_iterations=\"10\"", "noslip_iterations=\"0\"")
+        }),
     ];
     for (name, f) in mujoco.into_iter().filter(|(n, _)| wanted(n)) {
         row(name, &results(&Edited(f), &robots, &base), &ra0);

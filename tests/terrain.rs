@@ -85,6 +85,35 @@ fn results(run: &Path) -> Vec<(String, String)> {
         .collect()
 }
 
+/// Exports `genome` under `config` into `export` and drives it with the reference driver
+/// run by `python`: the driver's JSON.
+fn export_and_drive(
+    genome: &Path,
+    config: &Path,
+    export: &Path,
+    python: &Path,
+) -> serde_json::Value {
+    ok(&modevo(&[
+        "export",
+        genome.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        export.to_str().unwrap(),
+    ]));
+    let d = Command::new(python)
+        .args(["python/modevo_drive.py", export.to_str().unwrap()])
+        .output()
+        .unwrap();
+    serde_json::from_slice(&d.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}: {}",
+            export.display(),
+            String::from_utf8_lossy(&d.stderr)
+        )
+    })
+}
+
 /// Every kind: a run of 1 generation resumed to 2 equals a run of 2; the run folder's
 /// config records the terrain; the report is written; the front robot's export carries the
 /// ground (robot.xml and, for a field, terrain.bin) and the reference driver reproduces
@@ -160,14 +189,8 @@ fn every_terrain_runs_resumes_reports_exports_and_renders() {
         );
         // Export the walker on this ground and drive it from the files alone.
         let export = dir.join(format!("{kind}_export"));
-        ok(&modevo(&[
-            "export",
-            genome.to_str().unwrap(),
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            export.to_str().unwrap(),
-        ]));
+        let py = py222.clone().unwrap_or_else(|| PathBuf::from("python3"));
+        let theirs = export_and_drive(&genome, &cfg, &export, &py);
         let xml = read(&export.join("robot.xml"));
         let field = matches!(kind, "rugged" | "file");
         assert_eq!(export.join("terrain.bin").is_file(), field, "{kind}");
@@ -179,13 +202,6 @@ fn every_terrain_runs_resumes_reports_exports_and_renders() {
         assert!(xml.contains(marker), "{kind}: {xml}");
         let (code, mine) = eval_json(&genome, &cfg, &[]);
         assert_eq!(code, Some(0), "{kind}: {mine}");
-        let py = py222.clone().unwrap_or_else(|| PathBuf::from("python3"));
-        let d = Command::new(&py)
-            .args(["python/modevo_drive.py", export.to_str().unwrap()])
-            .output()
-            .unwrap();
-        let theirs: serde_json::Value = serde_json::from_slice(&d.stdout)
-            .unwrap_or_else(|e| panic!("{kind}: {e}: {}", String::from_utf8_lossy(&d.stderr)));
         let (a, b) = (
             mine["dis"].as_f64().unwrap(),
             theirs["dis"].as_f64().unwrap(),
@@ -287,21 +303,8 @@ fn the_toppling_guard_measures_height_above_the_ground() {
         let world_drop = z[0] - z[z.len() - 1];
         assert!(world_drop > 0.05, "{name}: world drop {world_drop}");
         let export = dir.join(format!("{name}_export"));
-        ok(&modevo(&[
-            "export",
-            genome.to_str().unwrap(),
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            export.to_str().unwrap(),
-        ]));
         let py = py222.clone().unwrap_or_else(|| PathBuf::from("python3"));
-        let d = Command::new(&py)
-            .args(["python/modevo_drive.py", export.to_str().unwrap()])
-            .output()
-            .unwrap();
-        let theirs: serde_json::Value = serde_json::from_slice(&d.stdout)
-            .unwrap_or_else(|e| panic!("{name}: {e}: {}", String::from_utf8_lossy(&d.stderr)));
+        let theirs = export_and_drive(genome, &cfg, &export, &py);
         assert_eq!(theirs["stable"], mine["stable"], "{name}: {theirs}");
         if py222.is_some() {
             for k in ["dis", "rem", "note", "failures"] {

@@ -157,7 +157,10 @@ fn both_checkpoints_corrupt_is_refused_clearly() {
     );
     // The report says so too, instead of drawing a run that cannot be continued.
     let err = modevo::report::load_run(&dir).unwrap_err().to_string();
-    assert!(err.contains("checkpoint.json: is corrupt"), "{err}");
+    assert!(
+        err.contains("no usable checkpoint") && err.contains("checkpoint.json is corrupt"),
+        "{err}"
+    );
 }
 
 /// One process at a time continues a run: `modevo resume` of a folder another process
@@ -323,7 +326,14 @@ fn a_folder_from_before_the_run_counts_resumes_with_empty_counts_for_old_rows() 
     let mut run = Run::create(&tiny(), 0, &dir).unwrap();
     run.advance(&AtomicBool::new(true), |_| {}).unwrap(); // generation 1 done
     drop(run);
-    // What an earlier modevo wrote: no run-count columns, no costs.jsonl.
+    // What an earlier modevo wrote: no run-count columns, no costs.jsonl, no seal in
+    // run.json, no digests.json.
+    let info = dir.join("run.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&info).unwrap()).unwrap();
+    json.as_object_mut().unwrap().remove("record");
+    std::fs::write(&info, json.to_string()).unwrap();
+    std::fs::remove_file(dir.join("digests.json")).unwrap();
     let csv = dir.join("generations.csv");
     let old: String = std::fs::read_to_string(&csv)
         .unwrap()
@@ -334,6 +344,12 @@ fn a_folder_from_before_the_run_counts_resumes_with_empty_counts_for_old_rows() 
     std::fs::write(&csv, &old).unwrap();
     std::fs::remove_file(dir.join("costs.jsonl")).unwrap();
     let (mut run, _) = Run::open(&dir).unwrap();
+    // Sealed as it stood, and saying so.
+    let sealed = std::fs::read_to_string(&info).unwrap();
+    assert!(
+        sealed.contains("\"record\"") && sealed.contains("sealed as it stood"),
+        "{sealed}"
+    );
     run.advance(&AtomicBool::new(false), |_| {}).unwrap();
     let text = std::fs::read_to_string(&csv).unwrap();
     let rows = modevo::report::run_data::parse_generations(&text, &csv).unwrap();

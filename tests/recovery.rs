@@ -386,3 +386,91 @@ fn repertoire_and_recover_refuse_bad_input() {
     assert!(dir.path().join("recovery_j5.json").exists());
     assert!(dir.path().join("recovery_j5.png").exists());
 }
+
+/// A repertoire folder edited since modevo wrote it is refused (a missing progress row, a
+/// digit of repertoire.json or progress.csv), changing nothing, unless the edit is
+/// accepted; then it is recorded in repertoire.json.
+#[test]
+fn edited_repertoires_are_refused_unless_accepted() {
+    let (g, c) = (walker(), short_config());
+    let s = settings(64); // two batches of 32: two progress rows
+    let base = tempfile::tempdir().unwrap();
+    build(base.path(), &g, &c, &s);
+    let more = settings(96);
+    let copy = || {
+        let d = tempfile::tempdir().unwrap();
+        for f in ["repertoire.json", "progress.csv", "archive.csv"] {
+            std::fs::copy(base.path().join(f), d.path().join(f)).unwrap();
+        }
+        d
+    };
+    let edit = |d: &Path, f: &str, e: &dyn Fn(String) -> String| {
+        let p = d.join(f);
+        std::fs::write(&p, e(std::fs::read_to_string(&p).unwrap())).unwrap();
+    };
+    let refused = |d: &Path, needle: &str| {
+        let before: Vec<Vec<u8>> = ["repertoire.json", "progress.csv"]
+            .iter()
+            .map(|f| std::fs::read(d.join(f)).unwrap())
+            .collect();
+        let e = build_repertoire(d, &g, &c, &more, &AtomicBool::new(false), |_, _| {})
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(needle), "{e}");
+        let after: Vec<Vec<u8>> = ["repertoire.json", "progress.csv"]
+            .iter()
+            .map(|f| std::fs::read(d.join(f)).unwrap())
+            .collect();
+        assert_eq!(before, after, "the refusal changed the folder");
+    };
+    // The first data row deleted: a gap, refused (docs/recovery.md).
+    let d = copy();
+    edit(d.path(), "progress.csv", &|t| {
+        let mut l: Vec<&str> = t.lines().collect();
+        l.remove(1);
+        l.join("\n") + "\n"
+    });
+    refused(d.path(), "the rows of batches 1 to 1 are missing");
+    // One digit of a row's QD score.
+    let d = copy();
+    edit(d.path(), "progress.csv", &|t| {
+        let mut l: Vec<String> = t.lines().map(str::to_owned).collect();
+        let mut f: Vec<String> = l[1].split(',').map(str::to_owned).collect();
+        f[4] = format!("{}1", f[4]);
+        l[1] = f.join(",");
+        l.join("\n") + "\n"
+    });
+    refused(
+        d.path(),
+        "progress.csv: its rows are not the ones repertoire.json records",
+    );
+    // One digit inside repertoire.json (the search's evaluations count).
+    let d = copy();
+    edit(d.path(), "repertoire.json", &|t| {
+        t.replacen("\"found_at\":1", "\"found_at\":7", 1)
+    });
+    refused(
+        d.path(),
+        "repertoire.json: its contents do not match its digest",
+    );
+    let o = modevo(&["recover", d.path().to_str().unwrap(), "--fail", "0"]);
+    assert_clean_failure(&o, "--accept-edits");
+    // Accepted: continued, and recorded.
+    let stop = AtomicBool::new(false);
+    modevo::recovery::build_repertoire_with(
+        d.path(),
+        &g,
+        &c,
+        &more,
+        modevo::experiment::Edits::Accept,
+        &stop,
+        |_, _| {},
+    )
+    .unwrap();
+    let state = std::fs::read_to_string(d.path().join("repertoire.json")).unwrap();
+    assert!(state.contains("amendments") && state.contains("do not match its digest"));
+    assert_eq!(
+        RepertoireState::load(d.path()).unwrap().search.evaluations,
+        96
+    );
+}

@@ -471,3 +471,299 @@ fn an_empty_config_toml_is_named_not_the_checkpoint() {
     assert!(!e.contains("checkpoint"), "{e}");
     assert!(snapshot(&dir) == before);
 }
+
+// ---------------------------------------------------------------------------------------
+// Records nobody can change silently (docs/runs.md, "What is checked on resume").
+
+/// Changes one digit of the first number after `after` in `dir/name` (to another digit).
+fn change_digit(dir: &Path, name: &str, after: &str) {
+    let p = dir.join(name);
+    let mut text = read(&p).into_bytes();
+    let start = String::from_utf8_lossy(&text)
+        .find(after)
+        .unwrap_or_else(|| panic!("{after:?} in {name}"))
+        + after.len();
+    let k = (start..text.len())
+        .find(|&k| text[k].is_ascii_digit() && text[k] != b'0')
+        .unwrap();
+    text[k] = if text[k] == b'7' { b'3' } else { b'7' };
+    std::fs::write(&p, text).unwrap();
+}
+
+/// The tiny run finished, through the CLI, in `dir`.
+fn finished_run(root: &Path, name: &str) -> PathBuf {
+    let config = root.join("tiny.toml");
+    std::fs::write(&config, TINY_TOML).unwrap();
+    let out = root.join(name);
+    let o = modevo(
+        &["run", "--config", &config.display().to_string(), "--out"]
+            .into_iter()
+            .chain([out.to_str().unwrap(), "--quiet"])
+            .collect::<Vec<_>>(),
+    );
+    assert!(o.status.success(), "{:?}", text(&o));
+    out.join("run_000")
+}
+
+#[test]
+fn edits_of_valid_values_are_refused_naming_the_file_and_nothing_changes() {
+    let t = tempfile::tempdir().unwrap();
+    let base = finished_run(t.path(), "base");
+    type Edit = (&'static str, fn(&Path), &'static str);
+    let edits: [Edit; 9] = [
+        (
+            "duration",
+            |d| {
+                edit_lines(d, "config.toml", |l| {
+                    let k = l.iter().position(|x| x.starts_with("duration")).unwrap();
+                    l[k] = "duration = 0.9".into();
+                })
+            },
+            "`evaluation.duration` is 0.9, the run was started with 1.0",
+        ),
+        (
+            "timestep",
+            |d| {
+                edit_lines(d, "config.toml", |l| {
+                    let k = l.iter().position(|x| x.starts_with("timestep")).unwrap();
+                    l[k] = "timestep = 0.001".into();
+                })
+            },
+            "`physics.timestep` is 0.001",
+        ),
+        (
+            "checkpoint",
+            |d| change_digit(d, "checkpoint.json", "\"dis\":"),
+            "checkpoint.json: its contents are not the ones digests.json records",
+        ),
+        (
+            "csv",
+            |d| change_digit(d, "generations.csv", "\n1,"),
+            "generations.csv: its lines of generations 0 to 3",
+        ),
+        (
+            "fronts",
+            |d| change_digit(d, "fronts.jsonl", "\"rem\":"),
+            "fronts.jsonl: its lines of generations 0 to 3",
+        ),
+        (
+            "costs",
+            |d| change_digit(d, "costs.jsonl", "\"runs_simulated\":"),
+            "costs.jsonl: its lines of generations 0 to 3",
+        ),
+        (
+            "digests",
+            |d| change_digit(d, "digests.json", "\"generation\":"),
+            "digests.json: its contents do not match its digest",
+        ),
+        (
+            "digests gone",
+            |d| std::fs::remove_file(d.join("digests.json")).unwrap(),
+            "digests.json is missing",
+        ),
+        (
+            "engine",
+            |d| {
+                let p = d.join("run.json");
+                std::fs::write(
+                    &p,
+                    read(&p).replace("\"engine_version\": \"2.2", "\"engine_version\": \"2.1"),
+                )
+                .unwrap();
+            },
+            "the run was started on mujoco 2.1",
+        ),
+    ];
+    for (what, edit, needle) in edits {
+        let dir = t.path().join(what.replace(' ', "_"));
+        copy_dir(&base, &dir);
+        edit(&dir);
+        let before = snapshot(&dir);
+        let d = dir.to_str().unwrap();
+        let o = modevo(&["resume", d, "--generations", "4", "--quiet"]);
+        common::cli::assert_clean_failure(&o, needle);
+        assert!(
+            text(&o).1.contains("--accept-edits"),
+            "{what}: {:?}",
+            text(&o)
+        );
+        assert_eq!(
+            snapshot(&dir),
+            before,
+            "{what}: the refusal changed the folder"
+        );
+        let o = modevo(&["status", d]);
+        assert_eq!(o.status.code(), Some(2), "{what}: {:?}", text(&o));
+        assert!(text(&o).0.contains(needle), "{what}: {:?}", text(&o));
+        let o = modevo(&["report", d, "--out", &format!("{d}/report")]);
+        common::cli::assert_clean_failure(&o, needle);
+    }
+}
+
+#[test]
+fn accepted_edits_continue_and_are_recorded_for_status_and_the_report() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = finished_run(t.path(), "run");
+    edit_lines(&dir, "config.toml", |l| {
+        let k = l.iter().position(|x| x.starts_with("duration")).unwrap();
+        l[k] = "duration = 0.9".into();
+    });
+    let d = dir.to_str().unwrap();
+    let o = modevo(&[
+        "resume",
+        d,
+        "--generations",
+        "4",
+        "--accept-edits",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let info = read(&dir.join("run.json"));
+    assert!(
+        info.contains("amendments") && info.contains("`evaluation.duration` is 0.9"),
+        "{info}"
+    );
+    // Sealed anew: a plain resume and status accept it now, and say what was amended.
+    let o = modevo(&["resume", d, "--generations", "5", "--quiet"]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let o = modevo(&["status", d]);
+    let (out, _) = text(&o);
+    assert!(
+        o.status.success() && out.contains("amended:") && out.contains("evaluation.duration"),
+        "{out}"
+    );
+    let rep = t.path().join("report");
+    let o = modevo(&["report", d, "--out", rep.to_str().unwrap()]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let md = read(&rep.join("summary.md"));
+    assert!(
+        md.contains("## Records amended") && md.contains("evaluation.duration"),
+        "{md}"
+    );
+}
+
+#[test]
+fn both_checkpoints_deleted_recompute_the_run_and_keep_its_history() {
+    let t = tempfile::tempdir().unwrap();
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    full_run(&tiny(), &a);
+    stopped_after(&b, 2);
+    let csv_before = read(&b.join("generations.csv"));
+    std::fs::remove_file(b.join("checkpoint.json")).unwrap();
+    std::fs::remove_file(b.join("checkpoint.prev.json")).unwrap();
+    let o = modevo(&["status", b.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
+    assert!(
+        text(&o).0.contains("both checkpoints are missing"),
+        "{:?}",
+        text(&o)
+    );
+    let o = modevo(&["resume", b.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    assert!(
+        text(&o).1.contains("both checkpoints are missing"),
+        "{:?}",
+        text(&o)
+    );
+    assert_eq!(run_results(&a, true), run_results(&b, true));
+    // The recorded rows are kept as they were, wall times included.
+    assert!(read(&b.join("generations.csv")).starts_with(&csv_before));
+}
+
+#[test]
+fn a_replay_that_differs_from_the_history_is_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("run");
+    stopped_after(&dir, 2);
+    change_digit(
+        &dir,
+        "fronts.jsonl",
+        "\"generation\":1,\"index\":0,\"dis\":",
+    );
+    std::fs::remove_file(dir.join("checkpoint.json")).unwrap();
+    std::fs::remove_file(dir.join("checkpoint.prev.json")).unwrap();
+    let before = snapshot(&dir);
+    let o = modevo(&["resume", dir.to_str().unwrap(), "--quiet"]);
+    common::cli::assert_clean_failure(&o, "fronts.jsonl: generation 1, recomputed");
+    assert_eq!(snapshot(&dir), before);
+}
+
+#[test]
+fn a_kill_between_the_checkpoint_and_its_digest_resumes_identically() {
+    let t = tempfile::tempdir().unwrap();
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    full_run(&tiny(), &a);
+    stopped_after(&b, 1);
+    let digests = read(&b.join("digests.json"));
+    let (mut run, _) = Run::open(&b).unwrap();
+    run.advance(&AtomicBool::new(true), |_| {}).unwrap();
+    drop(run);
+    // As if killed after checkpoint.json (generation 2) was written, before digests.json.
+    std::fs::write(b.join("digests.json"), digests).unwrap();
+    let (mut run, warning) = Run::open(&b).unwrap();
+    assert!(warning
+        .unwrap()
+        .contains("a kill kept it from being recorded"));
+    run.advance(&AtomicBool::new(false), |_| {}).unwrap();
+    assert_eq!(run_results(&a, true), run_results(&b, true));
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            std::fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_replaced_terrain_file_is_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let map = |v: f64| {
+        let rows: Vec<String> = (0..5)
+            .map(|r| {
+                (0..5)
+                    .map(|c| format!("{}", v * (r * c) as f64))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
+            .collect();
+        std::fs::write(t.path().join("map.csv"), rows.join("\n") + "\n").unwrap();
+    };
+    map(1.0);
+    let config = t.path().join("terrain.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "{TINY_TOML}\n[environment]\nterrain = \"file\"\npath = \"map.csv\"\nsize = [3, 3]\nheight = 0.002\n"
+        )
+        .replace("generations = 3", "generations = 1"),
+    )
+    .unwrap();
+    let out = t.path().join("out");
+    let o = modevo(&[
+        "run",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    map(2.0);
+    let o = modevo(&[
+        "resume",
+        out.to_str().unwrap(),
+        "--generations",
+        "2",
+        "--quiet",
+    ]);
+    common::cli::assert_clean_failure(
+        &o,
+        "the file that `environment.path` names has other contents than when the run started",
+    );
+}

@@ -227,6 +227,24 @@ fn bad_study_files_are_clear_errors() {
             "[study]\nname = \"s s\"\nruns = 1\n[conditions.a]\n",
             "study.name",
         ),
+        // The study sets these: an overlay of them would be ignored.
+        (
+            "[study]\nname = \"s\"\nruns = 1\n[conditions.a.experiment]\nruns = 3\n",
+            "`conditions.a.experiment.runs` is set by the study",
+        ),
+        (
+            "[study]\nname = \"s\"\nruns = 1\n[conditions.a.experiment]\nname = \"x\"\n",
+            "`conditions.a.experiment.name` is set by the study",
+        ),
+        // A study folder holds run_* folders and its own files beside the conditions'.
+        (
+            "[study]\nname = \"s\"\nruns = 1\n[conditions.run_000]\n",
+            "cannot name a condition",
+        ),
+        (
+            "[study]\nname = \"s\"\nruns = 1\n[conditions.compare]\n",
+            "cannot name a condition",
+        ),
     ];
     for (text, needle) in cases {
         let p = study_file(t.path(), text);
@@ -250,4 +268,156 @@ fn bad_study_files_are_clear_errors() {
         &modevo(&["study", s(&other), "--out", s(&out)]),
         "holds another study",
     );
+    // The same conditions with another value: another study too, naming the key.
+    let other = study_file(
+        t.path(),
+        &format!("{STUDY}\n[conditions.paper.evaluation]\nduration = 0.8\n"),
+    );
+    assert_clean_failure(
+        &modevo(&["study", s(&other), "--out", s(&out)]),
+        "condition paper: `evaluation.duration` is 0.8",
+    );
+}
+
+/// A study folder as a kill leaves it in its first second: the seal written, study.toml
+/// and the conditions' configs (or some of them) not yet.
+#[test]
+fn a_study_killed_in_its_first_second_resumes_to_the_same_results() {
+    let t = tempfile::tempdir().unwrap();
+    let study = study_file(t.path(), STUDY);
+    let reference = t.path().join("reference");
+    ok(&modevo(&["study", s(&study), "--out", s(&reference), "-q"]));
+    let expected = all_results(&reference);
+    for (k, keep_paper) in [false, true].into_iter().enumerate() {
+        let out = t.path().join(format!("early_{k}"));
+        // Only the first steps of a study's preparation, as modevo takes them.
+        ok(&modevo(&[
+            "study",
+            s(&study),
+            "--out",
+            s(&out),
+            "--task",
+            "0",
+            "-q",
+        ]));
+        std::fs::remove_file(out.join("study.toml")).unwrap();
+        std::fs::remove_dir_all(out.join("blind")).unwrap();
+        if !keep_paper {
+            std::fs::remove_dir_all(out.join("paper")).unwrap();
+        }
+        let st = modevo(&["status", s(&out)]);
+        assert_eq!(st.status.code(), Some(2), "{:?}", common::cli::text(&st));
+        ok(&modevo(&["resume", s(&out), "-q"]));
+        assert!(all_results(&out) == expected, "case {k}");
+    }
+    // And real kills in the first second: whatever they leave, resume (or the same
+    // command again, when nothing was written yet) ends in the same results.
+    for (k, ms) in [5u64, 30, 120, 400].into_iter().enumerate() {
+        let out = t.path().join(format!("killed_{k}"));
+        kill_after(
+            &["study", s(&study), "--out", s(&out), "-q"],
+            std::time::Duration::from_millis(ms),
+        );
+        if out.join("study.json").exists() || out.join("study.toml").exists() {
+            ok(&modevo(&["resume", s(&out), "-q"]));
+        } else {
+            ok(&modevo(&["study", s(&study), "--out", s(&out), "-q"]));
+        }
+        assert!(all_results(&out) == expected, "killed after {ms} ms");
+    }
+}
+
+#[test]
+fn edited_study_records_are_refused_unless_accepted() {
+    let t = tempfile::tempdir().unwrap();
+    let study = study_file(t.path(), STUDY);
+    let base = t.path().join("base_study");
+    ok(&modevo(&[
+        "study",
+        s(&study),
+        "--out",
+        s(&base),
+        "--task",
+        "0",
+        "-q",
+    ]));
+    let fresh = |name: &str| {
+        let out = t.path().join(name);
+        ok(&modevo(&[
+            "study",
+            s(&study),
+            "--out",
+            s(&out),
+            "--task",
+            "0",
+            "-q",
+        ]));
+        out
+    };
+    // `runs` in study.toml.
+    let out = fresh("runs");
+    let p = out.join("study.toml");
+    std::fs::write(
+        &p,
+        std::fs::read_to_string(&p)
+            .unwrap()
+            .replace("runs = 2", "runs = 3"),
+    )
+    .unwrap();
+    assert_clean_failure(
+        &modevo(&["resume", s(&out), "-q"]),
+        "`runs` is 3, the study was started with 2",
+    );
+    let st = modevo(&["status", s(&out)]);
+    assert_eq!(st.status.code(), Some(2));
+    assert!(
+        common::cli::text(&st).0.contains("study problem"),
+        "{:?}",
+        common::cli::text(&st)
+    );
+    // A value in a condition's config.toml.
+    let out = fresh("value");
+    let p = out.join("blind/config.toml");
+    std::fs::write(
+        &p,
+        std::fs::read_to_string(&p)
+            .unwrap()
+            .replace("duration = 1.0", "duration = 0.7"),
+    )
+    .unwrap();
+    assert_clean_failure(
+        &modevo(&["resume", s(&out), "-q"]),
+        "`evaluation.duration` is 0.7",
+    );
+    assert_clean_failure(
+        &modevo(&["compare", s(&out)]),
+        "`evaluation.duration` is 0.7",
+    );
+    // An empty condition config: refused, and status says so.
+    let out = fresh("empty");
+    std::fs::write(out.join("blind/config.toml"), "").unwrap();
+    assert_clean_failure(&modevo(&["resume", s(&out), "-q"]), "is empty");
+    assert_clean_failure(
+        &modevo(&["study", s(&study), "--out", s(&out), "-q"]),
+        "is empty",
+    );
+    let st = modevo(&["status", s(&out)]);
+    assert_eq!(st.status.code(), Some(2), "{:?}", common::cli::text(&st));
+    // Accepted: recorded in study.json and shown by status.
+    let out = fresh("accepted");
+    let p = out.join("study.toml");
+    std::fs::write(
+        &p,
+        std::fs::read_to_string(&p)
+            .unwrap()
+            .replace("runs = 2", "runs = 1"),
+    )
+    .unwrap();
+    ok(&modevo(&["resume", s(&out), "--accept-edits", "-q"]));
+    let st = ok(&modevo(&["status", s(&out)]));
+    assert!(
+        st.contains("study amended") && st.contains("`runs` is 1"),
+        "{st}"
+    );
+    assert!(st.contains("2 of 2 runs finished"), "{st}");
 }

@@ -5,9 +5,10 @@ use super::robot::{load_genome, ConfigArg};
 use super::run::{pool, stop_flag};
 use super::Outcome;
 use crate::eval::FailureMode;
+use crate::experiment::Edits;
 use crate::moo::map_elites::MapElitesParams;
 use crate::recovery::{
-    build_repertoire, draw_recovery, recover as itae, RecoverSettings, Recovery,
+    build_repertoire_with, draw_recovery, recover as itae, RecoverSettings, Recovery,
     RepertoireSettings, RepertoireState, RepertoireStatus,
 };
 use anyhow::{bail, Context, Result};
@@ -58,6 +59,10 @@ pub(crate) struct RepertoireArgs {
     /// No progress output.
     #[arg(long, short)]
     quiet: bool,
+    /// Continue a repertoire whose repertoire.json or progress.csv was edited since modevo
+    /// wrote it; the edit is recorded in repertoire.json. Without it, an edit is refused.
+    #[arg(long)]
+    accept_edits: bool,
 }
 
 pub(crate) fn repertoire(a: RepertoireArgs) -> Result<Outcome> {
@@ -97,14 +102,27 @@ pub(crate) fn repertoire(a: RepertoireArgs) -> Result<Outcome> {
     let t = Instant::now();
     let quiet = a.quiet;
     let status = pool(a.threads)?.install(|| {
-        build_repertoire(&a.out, &genome, &config, &settings, &stop, |n, filled| {
-            if !quiet {
-                eprintln!(
-                    "{n} evaluations, {filled} cells filled ({:.1} evaluations/s)",
-                    n as f64 / t.elapsed().as_secs_f64()
-                );
-            }
-        })
+        let edits = if a.accept_edits {
+            Edits::Accept
+        } else {
+            Edits::Refuse
+        };
+        build_repertoire_with(
+            &a.out,
+            &genome,
+            &config,
+            &settings,
+            edits,
+            &stop,
+            |n, filled| {
+                if !quiet {
+                    eprintln!(
+                        "{n} evaluations, {filled} cells filled ({:.1} evaluations/s)",
+                        n as f64 / t.elapsed().as_secs_f64()
+                    );
+                }
+            },
+        )
     })?;
     let s = RepertoireState::load(&a.out)?;
     println!(

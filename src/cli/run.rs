@@ -2,7 +2,7 @@
 
 use super::Outcome;
 use crate::config::Config;
-use crate::experiment::{run_folder_name, GenerationSummary, Run, RunStatus};
+use crate::experiment::{run_folder_name, Edits, GenerationSummary, Run, RunStatus};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -53,6 +53,12 @@ pub(crate) struct ResumeArgs {
     /// started with this many generations.
     #[arg(long)]
     generations: Option<usize>,
+    /// Continue although the records were edited since modevo wrote them (a config key, a
+    /// history file, a checkpoint, study.toml): the edits are recorded (run.json's or
+    /// study.json's `amendments`) and shown by `modevo status` and the report. Without it
+    /// an edit is refused, naming the file and what changed.
+    #[arg(long)]
+    accept_edits: bool,
     #[command(flatten)]
     output: OutputArgs,
 }
@@ -230,6 +236,14 @@ pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
         e.threads = t;
     }
     config.validate(&a.config.display().to_string())?;
+    if config.task.kind == "external" {
+        bail!(
+            "{}: `task.kind` is \"external\": this experiment's objectives are computed by \
+             the program that drives it (Python: modevo.Run.create / Run.open(..., \
+             objectives=f)); modevo run and resume cannot compute them",
+            a.config.display()
+        );
+    }
     let index = match a.run_index {
         Some(i) => Some(i),
         None => match std::env::var("SLURM_ARRAY_TASK_ID") {
@@ -320,6 +334,11 @@ pub(crate) fn run_folders(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 pub(crate) fn resume(a: ResumeArgs) -> Result<Outcome> {
+    let edits = if a.accept_edits {
+        Edits::Accept
+    } else {
+        Edits::Refuse
+    };
     if crate::study::is_study_folder(&a.dir) {
         if a.generations.is_some() {
             bail!(
@@ -327,14 +346,14 @@ pub(crate) fn resume(a: ResumeArgs) -> Result<Outcome> {
                 a.dir.display()
             );
         }
-        return super::study::resume(&a.dir, a.threads, a.output.quiet);
+        return super::study::resume(&a.dir, a.threads, a.output.quiet, edits);
     }
     let dirs = run_folders(&a.dir)?;
     let stop = stop_flag();
     let log = Mutex::new(());
     let mut statuses = Vec::new();
     for dir in dirs {
-        let (mut run, warning) = Run::open(&dir)?;
+        let (mut run, warning) = Run::open_checked(&dir, None, edits)?;
         if let Some(w) = warning {
             eprintln!("warning: {w}");
         }

@@ -6,9 +6,7 @@
 //! that sees the shared file system.
 
 use super::Outcome;
-use crate::config::Config;
-use crate::experiment::history::{self, History};
-use crate::experiment::{files, RunInfo};
+use crate::experiment::{self, files, Start};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde::Serialize;
@@ -44,9 +42,16 @@ struct RunState {
     best_rem: Option<f64>,
     /// Why the folder could not be read, if it could not.
     problem: Option<String>,
+    /// The problem is an edit since modevo wrote the folder (`resume` refuses it).
+    edited: bool,
+    /// The problem is one `resume` repairs (a lost checkpoint).
+    repairable: bool,
     /// A run of a study that has not started yet (its folder does not exist): not a
     /// problem.
     not_started: bool,
+    /// Edits accepted with `resume --accept-edits`, and the sealing of an older folder
+    /// (run.json's `amendments`), one line each.
+    amendments: Vec<String>,
 }
 
 #[derive(Debug, Serialize)]
@@ -56,6 +61,10 @@ struct ExperimentState {
     finished: usize,
     generations_done: usize,
     generations_total: usize,
+    /// A study folder that differs from its seal (study.json), or cannot be read.
+    study_problem: Option<String>,
+    /// The study seal's amendments, one line each.
+    study_amendments: Vec<String>,
     run_states: Vec<RunState>,
 }
 
@@ -67,7 +76,9 @@ fn run_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     }
     if crate::study::is_study_folder(dir) {
         // A study: every condition's run folders, condition by condition.
-        let record = crate::study::read_record(dir)?;
+        let Ok(record) = crate::study::read_record(dir) else {
+            return Ok(Vec::new()); // reported as the study's problem
+        };
         let mut v = Vec::new();
         for c in &record.conditions {
             let cdir = dir.join(c);
@@ -122,18 +133,16 @@ fn read_run(dir: &Path, now: SystemTime) -> RunState {
 }
 
 fn fill(s: &mut RunState, dir: &Path, now: SystemTime) -> Result<(), String> {
-    let p = dir.join("run.json");
-    let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-    let info: RunInfo = serde_json::from_str(&text)
-        .map_err(|e| format!("{} is not a valid run.json: {e}", p.display()))?;
-    s.run_index = Some(info.run_index);
-    let config = Config::load(&dir.join("config.toml")).map_err(|e| e.to_string())?;
-    s.generations = Some(config.experiment.generations);
+    // Read as `modevo resume` would, changing nothing (docs/runs.md).
+    let ins = experiment::inspect(dir).map_err(|e| e.to_string())?;
+    s.run_index = Some(ins.info.run_index);
+    s.generations = Some(ins.config.experiment.generations);
+    s.amendments = ins.info.amendments.iter().map(|a| a.describe()).collect();
     if let Ok(t) = std::fs::metadata(dir.join("checkpoint.json")).and_then(|m| m.modified()) {
         s.checkpoint_time = Some(files::utc_string(t));
         s.checkpoint_age_s = Some(now.duration_since(t).map_or(0.0, |d| d.as_secs_f64()));
     }
-    let h = History::scan(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let h = &ins.history;
     if let Some(row) = h.rows.last() {
         s.generation = Some(row.generation);
         s.evaluations = Some(row.evaluations);
@@ -144,24 +153,54 @@ fn fill(s: &mut RunState, dir: &Path, now: SystemTime) -> Result<(), String> {
     if let Some(problem) = h.problem() {
         return Err(format!("damaged history: {problem}"));
     }
-    // The checkpoint is written after the rows, so the rows never lag behind it.
-    let ck = history::checkpoint_generation(&dir.join("checkpoint.json"));
-    if let Some(g) = ck.filter(|&g| h.whole() <= g) {
+    if !ins.edits.is_empty() {
+        s.edited = true;
         return Err(format!(
-            "{}: the history lacks generation {g}, which the checkpoint holds \
-             (`modevo resume` recomputes it)",
-            h.shortest().describe()
+            "edited since modevo wrote it: {} (`modevo resume` refuses it; `--accept-edits` \
+             continues with the edits and records them)",
+            ins.edits.join("; ")
         ));
     }
+    // A run in its first generation has no checkpoint yet: that is no problem.
+    let first_generation = matches!(ins.start, Start::Fresh) && h.whole() == 0;
+    if let Some(repair) = ins.repair.filter(|_| !first_generation) {
+        s.repairable = true;
+        return Err(format!("`modevo resume` would repair it: {repair}"));
+    }
     s.finished = dir.join("final_front.json").exists()
-        && s.generation == Some(config.experiment.generations);
+        && matches!(&ins.start, Start::Checkpoint(c) if c.generation == ins.config.experiment.generations)
+        && s.generation == Some(ins.config.experiment.generations);
     Ok(())
 }
 
 fn experiment_state(dir: &Path) -> Result<ExperimentState> {
     let now = SystemTime::now();
     let run_states: Vec<RunState> = run_dirs(dir)?.iter().map(|d| read_run(d, now)).collect();
+    let (mut study_problem, mut study_amendments) = (None, Vec::new());
+    if crate::study::is_study_folder(dir) {
+        match crate::study::inspect(dir) {
+            Ok(c) => {
+                study_amendments = c.amendments;
+                if !c.edits.is_empty() {
+                    study_problem = Some(format!(
+                        "edited since modevo wrote it: {} (`modevo resume` refuses it; \
+                         `--accept-edits` continues with the edits and records them)",
+                        c.edits.join("; ")
+                    ));
+                }
+            }
+            Err(e) => {
+                study_problem = Some(format!(
+                    "{e} (`modevo resume {}` completes a study folder that was stopped in \
+                     its first second)",
+                    dir.display()
+                ))
+            }
+        }
+    }
     Ok(ExperimentState {
+        study_problem,
+        study_amendments,
         dir: dir.display().to_string(),
         runs: run_states.len(),
         finished: run_states.iter().filter(|r| r.finished).count(),
@@ -223,6 +262,10 @@ fn table(e: &ExperimentState) -> String {
         let folder = folder_label(e, r);
         let state = if r.not_started {
             "not started"
+        } else if r.edited {
+            "edited"
+        } else if r.repairable {
+            "to repair"
         } else if r.problem.is_some() {
             "unreadable"
         } else if r.finished {
@@ -246,12 +289,21 @@ fn table(e: &ExperimentState) -> String {
         if let Some(p) = &r.problem {
             out.push_str(&format!("          problem: {p}\n"));
         }
+        for a in &r.amendments {
+            out.push_str(&format!("          amended: {a}\n"));
+        }
     }
     let pct = if e.generations_total > 0 {
         100.0 * e.generations_done as f64 / e.generations_total as f64
     } else {
         0.0
     };
+    if let Some(p) = &e.study_problem {
+        out.push_str(&format!("study problem: {p}\n"));
+    }
+    for a in &e.study_amendments {
+        out.push_str(&format!("study amended: {a}\n"));
+    }
     out.push_str(&format!(
         "{} of {} runs finished; {}/{} generations ({pct:.0}%) in {}\n",
         e.finished, e.runs, e.generations_done, e.generations_total, e.dir
@@ -269,11 +321,13 @@ pub(crate) fn run(a: StatusArgs) -> Result<Outcome> {
     } else {
         print!("{}", table(&e));
     }
-    Ok(if e.run_states.iter().any(|r| r.problem.is_some()) {
-        Outcome::Problem
-    } else {
-        Outcome::Ok
-    })
+    Ok(
+        if e.study_problem.is_some() || e.run_states.iter().any(|r| r.problem.is_some()) {
+            Outcome::Problem
+        } else {
+            Outcome::Ok
+        },
+    )
 }
 
 #[cfg(test)]

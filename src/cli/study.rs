@@ -4,7 +4,7 @@
 use super::run::{drive_run, pool, report, stop_flag};
 use super::Outcome;
 use crate::config::Config;
-use crate::experiment::{run_folder_name, Run, RunStatus};
+use crate::experiment::{run_folder_name, Edits, Run, RunStatus};
 use crate::study::{self, Study, StudyRecord, STUDY_FILE};
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -100,83 +100,51 @@ pub(crate) fn compare(a: CompareArgs) -> Result<Outcome> {
 
 pub(crate) fn run(a: StudyArgs) -> Result<Outcome> {
     let study = Study::load(&a.study)?;
+    if let Some(c) = study
+        .conditions
+        .iter()
+        .find(|c| c.config.task.kind == "external")
+    {
+        bail!(
+            "{}: condition {}: `task.kind` is \"external\": its objectives are computed by the \
+             program that drives the run (Python: modevo.Run.create); modevo study cannot \
+             compute them",
+            a.study.display(),
+            c.name
+        );
+    }
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| Path::new("runs").join(&study.name));
-    let conditions = prepare(&study, &out)?;
+    let (record, conditions) = study::prepare(&study, &out)?;
     let task = task_index(a.task)?;
-    drive(&study.record(), &conditions, &out, task, a.threads, a.quiet)
-}
-
-/// Writes the study folder's `study.toml` and each condition's `config.toml` (a fixed
-/// body copied beside it), or checks that the folder holds this very study.
-fn prepare(study: &Study, out: &Path) -> Result<Vec<Config>> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let record = study.record();
-    let p = out.join(STUDY_FILE);
-    if p.exists() {
-        let have = study::read_record(out)?;
-        if have.name != record.name
-            || have.runs != record.runs
-            || have.conditions != record.conditions
-        {
-            bail!(
-                "{} holds another study ({} with {} runs of {}): choose another --out",
-                out.display(),
-                have.name,
-                have.runs,
-                have.conditions.join(", ")
-            );
-        }
-        return load_conditions(out, &have);
-    }
-    let mut configs = Vec::new();
-    for c in &study.conditions {
-        let dir = out.join(&c.name);
-        std::fs::create_dir_all(&dir)
-            .with_context(|| format!("cannot create {}", dir.display()))?;
-        let mut config = c.config.clone();
-        if let Some(body) = &config.genome.fixed_body_genome {
-            let b = dir.join(crate::genome::FIXED_BODY_FILE);
-            crate::experiment::files::write_atomic(
-                &b,
-                format!("{}\n", body.to_json_pretty()).as_bytes(),
-            )
-            .with_context(|| format!("cannot write {}", b.display()))?;
-            config.genome.fixed_body = Some(crate::genome::FIXED_BODY_FILE.into());
-        }
-        let cp = dir.join("config.toml");
-        crate::experiment::files::write_atomic(&cp, config.to_toml().as_bytes())
-            .with_context(|| format!("cannot write {}", cp.display()))?;
-        configs.push(config);
-    }
-    // Last, so that a folder with study.toml has every condition's config.
-    let text = toml::to_string(&record).expect("a study record serialises");
-    crate::experiment::files::write_atomic(&p, text.as_bytes())
-        .with_context(|| format!("cannot write {}", p.display()))?;
-    Ok(configs)
-}
-
-/// Each condition's config, as the study folder holds it.
-fn load_conditions(dir: &Path, record: &StudyRecord) -> Result<Vec<Config>> {
-    record
-        .conditions
-        .iter()
-        .map(|c| Ok(Config::load(&dir.join(c).join("config.toml"))?))
-        .collect()
+    drive(
+        &record,
+        &conditions,
+        &out,
+        task,
+        a.threads,
+        a.quiet,
+        Edits::Refuse,
+    )
 }
 
 /// `modevo resume DIR` of a study folder: every run of every condition, continued or
-/// started.
-pub(crate) fn resume(dir: &Path, threads: Option<usize>, quiet: bool) -> Result<Outcome> {
-    let record = study::read_record(dir)?;
-    let configs = load_conditions(dir, &record)?;
-    drive(&record, &configs, dir, None, threads, quiet)
+/// started; `edits` says whether records edited since modevo wrote them are accepted.
+pub(crate) fn resume(
+    dir: &Path,
+    threads: Option<usize>,
+    quiet: bool,
+    edits: Edits,
+) -> Result<Outcome> {
+    let (record, configs) = study::open(dir, edits)?;
+    drive(&record, &configs, dir, None, threads, quiet, edits)
 }
 
 /// Runs the study's runs: all of them (run 0 of every condition first, then run 1, …, so
 /// that an interrupted study stays balanced), or array task `task` only.
+#[allow(clippy::too_many_arguments)]
 fn drive(
     record: &StudyRecord,
     configs: &[Config],
@@ -184,6 +152,7 @@ fn drive(
     task: Option<usize>,
     threads: Option<usize>,
     quiet: bool,
+    edits: Edits,
 ) -> Result<Outcome> {
     let n = record.conditions.len() * record.runs;
     let order: Vec<(usize, usize)> = match task {
@@ -204,7 +173,7 @@ fn drive(
         let config = &configs[c];
         let dir = out.join(&record.conditions[c]).join(run_folder_name(r));
         let run = if dir.join("run.json").exists() {
-            let (run, warning) = Run::open(&dir)?;
+            let (run, warning) = Run::open_checked(&dir, None, edits)?;
             if let Some(w) = warning {
                 eprintln!("warning: {w}");
             }

@@ -90,6 +90,30 @@ impl Scan {
         }
     }
 
+    /// The text of each generation `0..n` (generation 0's with the header), as the
+    /// runner appended it; `n` at most [`Scan::whole`].
+    pub fn chunks(&self, n: usize) -> std::io::Result<Vec<String>> {
+        if !self.exists {
+            return Ok(vec![String::new(); n]);
+        }
+        let text = std::fs::read(&self.path)?;
+        Ok((0..n)
+            .map(|k| {
+                let start = if k == 0 { 0 } else { self.prefix_len(k) };
+                let end = self.prefix_len(k + 1).min(text.len());
+                String::from_utf8_lossy(&text[start.min(end)..end]).into_owned()
+            })
+            .collect())
+    }
+
+    /// The chained digest (record.rs) of generations `0..n`, as a checkpoint records it.
+    pub fn chain(&self, n: usize) -> std::io::Result<String> {
+        Ok(self
+            .chunks(n)?
+            .iter()
+            .fold(String::new(), |d, c| super::record::chain(&d, c.as_bytes())))
+    }
+
     /// Cuts the file to generations `0..n` (header kept); no write when nothing changes.
     pub fn truncate_to(&self, n: usize) -> std::io::Result<()> {
         if !self.exists {
@@ -321,6 +345,16 @@ impl History {
             }
         }
         None
+    }
+
+    /// The digests of generations `0..n` of the three files, as a checkpoint records
+    /// them.
+    pub fn digests(&self, n: usize) -> std::io::Result<super::HistoryDigests> {
+        Ok(super::HistoryDigests {
+            generations: self.generations.chain(n)?,
+            fronts: self.fronts.chain(n)?,
+            costs: self.costs.chain(n)?,
+        })
     }
 
     /// Cuts every file to generations `0..n`.

@@ -49,7 +49,14 @@ impl FolderLock {
             .truncate(false)
             .write(true)
             .open(&p)
-            .map_err(super::io_err(&p))?;
+            .map_err(|e| RunError::BadRunFolder {
+                path: dir.to_owned(),
+                reason: format!(
+                    "cannot be claimed for writing: cannot open its lock file {} ({e}); a \
+                     run folder must be writable to run or resume it (is it read-only?)",
+                    p.display()
+                ),
+            })?;
         let file = match file.try_lock() {
             Ok(()) => Some(file),
             Err(std::fs::TryLockError::WouldBlock) => {

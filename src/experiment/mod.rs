@@ -11,6 +11,7 @@ pub mod files;
 pub mod history;
 pub(crate) mod lock;
 mod racing;
+pub mod record;
 mod variation;
 
 use history::History;
@@ -129,6 +130,113 @@ pub struct Checkpoint {
     pub population: Vec<Individual>,
 }
 
+/// The chained digest ([`record::chain`]) of each history file's lines through a
+/// generation: generation 0's lines (with the CSV's header), then 1's, and so on.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HistoryDigests {
+    pub generations: String,
+    pub fronts: String,
+    pub costs: String,
+}
+
+impl HistoryDigests {
+    /// The digests in the order of [`History::files`].
+    fn as_array(&self) -> [&String; 3] {
+        [&self.generations, &self.fronts, &self.costs]
+    }
+}
+
+/// `digests.json`: what the last two checkpoints are, byte for byte, and the history each
+/// continues from (record.rs). Beside the checkpoints rather than in them, so that a
+/// checkpoint is the same file whatever the wall times (which the history's digest
+/// covers).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Digests {
+    pub checkpoint: Option<CheckpointDigest>,
+    pub prev: Option<CheckpointDigest>,
+}
+
+/// One checkpoint's entry in `digests.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CheckpointDigest {
+    pub generation: usize,
+    /// SHA-256 of the checkpoint file.
+    pub sha256: String,
+    /// The history through its generation.
+    pub history: HistoryDigests,
+}
+
+const DIGESTS: &str = "digests.json";
+
+impl Digests {
+    /// Reads `dir/digests.json`: `None` when there is none; an error (the edit) when its
+    /// own digest differs or it does not parse.
+    fn read(dir: &Path) -> Result<Option<Digests>, String> {
+        let p = dir.join(DIGESTS);
+        let bytes = match std::fs::read(&p) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(format!("{}: {e}", p.display())),
+        };
+        if record::check_digest(&bytes) != record::SelfDigest::Matches {
+            return Err(format!(
+                "{}: its contents do not match its digest: the file was edited after modevo \
+                 wrote it",
+                p.display()
+            ));
+        }
+        serde_json::from_slice(&bytes)
+            .map(Some)
+            .map_err(|e| format!("{} is not modevo's: {e}", p.display()))
+    }
+
+    fn write(&self, dir: &Path) -> Result<(), RunError> {
+        let p = dir.join(DIGESTS);
+        let json = record::with_digest(serde_json::to_vec(self).expect("digests serialise"));
+        files::write_atomic(&p, &json).map_err(io_err(&p))
+    }
+
+    /// How the checkpoint file `name`, holding generation `g` as `bytes`, stands against
+    /// these digests.
+    fn verdict(&self, name: &str, g: usize, bytes: &[u8], path: &Path) -> Verdict {
+        let entry = [&self.checkpoint, &self.prev]
+            .into_iter()
+            .flatten()
+            .find(|e| e.generation == g);
+        match entry {
+            Some(e) if e.sha256 == record::sha256_hex(bytes) => {
+                Verdict::Verified(e.history.clone())
+            }
+            Some(_) => Verdict::Edited(format!(
+                "{}: its contents are not the ones {DIGESTS} records for generation {g}: the \
+                 file was edited after modevo wrote it",
+                path.display()
+            )),
+            None if name == CHECKPOINT
+                && self.checkpoint.as_ref().map_or(0, |e| e.generation + 1) == g =>
+            {
+                Verdict::Unrecorded
+            }
+            None => Verdict::Edited(format!(
+                "{}: holds generation {g}, which {DIGESTS} does not record: the file was \
+                 edited or replaced",
+                path.display()
+            )),
+        }
+    }
+}
+
+/// A checkpoint file against `digests.json`.
+enum Verdict {
+    Verified(HistoryDigests),
+    /// The newest checkpoint, written just before a kill kept its digest from being
+    /// recorded: continued from the previous one.
+    Unrecorded,
+    Edited(String),
+    /// A folder from before digests.
+    Unsealed,
+}
+
 /// `run.json`: where a run folder came from.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunInfo {
@@ -138,6 +246,14 @@ pub struct RunInfo {
     pub modevo_version: String,
     pub mujoco_version: String,
     pub started: String,
+    /// What the run was started with (record.rs); absent in folders from before seals,
+    /// which are sealed when next resumed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record: Option<record::Seal>,
+    /// Edits the user accepted (`resume --accept-edits`) and the sealing of an older
+    /// folder, oldest first.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub amendments: Vec<record::Amendment>,
 }
 
 /// One row of `generations.csv`.
@@ -325,6 +441,12 @@ pub struct Run {
     lock: FolderLock,
     /// The objectives of a `kind = "external"` task.
     external: Option<ExternalObjectives>,
+    /// The recorded history being recomputed, when both checkpoints were lost.
+    replay: Option<Replay>,
+    /// The history's digests through the checkpoint's generation.
+    history: HistoryDigests,
+    /// What `digests.json` holds.
+    digests: Digests,
 }
 
 const CHECKPOINT: &str = "checkpoint.json";
@@ -366,7 +488,7 @@ impl Run {
         dir: &Path,
         external: Option<ExternalObjectives>,
     ) -> Result<Run, RunError> {
-        check_external(config, &external, "config")?;
+        check_external(config, &external, "the run's config")?;
         if dir.join(CHECKPOINT).exists() || dir.join("run.json").exists() {
             return Err(RunError::BadRunFolder {
                 path: dir.to_owned(),
@@ -392,6 +514,8 @@ impl Run {
             modevo_version: env!("CARGO_PKG_VERSION").into(),
             mujoco_version: crate::mujoco::version_string(),
             started: files::utc_now(),
+            record: None,
+            amendments: Vec::new(),
         };
         // Fixed-body mode: the folder keeps its own copy of the body and its config.toml
         // names that copy, so resume, status and report need nothing outside the folder.
@@ -405,36 +529,46 @@ impl Run {
         let config = &config;
         let p = dir.join("config.toml");
         files::write_atomic(&p, config.to_toml().as_bytes()).map_err(io_err(&p))?;
-        let p = dir.join("run.json");
-        let json = serde_json::to_string_pretty(&info).expect("run info serialises");
-        files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))?;
-        Run::first_generation(config, dir, info, lock, external)
+        let info = RunInfo {
+            record: Some(record::Seal::of(config)),
+            ..info
+        };
+        write_info(dir, &info)?;
+        Run::first_generation(config, dir, info, lock, external, None)
     }
 
-    /// Writes the history files empty and evaluates the random initial population
-    /// (generation 0) into them and the first checkpoint.
+    /// Evaluates the random initial population (generation 0) and checkpoints it. Without
+    /// `replay` the history files are first written anew; with one (both checkpoints lost,
+    /// the history kept) the generations the history records are recomputed and checked
+    /// against it instead of appended, and the first checkpoint is written when the last
+    /// of them is reached.
     fn first_generation(
         config: &Config,
         dir: &Path,
         info: RunInfo,
         lock: FolderLock,
         mut external: Option<ExternalObjectives>,
+        replay: Option<Replay>,
     ) -> Result<Run, RunError> {
-        for name in [CHECKPOINT, CHECKPOINT_PREV] {
-            let p = dir.join(name);
-            match std::fs::remove_file(&p) {
-                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io_err(&p)(e)),
-                _ => {}
+        if replay.is_none() {
+            for name in [CHECKPOINT, CHECKPOINT_PREV] {
+                let p = dir.join(name);
+                match std::fs::remove_file(&p) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                        return Err(io_err(&p)(e))
+                    }
+                    _ => {}
+                }
             }
-        }
-        for (name, header) in [
-            (history::GENERATIONS, Some(CSV_HEADER)),
-            (history::FRONTS, None),
-            (history::COSTS, None),
-        ] {
-            let p = dir.join(name);
-            let text = header.map(|h| format!("{h}\n")).unwrap_or_default();
-            files::write_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
+            for (name, header) in [
+                (history::GENERATIONS, Some(CSV_HEADER)),
+                (history::FRONTS, None),
+                (history::COSTS, None),
+            ] {
+                let p = dir.join(name);
+                let text = header.map(|h| format!("{h}\n")).unwrap_or_default();
+                files::write_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
+            }
         }
         let t = Instant::now();
         let mut rng = ChaCha8Rng::seed_from_u64(info.seed);
@@ -463,20 +597,25 @@ impl Run {
                 rng,
                 population,
             },
+            history: HistoryDigests::default(),
+            digests: Digests::default(),
+            replay,
         };
         run.record_generation(t.elapsed().as_secs_f64(), &stats)?;
         Ok(run)
     }
 
     /// Opens a run folder to continue it from its last good checkpoint, after checking
-    /// its history against it (history.rs; docs/runs.md, "Checkpoints and resume"):
+    /// it ([`inspect`]; docs/runs.md, "Checkpoints and resume"):
     /// - rows past the checkpoint (a kill between the appends and the checkpoint) and a
     ///   torn last line are dropped, to be recomputed identically;
     /// - history that lacks the checkpoint's own generation (its last rows cut or lost)
     ///   continues from the previous checkpoint, which recomputes that generation;
     /// - a run stopped before its first checkpoint starts over (generation 0 is
-    ///   deterministic);
-    /// - any other gap or broken line is refused, naming the file and the line; nothing is
+    ///   deterministic); one whose two checkpoints were deleted is recomputed from
+    ///   generation 0 and checked against its history, which it keeps;
+    /// - any other gap or broken line is refused, naming the file and the line, and so is
+    ///   an edit (the seal, a checkpoint's or the history's digest differs); nothing is
     ///   changed then.
     ///
     /// The warning says what was repaired.
@@ -489,114 +628,109 @@ impl Run {
         dir: &Path,
         external: Option<ExternalObjectives>,
     ) -> Result<(Run, Option<String>), RunError> {
-        let bad = |reason: String| RunError::BadRunFolder {
-            path: dir.to_owned(),
-            reason,
-        };
-        if !dir.is_dir() {
-            return Err(bad("is not a folder".into()));
-        }
-        if !dir.join("run.json").exists() {
-            return Err(bad("is not a modevo run folder (no run.json)".into()));
-        }
+        Run::open_checked(dir, external, Edits::Refuse)
+    }
+
+    /// [`Run::open_with`] that, with [`Edits::Accept`], continues a folder edited since
+    /// modevo wrote it: the edits are recorded in `run.json` (`amendments`) and the folder
+    /// sealed anew as it stands.
+    pub fn open_checked(
+        dir: &Path,
+        external: Option<ExternalObjectives>,
+        edits: Edits,
+    ) -> Result<(Run, Option<String>), RunError> {
+        inspect_folder(dir)?;
         let lock = FolderLock::acquire(dir)?;
+        let ins = inspect(dir)?;
         let p = dir.join("config.toml");
-        // An empty file would load as the defaults, and then blame the checkpoint.
-        if std::fs::read(&p).is_ok_and(|t| t.iter().all(u8::is_ascii_whitespace)) {
-            return Err(RunError::BadRunFolder {
-                path: p,
-                reason: "is empty: it should hold the run's resolved config (restore it, e.g. \
-                         from the experiment's config with the run's seed)"
-                    .into(),
-            });
+        check_external(&ins.config, &external, &p.display().to_string())?;
+        if !ins.edits.is_empty() && edits == Edits::Refuse {
+            return Err(edited(dir, &ins.edits));
         }
-        let config = Config::load(&p)?;
-        check_external(&config, &external, &p.display().to_string())?;
-        let p = dir.join("run.json");
-        let text = std::fs::read_to_string(&p).map_err(io_err(&p))?;
-        let info: RunInfo = serde_json::from_str(&text).map_err(|e| RunError::BadRunFolder {
-            path: p.clone(),
-            reason: format!("not a valid run.json: {e}"),
-        })?;
-        if !dir.join(CHECKPOINT).exists() && !dir.join(CHECKPOINT_PREV).exists() {
-            // Stopped during generation 0, before anything was checkpointed.
-            let run = Run::first_generation(&config, dir, info, lock, external)?;
-            let w = "no checkpoint yet (the run was stopped during generation 0): \
-                     started generation 0 over"
-                .to_owned();
-            return Ok((run, Some(w)));
-        }
-        let (mut checkpoint, mut warning, from_prev) =
-            match load_checkpoint(&dir.join(CHECKPOINT), &config) {
-                Ok(c) => (c, None, false),
-                Err(first) => match load_checkpoint(&dir.join(CHECKPOINT_PREV), &config) {
-                    Ok(c) => {
-                        let w = format!(
-                            "{first}; continuing from {} (generation {})",
-                            dir.join(CHECKPOINT_PREV).display(),
-                            c.generation
-                        );
-                        (c, Some(w), true)
-                    }
-                    Err(_) => return Err(bad(format!("no usable checkpoint: {first}"))),
-                },
-            };
-        let h = History::scan(dir).map_err(io_err(dir))?;
-        let g = checkpoint.generation;
-        let whole = h.whole();
-        if whole <= g {
-            // The history lacks generations the checkpoint has.
-            let short = h.shortest().describe();
-            let prev = (!from_prev && whole == g && g > 0)
-                .then(|| load_checkpoint(&dir.join(CHECKPOINT_PREV), &config).ok())
-                .flatten()
-                .filter(|c| c.generation + 1 == g);
-            if let Some(prev) = prev {
-                checkpoint = prev;
-                warning = Some(format!(
-                    "{short}: continuing from {} (generation {}), which recomputes \
-                     generation {g} identically",
-                    dir.join(CHECKPOINT_PREV).display(),
-                    g - 1
-                ));
-            } else if g == 0 {
-                let run = Run::first_generation(&config, dir, info, lock, external)?;
-                let w = format!("{short}: started generation 0 over");
-                return Ok((run, Some(w)));
-            } else {
-                return Err(bad(format!(
-                    "its history lacks what the checkpoint holds: {short}. Every history \
-                     file is whole through generation {} only, the checkpoint is at \
-                     generation {g}, and resume can rebuild only the checkpoint's own \
-                     generation. Restore the file from a backup, or delete the folder and \
-                     run it again (the same config and seed give the same results); \
-                     nothing was changed",
-                    whole as isize - 1
-                )));
+        let Inspection {
+            config,
+            mut info,
+            start,
+            repair: warning,
+            edits: accepted,
+            history: h,
+            verified,
+            digests,
+        } = ins;
+        let digests_before = digests.clone();
+        let legacy = info.record.is_none();
+        let mut changes = accepted;
+        let amend = |info: &mut RunInfo, changes: Vec<String>| -> Result<(), RunError> {
+            info.record = Some(record::Seal::of(&config));
+            info.amendments.push(record::Amendment::now(changes));
+            write_info(dir, info)
+        };
+        let checkpoint = match start {
+            Start::Fresh => {
+                if legacy || !changes.is_empty() {
+                    amend(&mut info, changes)?;
+                }
+                let run = Run::first_generation(&config, dir, info, lock, external, None)?;
+                return Ok((run, warning));
             }
-        }
+            Start::Replay => {
+                h.truncate_to(h.whole()).map_err(io_err(dir))?;
+                let replay = Replay::read(&h)?;
+                if legacy || !changes.is_empty() {
+                    if legacy {
+                        changes.push(SEALED_OLD.into());
+                    }
+                    amend(&mut info, changes)?;
+                }
+                let run = Run::first_generation(&config, dir, info, lock, external, Some(replay))?;
+                return Ok((run, warning));
+            }
+            Start::Checkpoint(c) => c,
+        };
         let g = checkpoint.generation;
-        let row = &h.rows[g];
-        if row.evaluations != checkpoint.evaluations {
-            return Err(bad(format!(
-                "{}: generation {g}'s row counts {} evaluations, the checkpoint {}: the \
-                 history and the checkpoint are not of the same run; nothing was changed",
-                h.generations.path.display(),
-                row.evaluations,
-                checkpoint.evaluations
-            )));
-        }
+        let checkpoint = *checkpoint;
         h.truncate_to(g + 1).map_err(io_err(dir))?;
-        if warning.is_some() {
+        let p = dir.join(history::GENERATIONS);
+        upgrade_csv_header(&p).map_err(io_err(&p))?;
+        let from_prev = warning.is_some();
+        if from_prev {
             // Continuing from checkpoint.prev.json: make it checkpoint.json too, so the
             // folder says what this handle continues from even if nothing else is written
             // (e.g. `resume --generations` ending the run at this generation).
-            let p = dir.join(CHECKPOINT);
-            let json = serde_json::to_vec(&checkpoint).expect("checkpoint serialises");
-            files::write_atomic(&p, &json).map_err(io_err(&p))?;
+            write_checkpoint(&dir.join(CHECKPOINT), &checkpoint)?;
         }
-        let p = dir.join(history::GENERATIONS);
-        upgrade_csv_header(&p).map_err(io_err(&p))?;
+        let history = match verified {
+            Some(h) if changes.is_empty() => h,
+            _ => {
+                // Sealed as it stands: the history's digests from the files.
+                if legacy || verified.is_none() {
+                    changes.push(SEALED_OLD.into());
+                }
+                let h = History::scan(dir).map_err(io_err(dir))?;
+                h.digests(g + 1).map_err(io_err(dir))?
+            }
+        };
+        if legacy || !changes.is_empty() {
+            changes.dedup();
+            amend(&mut info, changes)?;
+        }
+        let bytes = std::fs::read(dir.join(CHECKPOINT)).map_err(io_err(dir))?;
+        let entry = CheckpointDigest {
+            generation: g,
+            sha256: record::sha256_hex(&bytes),
+            history: history.clone(),
+        };
+        let old = digests.unwrap_or_default();
+        let digests = Digests {
+            prev: old
+                .checkpoint
+                .filter(|e| !from_prev && e.generation + 1 == g)
+                .or(old.prev.filter(|e| e.generation + 1 == g)),
+            checkpoint: Some(entry),
+        };
+        if Some(&digests) != digests_before.as_ref() {
+            digests.write(dir)?;
+        }
         Ok((
             Run {
                 dir: dir.to_owned(),
@@ -605,6 +739,9 @@ impl Run {
                 checkpoint,
                 lock,
                 external,
+                replay: None,
+                history,
+                digests,
             },
             warning,
         ))
@@ -732,8 +869,11 @@ impl Run {
         Ok(stats)
     }
 
-    /// Appends the generation's CSV row and front, then checkpoints (in that order, so a
-    /// kill in between only leaves rows that resume drops and recomputes).
+    /// Appends the generation's CSV row, front and cost line, then checkpoints (in that
+    /// order, so a kill in between only leaves rows that resume drops and recomputes). The
+    /// history's digests take the new lines in. While replaying (both
+    /// checkpoints lost), a generation the history records is checked against it and kept
+    /// as recorded instead, and nothing is checkpointed before the last of them.
     fn record_generation(
         &mut self,
         wall: f64,
@@ -750,9 +890,7 @@ impl Run {
             stats,
             &task,
         );
-        let p = self.dir.join("generations.csv");
-        files::append(&p, &s.csv_row()).map_err(io_err(&p))?;
-        let mut lines = String::new();
+        let mut fronts = String::new();
         for (k, &i) in first_front(&ck.population, &task).iter().enumerate() {
             let ind = &ck.population[i];
             let line = FrontLine {
@@ -765,11 +903,9 @@ impl Run {
                 failures: &ind.evaluation.failures,
                 genome: &ind.genome,
             };
-            lines.push_str(&serde_json::to_string(&line).expect("front line serialises"));
-            lines.push('\n');
+            fronts.push_str(&serde_json::to_string(&line).expect("front line serialises"));
+            fronts.push('\n');
         }
-        let p = self.dir.join("fronts.jsonl");
-        files::append(&p, &lines).map_err(io_err(&p))?;
         #[derive(Serialize)]
         struct CostLine<'a> {
             generation: usize,
@@ -780,21 +916,76 @@ impl Run {
             generation: ck.generation,
             stats,
         };
-        let p = self.dir.join(history::COSTS);
-        let line = serde_json::to_string(&line).expect("cost line serialises") + "\n";
-        files::append(&p, &line).map_err(io_err(&p))?;
-        self.save_checkpoint()?;
+        let cost = serde_json::to_string(&line).expect("cost line serialises") + "\n";
+        let g = ck.generation;
+        // Generation 0's lines of generations.csv are digested with the header.
+        let header = if g == 0 {
+            format!("{CSV_HEADER}\n")
+        } else {
+            String::new()
+        };
+        let texts = [header + &s.csv_row(), fronts, cost];
+        let replaying = self.replay.as_ref().filter(|r| g < r.generations());
+        let texts = match replaying {
+            Some(r) => {
+                r.check(g, &texts)?;
+                [0, 1, 2].map(|k| r.chunks[k][g].clone())
+            }
+            None => {
+                let rows = [s.csv_row(), texts[1].clone(), texts[2].clone()];
+                for (name, text) in [history::GENERATIONS, history::FRONTS, history::COSTS]
+                    .into_iter()
+                    .zip(&rows)
+                {
+                    let p = self.dir.join(name);
+                    files::append(&p, text).map_err(io_err(&p))?;
+                }
+                texts
+            }
+        };
+        let d = &mut self.history;
+        for (digest, text) in [&mut d.generations, &mut d.fronts, &mut d.costs]
+            .into_iter()
+            .zip(&texts)
+        {
+            *digest = record::chain(digest, text.as_bytes());
+        }
+        match &self.replay {
+            Some(r) if g + 1 < r.generations() => {}
+            _ => {
+                self.replay = None;
+                self.save_checkpoint()?;
+            }
+        }
         Ok(s)
     }
 
-    fn save_checkpoint(&self) -> Result<(), RunError> {
+    /// Writes the checkpoint, the one it replaces kept as `checkpoint.prev.json`: the old
+    /// one is linked there first, so `checkpoint.json` never goes missing, even for a
+    /// reader between the two steps.
+    fn save_checkpoint(&mut self) -> Result<(), RunError> {
         let p = self.dir.join(CHECKPOINT);
-        let json = serde_json::to_vec(&self.checkpoint).expect("checkpoint serialises");
         if p.exists() {
             let prev = self.dir.join(CHECKPOINT_PREV);
-            std::fs::rename(&p, &prev).map_err(io_err(&prev))?;
+            let tmp = self.dir.join(".checkpoint.prev.json.tmp");
+            let _ = std::fs::remove_file(&tmp);
+            std::fs::hard_link(&p, &tmp)
+                .or_else(|_| std::fs::copy(&p, &tmp).map(|_| ()))
+                .map_err(io_err(&tmp))?;
+            std::fs::rename(&tmp, &prev).map_err(io_err(&prev))?;
         }
-        files::write_atomic(&p, &json).map_err(io_err(&p))
+        let bytes = write_checkpoint(&p, &self.checkpoint)?;
+        // Then its digest: a kill in between leaves a checkpoint one generation newer
+        // than digests.json records, which resume recognises and recomputes.
+        self.digests = Digests {
+            prev: self.digests.checkpoint.take(),
+            checkpoint: Some(CheckpointDigest {
+                generation: self.checkpoint.generation,
+                sha256: record::sha256_hex(&bytes),
+                history: self.history.clone(),
+            }),
+        };
+        self.digests.write(&self.dir)
     }
 
     /// Final population and front (JSON) and the front's robots exported for other tools.
@@ -845,7 +1036,398 @@ impl Run {
     }
 }
 
-fn load_checkpoint(path: &Path, config: &Config) -> Result<Checkpoint, String> {
+/// Whether `open` refuses a folder edited since modevo wrote it, or continues it and
+/// records the edits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Edits {
+    Refuse,
+    Accept,
+}
+
+/// The amendment recorded when a folder from before seals is first resumed.
+const SEALED_OLD: &str = "sealed as it stood: the folder was made before modevo recorded \
+                          digests, so edits made before this cannot be detected";
+
+/// The refusal of an edited folder.
+fn edited(dir: &Path, edits: &[String]) -> RunError {
+    RunError::BadRunFolder {
+        path: dir.to_owned(),
+        reason: format!(
+            "was changed since modevo wrote it: {}. Nothing was changed. Restore what was \
+             edited, or continue with the edits with `modevo resume {} --accept-edits` \
+             (they are then recorded in run.json and shown by `modevo status` and the report)",
+            edits.join("; "),
+            dir.display()
+        ),
+    }
+}
+
+fn write_info(dir: &Path, info: &RunInfo) -> Result<(), RunError> {
+    let p = dir.join("run.json");
+    let json = serde_json::to_string_pretty(info).expect("run info serialises");
+    files::write_atomic(&p, json.as_bytes()).map_err(io_err(&p))
+}
+
+/// Writes a checkpoint atomically; its bytes (for its digest).
+fn write_checkpoint(path: &Path, c: &Checkpoint) -> Result<Vec<u8>, RunError> {
+    let json = serde_json::to_vec(c).expect("checkpoint serialises");
+    files::write_atomic(path, &json).map_err(io_err(path))?;
+    Ok(json)
+}
+
+/// What a run folder continues from.
+#[derive(Debug)]
+pub enum Start {
+    /// Generation 0 (over): nothing was checkpointed and no generation is recorded whole.
+    Fresh,
+    /// Both checkpoints are gone but the history is whole: generation 0 onwards is
+    /// recomputed and checked against it.
+    Replay,
+    /// This checkpoint.
+    Checkpoint(Box<Checkpoint>),
+}
+
+/// How a run folder stands, read without changing anything: what [`Run::open`] would
+/// continue from, what it would repair, and what was edited since modevo wrote it
+/// (docs/runs.md, "What is checked on resume"). `modevo status` and `modevo report` read
+/// folders through it.
+#[derive(Debug)]
+pub struct Inspection {
+    pub config: Config,
+    pub info: RunInfo,
+    pub start: Start,
+    /// What resume would repair, as a warning (continue from `checkpoint.prev.json`,
+    /// recompute from generation 0), if anything.
+    pub repair: Option<String>,
+    /// Edits found, each naming the file and what changed: refused unless accepted.
+    pub edits: Vec<String>,
+    pub history: History,
+    /// The history's digests that `digests.json` records for the checkpoint continued
+    /// from (checked against the files: a difference is among `edits`); `None` for a folder
+    /// from before digests.
+    pub verified: Option<HistoryDigests>,
+    /// `digests.json` as read (`None`: missing or edited).
+    pub digests: Option<Digests>,
+}
+
+fn inspect_folder(dir: &Path) -> Result<(), RunError> {
+    let bad = |reason: &str| RunError::BadRunFolder {
+        path: dir.to_owned(),
+        reason: reason.into(),
+    };
+    if !dir.is_dir() {
+        return Err(bad("is not a folder"));
+    }
+    if !dir.join("run.json").exists() {
+        return Err(bad("is not a modevo run folder (no run.json)"));
+    }
+    Ok(())
+}
+
+/// Reads a run folder as [`Run::open`] would, changing nothing; an error is a folder that
+/// cannot be continued (and says why).
+pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
+    inspect_folder(dir)?;
+    let bad = |reason: String| RunError::BadRunFolder {
+        path: dir.to_owned(),
+        reason,
+    };
+    let p = dir.join("config.toml");
+    // An empty file would load as the defaults, and then blame the checkpoint.
+    if std::fs::read(&p).is_ok_and(|t| t.iter().all(u8::is_ascii_whitespace)) {
+        return Err(RunError::BadRunFolder {
+            path: p,
+            reason: "is empty: it should hold the run's resolved config (restore it, e.g. \
+                     from the experiment's config with the run's seed)"
+                .into(),
+        });
+    }
+    let config = Config::load(&p)?;
+    let p = dir.join("run.json");
+    let text = std::fs::read_to_string(&p).map_err(io_err(&p))?;
+    let info: RunInfo = serde_json::from_str(&text).map_err(|e| RunError::BadRunFolder {
+        path: p.clone(),
+        reason: format!("not a valid run.json: {e}"),
+    })?;
+    let sealed = info.record.is_some();
+    let mut edits = match &info.record {
+        Some(seal) => seal.changes(&config, &dir.join("config.toml").display().to_string()),
+        None => Vec::new(),
+    };
+    let digests = match Digests::read(dir) {
+        Ok(d) => d,
+        Err(e) => {
+            edits.push(e);
+            None
+        }
+    };
+    // A sealed folder records every checkpoint it wrote; one without digests.json only
+    // knows a first checkpoint that a kill kept from being recorded.
+    let missing = sealed && digests.is_none() && !dir.join(DIGESTS).exists();
+    let book = match (&digests, sealed) {
+        (Some(d), _) => Some(d.clone()),
+        (None, true) => Some(Digests::default()),
+        (None, false) => None,
+    };
+    let h = History::scan(dir).map_err(io_err(dir))?;
+    let done = |start, repair, edits, verified| {
+        Ok(Inspection {
+            config: config.clone(),
+            info: info.clone(),
+            start,
+            repair,
+            edits,
+            history: h.clone(),
+            verified,
+            digests: digests.clone(),
+        })
+    };
+    let fresh = |reason: String, edits| {
+        done(
+            Start::Fresh,
+            Some(format!("{reason}: started generation 0 over")),
+            edits,
+            None,
+        )
+    };
+    if !dir.join(CHECKPOINT).exists() && !dir.join(CHECKPOINT_PREV).exists() {
+        if h.whole() == 0 {
+            // Stopped during generation 0, before anything was checkpointed.
+            return fresh(
+                "no checkpoint yet (the run was stopped during generation 0)".into(),
+                edits,
+            );
+        }
+        if let Some(p) = h.problem() {
+            return Err(bad(format!(
+                "both checkpoints are missing and the history is damaged ({p}): resume \
+                 could neither continue the run nor check a recomputation against its \
+                 history; nothing was changed"
+            )));
+        }
+        let n = h.whole();
+        return done(
+            Start::Replay,
+            Some(format!(
+                "both checkpoints are missing: recomputing the run from generation 0 and \
+                 checking it against the {n} generations its history records, which are \
+                 kept"
+            )),
+            edits,
+            None,
+        );
+    }
+    // A checkpoint with its verdict; Err: why it cannot be continued from.
+    let read = |name: &str| -> Result<(Checkpoint, Verdict), String> {
+        let path = dir.join(name);
+        let (c, bytes) = load_checkpoint(&path, &config)?;
+        let v = match &book {
+            None => Verdict::Unsealed,
+            Some(d) => match d.verdict(name, c.generation, &bytes, &path) {
+                Verdict::Edited(_) if missing => Verdict::Edited(format!(
+                    "{} is missing: it records the run's checkpoints and is written with \
+                     each",
+                    dir.join(DIGESTS).display()
+                )),
+                v => v,
+            },
+        };
+        Ok((c, v))
+    };
+    let mut repair = None;
+    let prev_note = |first: &str, c: &Checkpoint| {
+        format!(
+            "{first}; continuing from {} (generation {})",
+            dir.join(CHECKPOINT_PREV).display(),
+            c.generation
+        )
+    };
+    let first = match read(CHECKPOINT) {
+        Ok((c, Verdict::Unrecorded)) => Err((
+            format!(
+                "{} (generation {}) was written, but a kill kept it from being recorded in {}",
+                dir.join(CHECKPOINT).display(),
+                c.generation,
+                dir.join(DIGESTS).display()
+            ),
+            c.generation,
+        )),
+        Ok(cv) => Ok(cv),
+        Err(e) => Err((e, usize::MAX)),
+    };
+    let (mut checkpoint, mut from_prev) = match first {
+        Ok(cv) => (cv, false),
+        Err((first, unrecorded)) => match read(CHECKPOINT_PREV) {
+            Ok(cv) => {
+                repair = Some(prev_note(&first, &cv.0));
+                (cv, true)
+            }
+            // The first checkpoint, never recorded: generation 0 is recomputed.
+            Err(_) if unrecorded == 0 => return fresh(first, edits),
+            Err(_) => return Err(bad(format!("no usable checkpoint: {first}"))),
+        },
+    };
+    let g = checkpoint.0.generation;
+    let whole = h.whole();
+    if whole <= g {
+        // The history lacks generations the checkpoint has.
+        let short = h.shortest().describe();
+        let prev = (!from_prev && whole == g && g > 0)
+            .then(|| read(CHECKPOINT_PREV).ok())
+            .flatten()
+            .filter(|c| c.0.generation + 1 == g);
+        if let Some(prev) = prev {
+            checkpoint = prev;
+            from_prev = true;
+            repair = Some(format!(
+                "{short}: continuing from {} (generation {}), which recomputes generation \
+                 {g} identically",
+                dir.join(CHECKPOINT_PREV).display(),
+                g - 1
+            ));
+        } else if g == 0 {
+            return fresh(short, edits);
+        } else {
+            return Err(bad(format!(
+                "its history lacks what the checkpoint holds: {short}. Every history file \
+                 is whole through generation {} only, the checkpoint is at generation {g}, \
+                 and resume can rebuild only the checkpoint's own generation. Restore the \
+                 file from a backup, or delete the folder and run it again (the same config \
+                 and seed give the same results); nothing was changed",
+                whole as isize - 1
+            )));
+        }
+    }
+    let _ = from_prev;
+    let (checkpoint, verdict) = checkpoint;
+    let verified = match verdict {
+        Verdict::Verified(d) => Some(d),
+        Verdict::Edited(e) => {
+            edits.push(e);
+            None
+        }
+        Verdict::Unrecorded => {
+            edits.push(format!(
+                "{}: holds generation {}, which {DIGESTS} does not record",
+                dir.join(CHECKPOINT_PREV).display(),
+                checkpoint.generation
+            ));
+            None
+        }
+        Verdict::Unsealed => None,
+    };
+    let g = checkpoint.generation;
+    let row = &h.rows[g];
+    if row.evaluations != checkpoint.evaluations {
+        return Err(bad(format!(
+            "{}: generation {g}'s row counts {} evaluations, the checkpoint {}: the history \
+             and the checkpoint are not of the same run; nothing was changed",
+            h.generations.path.display(),
+            row.evaluations,
+            checkpoint.evaluations
+        )));
+    }
+    if let Some(want) = &verified {
+        let got = h.digests(g + 1).map_err(io_err(dir))?;
+        let pairs = got.as_array().into_iter().zip(want.as_array());
+        for (scan, (got, want)) in h.files().into_iter().zip(pairs) {
+            if got != want {
+                edits.push(format!(
+                    "{}: its lines of generations 0 to {g} are not the ones {DIGESTS} records \
+                     (their digest differs): the file was edited after they were written",
+                    scan.path.display(),
+                ));
+            }
+        }
+    }
+    if config.experiment.generations < g {
+        return Err(RunError::Config(ConfigError::BadValue {
+            path: dir.join("config.toml").display().to_string(),
+            field: "experiment.generations".into(),
+            reason: format!(
+                "is {}, below the {g} generations the run has already done",
+                config.experiment.generations
+            ),
+        }));
+    }
+    done(
+        Start::Checkpoint(Box::new(checkpoint)),
+        repair,
+        edits,
+        verified,
+    )
+}
+
+/// The history of a run whose checkpoints were lost, recomputed generation by generation
+/// and checked against what its files record.
+struct Replay {
+    /// Per history file (in the order of [`History::files`]), each generation's text.
+    chunks: [Vec<String>; 3],
+    paths: [PathBuf; 3],
+}
+
+impl Replay {
+    fn read(h: &History) -> Result<Replay, RunError> {
+        let n = h.whole();
+        let mut chunks: [Vec<String>; 3] = Default::default();
+        let mut paths: [PathBuf; 3] = Default::default();
+        for (k, scan) in h.files().into_iter().enumerate() {
+            chunks[k] = scan.chunks(n).map_err(io_err(&scan.path))?;
+            paths[k] = scan.path.clone();
+        }
+        Ok(Replay { chunks, paths })
+    }
+
+    /// Generations recorded.
+    fn generations(&self) -> usize {
+        self.chunks[0].len()
+    }
+
+    /// Whether generation `g`'s recomputed `texts` are what the history records; the
+    /// wall-time column aside (it is measured).
+    fn check(&self, g: usize, texts: &[String; 3]) -> Result<(), RunError> {
+        let wall = CSV_HEADER
+            .split(',')
+            .position(|c| c == "wall_time_s")
+            .expect("the header has a wall time");
+        let no_wall = |t: &str| -> Vec<String> {
+            t.lines()
+                .map(|l| {
+                    l.split(',')
+                        .enumerate()
+                        .filter(|&(k, _)| k != wall)
+                        .map(|(_, f)| f)
+                        .collect::<Vec<_>>()
+                        .join(",")
+                })
+                .collect()
+        };
+        for k in 0..3 {
+            let recorded = &self.chunks[k][g];
+            let same = if k == 0 {
+                no_wall(recorded) == no_wall(&texts[0])
+            } else {
+                *recorded == texts[k]
+            };
+            if !same {
+                return Err(RunError::BadRunFolder {
+                    path: self.paths[k].clone(),
+                    reason: format!(
+                        "generation {g}, recomputed because both checkpoints are missing, \
+                         differs from what this file records: the history is not this \
+                         run's or was edited. Nothing was changed (the checkpoints stay \
+                         missing)"
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Reads a checkpoint, with its bytes: an error if it cannot be continued from
+/// (unreadable, of another format, not this run's).
+fn load_checkpoint(path: &Path, config: &Config) -> Result<(Checkpoint, Vec<u8>), String> {
     let text = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let c: Checkpoint = serde_json::from_slice(&text)
         .map_err(|e| format!("{} is corrupt ({e})", path.display()))?;
@@ -876,5 +1458,5 @@ fn load_checkpoint(path: &Path, config: &Config) -> Result<Checkpoint, String> {
             ));
         }
     }
-    Ok(c)
+    Ok((c, text))
 }

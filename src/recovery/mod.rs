@@ -20,7 +20,8 @@ pub mod gp;
 use crate::config::Config;
 use crate::eval::{objectives, Failure, FailureMode, Robot, RunKind, TrialBench};
 use crate::experiment::lock::FolderLock;
-use crate::experiment::{files, RunError};
+use crate::experiment::record::{self, Amendment, SelfDigest};
+use crate::experiment::{files, Edits, RunError};
 use crate::genome::{Genome, Mlp};
 use crate::moo::map_elites::{Assessment, Grid, MapElites, MapElitesParams, QdProblem};
 use crate::report::plot::{self, Axes, Heatmap, Mark};
@@ -200,32 +201,69 @@ pub struct RepertoireState {
     pub config: String,
     pub settings: RepertoireSettings,
     pub search: MapElites<TrialInfo>,
+    /// Chained digests (src/experiment/record.rs) of `progress.csv`'s rows, less their
+    /// wall times: through the row before the checkpoint's, and through the checkpoint's
+    /// own. `None` in format 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub progress: Option<[String; 2]>,
+    /// Edits accepted with `modevo repertoire --accept-edits`, and the sealing of a
+    /// folder of format 1.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub amendments: Vec<Amendment>,
 }
 
+/// Format of `repertoire.json`: 2 carries its own digest and progress.csv's (1, without
+/// them, still opens and is sealed as it stands).
+const STATE_VERSION: u32 = 2;
 const STATE: &str = "repertoire.json";
 const PROGRESS: &str = "progress.csv";
 const PROGRESS_HEADER: &str =
     "batch,evaluations,filled,coverage,qd_score,best_distance,wall_time_s";
 
 impl RepertoireState {
-    /// Reads `dir/repertoire.json`.
+    /// Reads `dir/repertoire.json`, refusing one edited since modevo wrote it.
     pub fn load(dir: &Path) -> Result<RepertoireState, RecoveryError> {
+        let (s, edit) = RepertoireState::load_checked(dir)?;
+        match edit {
+            Some(e) => Err(RecoveryError::Folder {
+                path: dir.join(STATE),
+                reason: format!(
+                    "{e}: restore it, or accept the edit with `modevo repertoire GENOME --out \
+                     {} --accept-edits` (it is then recorded in the file)",
+                    dir.display()
+                ),
+            }),
+            None => Ok(s),
+        }
+    }
+
+    /// Reads `dir/repertoire.json`, with the edit found if its digest differs.
+    pub fn load_checked(dir: &Path) -> Result<(RepertoireState, Option<String>), RecoveryError> {
         let path = dir.join(STATE);
         let bad = |reason: String| RecoveryError::Folder {
             path: path.clone(),
             reason,
         };
-        let text = std::fs::read_to_string(&path).map_err(|e| {
+        let text = std::fs::read(&path).map_err(|e| {
             bad(format!(
                 "cannot read ({e}); is this a `modevo repertoire` folder?"
             ))
         })?;
         let s: RepertoireState =
-            serde_json::from_str(&text).map_err(|e| bad(format!("not a repertoire: {e}")))?;
-        if s.format_version != 1 {
-            return Err(bad(format!("format_version {} is not 1", s.format_version)));
-        }
-        Ok(s)
+            serde_json::from_slice(&text).map_err(|e| bad(format!("not a repertoire: {e}")))?;
+        let edit = match (s.format_version, record::check_digest(&text)) {
+            (1, _) | (STATE_VERSION, SelfDigest::Matches) => None,
+            (STATE_VERSION, _) => Some(
+                "its contents do not match its digest: the file was edited after modevo wrote it"
+                    .to_owned(),
+            ),
+            (v, _) => {
+                return Err(bad(format!(
+                    "format_version {v} is not {STATE_VERSION} (or 1)"
+                )))
+            }
+        };
+        Ok((s, edit))
     }
 
     pub fn config(&self) -> Result<Config, RecoveryError> {
@@ -268,6 +306,21 @@ pub fn build_repertoire(
     config: &Config,
     settings: &RepertoireSettings,
     stop: &AtomicBool,
+    on_batch: impl FnMut(u64, usize),
+) -> Result<RepertoireStatus, RecoveryError> {
+    build_repertoire_with(dir, genome, config, settings, Edits::Refuse, stop, on_batch)
+}
+
+/// [`build_repertoire`] that, with [`Edits::Accept`], continues a folder whose
+/// `repertoire.json` or `progress.csv` was edited since modevo wrote it, recording the edit
+/// in `repertoire.json`'s `amendments`; refused otherwise, changing nothing.
+pub fn build_repertoire_with(
+    dir: &Path,
+    genome: &Genome,
+    config: &Config,
+    settings: &RepertoireSettings,
+    edits: Edits,
+    stop: &AtomicBool,
     mut on_batch: impl FnMut(u64, usize),
 ) -> Result<RepertoireStatus, RecoveryError> {
     std::fs::create_dir_all(dir).map_err(|source| RecoveryError::Write {
@@ -284,8 +337,10 @@ pub fn build_repertoire(
         },
     })?;
     let config_toml = config.to_toml();
+    let mut found = Vec::new();
     let mut state = if dir.join(STATE).exists() {
-        let s = RepertoireState::load(dir)?;
+        let (s, edit) = RepertoireState::load_checked(dir)?;
+        found.extend(edit.map(|e| format!("{}: {e}", dir.join(STATE).display())));
         let same = s.genome == *genome
             && s.config == config_toml
             && RepertoireSettings {
@@ -312,11 +367,13 @@ pub fn build_repertoire(
             format!("{PROGRESS_HEADER}\n").as_bytes(),
         )?;
         RepertoireState {
-            format_version: 1,
+            format_version: STATE_VERSION,
             genome: genome.clone(),
             config: config_toml,
             settings: settings.clone(),
             search: MapElites::new(grid, settings.map_elites.clone(), rng),
+            progress: Some(Default::default()),
+            amendments: Vec::new(),
         }
     };
     let robot = Robot::develop(genome, &config.develop());
@@ -331,7 +388,34 @@ pub fn build_repertoire(
         layout,
         init_sigma: config.genome.mlp_init_sigma,
     };
-    reconcile_progress(dir, &state)?;
+    let progress = reconcile_progress(dir, &state)?;
+    found.extend(progress.edit.clone());
+    if !found.is_empty() && edits == Edits::Refuse {
+        return Err(RecoveryError::Folder {
+            path: dir.to_owned(),
+            reason: format!(
+                "was changed since modevo wrote it: {}. Nothing was changed. Restore what was \
+                 edited, or continue with the edits with `--accept-edits` (they are then \
+                 recorded in {STATE})",
+                found.join("; ")
+            ),
+        });
+    }
+    if let Some(text) = &progress.text {
+        write(&dir.join(PROGRESS), text.as_bytes())?;
+    }
+    if state.format_version == 1 {
+        found.push(
+            "sealed as it stood: the folder was made before modevo recorded digests, so \
+             edits made before this cannot be detected"
+                .into(),
+        );
+        state.format_version = STATE_VERSION;
+    }
+    if !found.is_empty() {
+        state.amendments.push(Amendment::now(found));
+    }
+    state.progress = Some(progress.digests);
     while state.search.evaluations < settings.evaluations {
         let t = Instant::now();
         state.search.step(&problem);
@@ -342,6 +426,9 @@ pub fn build_repertoire(
             path: dir.join(PROGRESS),
             source,
         })?;
+        let [_, through] = state.progress.take().unwrap_or_default();
+        let next = record::chain(&through, without_wall_time(&row).as_bytes());
+        state.progress = Some([through, next]);
         lock_check(&lock)?;
         checkpoint(dir, &state)?;
         on_batch(state.search.evaluations, state.search.archive.len());
@@ -383,22 +470,36 @@ fn progress_row(s: &MapElites<TrialInfo>, wall: Option<f64>) -> String {
     )
 }
 
+/// What `progress.csv` must become to hold exactly the batches of the checkpoint.
+struct Progress {
+    /// The new text, when it differs from the file's.
+    text: Option<String>,
+    /// The digests of its rows ([`RepertoireState::progress`]).
+    digests: [String; 2],
+    /// The rows are not the ones the checkpoint's digest records.
+    edit: Option<String>,
+}
+
 /// Makes `progress.csv` hold exactly the batches of the checkpoint, each row whole (the
 /// rule of run folders' history, docs/recovery.md): rows past the checkpoint and a torn
 /// last row go; the checkpoint's own row, if missing, is rebuilt from it (its wall time
-/// left empty); any other gap or broken row is refused, changing nothing.
-fn reconcile_progress(dir: &Path, state: &RepertoireState) -> Result<(), RecoveryError> {
+/// left empty); any other gap (a batch missing) or broken row is refused, changing
+/// nothing. The rows kept are checked against the checkpoint's digests; nothing is
+/// written here.
+fn reconcile_progress(dir: &Path, state: &RepertoireState) -> Result<Progress, RecoveryError> {
     let path = dir.join(PROGRESS);
-    let io = |source| RecoveryError::Write {
-        path: path.clone(),
-        source,
-    };
     let text = match std::fs::read(&path) {
         Ok(b) => String::from_utf8_lossy(&b).into_owned(),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
-        Err(e) => return Err(io(e)),
+        Err(e) => {
+            return Err(RecoveryError::Write {
+                path: path.clone(),
+                source: e,
+            })
+        }
     };
     let done = state.search.evaluations;
+    let batch = state.search.params.batch.max(1) as u64;
     let bad = |line: usize, reason: String| RecoveryError::Folder {
         path: path.clone(),
         reason: format!(
@@ -407,7 +508,7 @@ fn reconcile_progress(dir: &Path, state: &RepertoireState) -> Result<(), Recover
         ),
     };
     let total = text.split_inclusive('\n').count();
-    let mut kept = format!("{PROGRESS_HEADER}\n");
+    let mut rows: Vec<String> = Vec::new();
     let mut last = 0u64; // evaluations of the last kept row
     for (k, raw) in text.split_inclusive('\n').enumerate() {
         let (n, whole) = (k + 1, raw.ends_with('\n'));
@@ -420,19 +521,36 @@ fn reconcile_progress(dir: &Path, state: &RepertoireState) -> Result<(), Recover
         }
         let evaluations = parse_progress_row(line);
         match evaluations {
-            Ok(e) if whole && e > last && e <= done => {
-                kept.push_str(raw);
+            // Each batch adds `batch` evaluations: the next row, and no gap.
+            Ok(e) if whole && e == last + batch && e <= done => {
+                rows.push(raw.to_owned());
                 last = e;
             }
             // Past the checkpoint: written before a kill, recomputed identically.
-            Ok(e) if e > done => break,
+            Ok(e) if e > done && last == done => break,
             Err(_) | Ok(_) if n == total && !whole => break, // torn last row
+            Ok(e) if e > last + batch => {
+                return Err(bad(
+                    n,
+                    format!(
+                        "{e} evaluations after a row with {last}: the rows of batches {} to \
+                         {} are missing",
+                        last / batch + 1,
+                        e / batch - 1
+                    ),
+                ))
+            }
             Ok(e) => return Err(bad(n, format!("{e} evaluations after a row with {last}"))),
             Err(reason) => return Err(bad(n, reason)),
         }
     }
+    let chain = |rows: &[String]| {
+        rows.iter().fold(String::new(), |d, r| {
+            record::chain(&d, without_wall_time(r).as_bytes())
+        })
+    };
+    let mut rebuilt = false;
     if last != done {
-        let batch = state.search.params.batch.max(1) as u64;
         if done > 0 && last + batch < done {
             return Err(bad(
                 total.max(1),
@@ -440,13 +558,38 @@ fn reconcile_progress(dir: &Path, state: &RepertoireState) -> Result<(), Recover
             ));
         }
         if done > 0 {
-            kept.push_str(&progress_row(&state.search, None));
+            rows.push(progress_row(&state.search, None));
+            rebuilt = true;
         }
     }
-    if kept != text {
-        files::write_atomic(&path, kept.as_bytes()).map_err(io)?;
-    }
-    Ok(())
+    let n = rows.len();
+    let before = chain(&rows[..n.saturating_sub(1)]);
+    let through = chain(&rows);
+    let edit = state.progress.as_ref().and_then(|[b, t]| {
+        let same = if rebuilt { *b == before } else { *t == through };
+        (!same).then(|| {
+            format!(
+                "{}: its rows are not the ones {STATE} records (their digest differs): the \
+                 file was edited after they were written",
+                path.display()
+            )
+        })
+    });
+    let kept = format!("{PROGRESS_HEADER}\n{}", rows.concat());
+    Ok(Progress {
+        text: (kept != text).then_some(kept),
+        digests: [before, through],
+        edit,
+    })
+}
+
+/// A `progress.csv` row without its last field, the wall time: the digests cover what the
+/// search found, so that the same search gives the same `repertoire.json` however long
+/// its batches took.
+fn without_wall_time(row: &str) -> &str {
+    row.trim_end_matches(['\n', '\r'])
+        .rsplit_once(',')
+        .map_or(row, |(a, _)| a)
 }
 
 /// The evaluations count of a whole, well-formed `progress.csv` row.
@@ -471,8 +614,8 @@ fn parse_progress_row(line: &str) -> Result<u64, String> {
 
 /// Writes the checkpoint (`repertoire.json`) and `archive.csv`.
 fn checkpoint(dir: &Path, state: &RepertoireState) -> Result<(), RecoveryError> {
-    let json = serde_json::to_string(state).expect("state serialises");
-    write(&dir.join(STATE), json.as_bytes())?;
+    let json = record::with_digest(serde_json::to_vec(state).expect("state serialises"));
+    write(&dir.join(STATE), &json)?;
     write_archive_csv(dir, state)
 }
 

@@ -169,6 +169,9 @@ pub fn write_index(
     let mut body = figures_html(out)?;
     body.push_str("<section id=\"summary\"><h2>Summary per run (last generation's first front, stable robots)</h2>\n");
     body.push_str(&md_table_html(&summary::summary_table_md(rows, pooled)));
+    if let Some(a) = summary::amendments_md(runs) {
+        body.push_str(&format!("<pre class=\"amendments\">{}</pre>\n", escape(&a)));
+    }
     body.push_str(&format!(
         "<p>{}</p>\n<p>Files: <a href=\"summary.md\">summary.md</a>, <a href=\"summary.csv\">summary.csv</a>, \
          <a href=\"fronts.csv\">fronts.csv</a>, <a href=\"bands.csv\">bands.csv</a>, <a href=\"robots/\">robots/</a>.</p>\n</section>\n",

@@ -54,6 +54,8 @@ pub enum ReportError {
     BadFile { path: PathBuf, reason: String },
     #[error(transparent)]
     Config(#[from] ConfigError),
+    #[error(transparent)]
+    Run(#[from] crate::experiment::RunError),
     #[error("cannot write {path}: {source}")]
     Write {
         path: PathBuf,
@@ -389,6 +391,9 @@ fn summary_md(
     s.push_str("## Hypervolume\n\n![Hypervolume](hypervolume.png)\n\n");
     s.push_str("## Summary per run (last generation's first front, stable robots)\n\n");
     s.push_str(&summary::summary_table_md(rows, pooled));
+    if let Some(a) = summary::amendments_md(runs) {
+        s.push_str(&a);
+    }
     s.push_str("\n## The paper's reading (§4, Fig. 4)\n\n");
     s.push_str(
         "> \"robots that travel from 20 cm to 40 cm, when damaged, have the capacity to \

@@ -138,15 +138,23 @@ pub fn load_run(dir: &Path) -> Result<RunData, ReportError> {
             path: dir.to_owned(),
         });
     }
-    let info: RunInfo = serde_json::from_str(&read(&p)?).map_err(|e| ReportError::BadFile {
-        path: p.clone(),
-        reason: format!("not a valid run.json: {e}"),
-    })?;
-    let config = Config::load(&dir.join("config.toml"))?;
-    let history = History::scan(dir).map_err(|source| ReportError::Read {
-        path: dir.to_owned(),
-        source,
-    })?;
+    // What resume would read, read the same way: a folder edited since modevo wrote it
+    // (docs/runs.md, "What is checked on resume") or one that cannot be continued is
+    // refused.
+    let ins = crate::experiment::inspect(dir)?;
+    if !ins.edits.is_empty() {
+        return Err(ReportError::BadFile {
+            path: dir.to_owned(),
+            reason: format!(
+                "was changed since modevo wrote it: {}. Restore what was edited, or accept \
+                 the edits with `modevo resume {} --accept-edits` (they are then recorded \
+                 and shown in the report)",
+                ins.edits.join("; "),
+                dir.display()
+            ),
+        });
+    }
+    let (info, config, history) = (ins.info, ins.config, ins.history);
     if let Some(problem) = history.problem() {
         return Err(ReportError::BadFile {
             path: dir.to_owned(),
@@ -154,24 +162,6 @@ pub fn load_run(dir: &Path) -> Result<RunData, ReportError> {
                 "its history is damaged: {problem} (`modevo resume` repairs a cut last \
                  generation and refuses other damage; docs/runs.md)"
             ),
-        });
-    }
-    // A run whose checkpoints are both unreadable cannot be continued: its record is
-    // damaged even when its results files are whole.
-    let readable = |name: &str| {
-        std::fs::read(dir.join(name))
-            .ok()
-            .is_some_and(|b| serde_json::from_slice::<serde::de::IgnoredAny>(&b).is_ok())
-    };
-    if dir.join("checkpoint.json").exists()
-        && !readable("checkpoint.json")
-        && !readable("checkpoint.prev.json")
-    {
-        return Err(ReportError::BadFile {
-            path: dir.join("checkpoint.json"),
-            reason: "is corrupt, and so is checkpoint.prev.json (or it is missing): the \
-                     run's record is damaged and `modevo resume` cannot continue it"
-                .into(),
         });
     }
     // The checkpoint is written after the rows, so they never lag behind it.

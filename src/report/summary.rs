@@ -248,6 +248,27 @@ pub fn summary_table_md(rows: &[RunSummary], pooled: &PaperCheck) -> String {
 }
 
 /// A sentence reading the pooled check against the paper's claim.
+/// The edits users accepted in the runs' records (`resume --accept-edits`) and the
+/// sealing of older folders, as a Markdown section; `None` when there are none.
+pub fn amendments_md(runs: &[RunData]) -> Option<String> {
+    let lines: Vec<String> = runs
+        .iter()
+        .flat_map(|r| {
+            r.info
+                .amendments
+                .iter()
+                .map(move |a| format!("- `{}` {}\n", r.label, a.describe()))
+        })
+        .collect();
+    (!lines.is_empty()).then(|| {
+        format!(
+            "\n## Records amended\n\nThese runs were continued after their records were \
+             edited (`modevo resume --accept-edits`) or sealed from an older folder:\n\n{}",
+            lines.concat()
+        )
+    })
+}
+
 pub fn paper_reading(pooled: &PaperCheck) -> String {
     match (pooled.fraction_kept(), pooled.median_ratio) {
         (Some(f), Some(r)) => format!(

@@ -216,6 +216,8 @@ pub enum CompareError {
     Plot(#[from] crate::report::plot::PlotError),
     #[error("{path}: {reason}")]
     Folder { path: PathBuf, reason: String },
+    #[error(transparent)]
+    Run(#[from] crate::experiment::RunError),
 }
 
 /// Everything `compare` computed.
@@ -238,7 +240,19 @@ fn median_of(v: &[f64]) -> f64 {
 
 /// The runs of the study folder `dir`, per condition (runs not started are skipped).
 fn load_study(dir: &Path) -> Result<(Vec<String>, Vec<Vec<RunData>>), CompareError> {
-    let record = super::read_record(dir)?;
+    let check = super::inspect(dir)?;
+    if !check.edits.is_empty() {
+        return Err(CompareError::Folder {
+            path: dir.to_owned(),
+            reason: format!(
+                "was changed since modevo wrote it: {}. Restore what was edited, or accept \
+                 the edits with `modevo resume {} --accept-edits`",
+                check.edits.join("; "),
+                dir.display()
+            ),
+        });
+    }
+    let record = check.record;
     let mut all = Vec::new();
     for c in &record.conditions {
         let mut runs = Vec::new();

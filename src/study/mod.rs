@@ -27,7 +27,11 @@
 pub mod compare;
 
 use crate::config::{Config, ConfigError};
+use crate::experiment::files;
+use crate::experiment::record::{self, Amendment, Seal};
+use crate::experiment::RunError;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The name of the file a study folder is recognised by.
@@ -50,7 +54,7 @@ pub struct Condition {
 }
 
 /// `study.toml` in a study folder: enough to find and continue its runs.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StudyRecord {
     pub name: String,
@@ -197,9 +201,36 @@ impl Study {
                     "a condition's name must be letters, digits, '-' or '_'",
                 ));
             }
+            if RESERVED.iter().any(|r| name == *r) || name.starts_with("run_") {
+                return Err(bad(
+                    path,
+                    &field,
+                    format!(
+                        "{name:?} cannot name a condition: a study folder holds the \
+                         condition's folder beside its own files ({}) and names run folders \
+                         run_*",
+                        RESERVED.join(", ")
+                    ),
+                ));
+            }
             let toml::Value::Table(mut overlay) = overlay else {
                 return Err(bad(path, &field, "must be a table of config keys"));
             };
+            if let Some(toml::Value::Table(e)) = overlay.get("experiment") {
+                for key in ["runs", "name"] {
+                    if e.contains_key(key) {
+                        return Err(bad(
+                            path,
+                            &format!("{field}.experiment.{key}"),
+                            format!(
+                                "is set by the study (`study.{key}`, and each condition's \
+                                 experiment is named <study>-<condition>): remove it from \
+                                 the condition"
+                            ),
+                        ));
+                    }
+                }
+            }
             anchor_paths(&mut overlay, &dir);
             let mut t = base.clone();
             merge(&mut t, &overlay);
@@ -238,6 +269,9 @@ impl Study {
     }
 }
 
+/// Names a condition cannot take: the study folder's own entries.
+const RESERVED: [&str; 4] = ["compare", "lock", "report", "study"];
+
 fn valid_name(s: &str) -> bool {
     !s.is_empty()
         && s.chars()
@@ -257,9 +291,393 @@ pub fn read_record(dir: &Path) -> Result<StudyRecord, ConfigError> {
     })
 }
 
-/// Whether `dir` is a study folder.
+/// Whether `dir` is a study folder: it holds `study.toml`, or at least the seal that a
+/// study writes first.
 pub fn is_study_folder(dir: &Path) -> bool {
-    dir.join(STUDY_FILE).is_file()
+    dir.join(STUDY_FILE).is_file() || dir.join(SEAL_FILE).is_file()
+}
+
+/// `study.json` in a study folder: what the study was started with (docs/runs.md, "What
+/// is checked on resume"). Written first, so a study killed in its first second can be
+/// completed from it.
+pub const SEAL_FILE: &str = "study.json";
+
+/// The seal of a study folder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudySeal {
+    pub format: u32,
+    pub record: StudyRecord,
+    /// Each condition's seal: its resolved config as `<condition>/config.toml` was first
+    /// written, and the digests of the files it reads.
+    pub conditions: BTreeMap<String, Seal>,
+    /// The fixed bodies copied beside a condition's config (genome JSON), by condition.
+    #[serde(default)]
+    pub fixed_bodies: BTreeMap<String, String>,
+    /// Edits accepted with `modevo resume --accept-edits`, and the sealing of an older
+    /// folder.
+    #[serde(default)]
+    pub amendments: Vec<Amendment>,
+}
+
+const SEAL_FORMAT: u32 = 1;
+
+fn folder_err(path: &Path, reason: impl Into<String>) -> RunError {
+    RunError::BadRunFolder {
+        path: path.to_owned(),
+        reason: reason.into(),
+    }
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+/// A condition's config as its folder holds it: a fixed body names the copy beside it.
+fn as_written(config: &Config) -> Config {
+    let mut c = config.clone();
+    if c.genome.fixed_body_genome.is_some() {
+        c.genome.fixed_body = Some(crate::genome::FIXED_BODY_FILE.into());
+    }
+    c
+}
+
+impl StudySeal {
+    fn of(study: &Study) -> StudySeal {
+        let mut conditions = BTreeMap::new();
+        let mut fixed_bodies = BTreeMap::new();
+        for c in &study.conditions {
+            conditions.insert(c.name.clone(), Seal::of(&as_written(&c.config)));
+            if let Some(body) = &c.config.genome.fixed_body_genome {
+                fixed_bodies.insert(c.name.clone(), format!("{}\n", body.to_json_pretty()));
+            }
+        }
+        StudySeal {
+            format: SEAL_FORMAT,
+            record: study.record(),
+            conditions,
+            fixed_bodies,
+            amendments: Vec::new(),
+        }
+    }
+
+    fn read(dir: &Path) -> Result<Option<StudySeal>, RunError> {
+        let p = dir.join(SEAL_FILE);
+        let text = match std::fs::read(&p) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(io(&p)(e)),
+        };
+        let s: StudySeal = serde_json::from_slice(&text)
+            .map_err(|e| folder_err(&p, format!("is not a study seal: {e}")))?;
+        match record::check_digest(&text) {
+            record::SelfDigest::Matches => {}
+            _ => {
+                return Err(folder_err(
+                    &p,
+                    "its contents do not match its digest: the file was edited after modevo \
+                     wrote it (restore it; it is what the study was started with)",
+                ))
+            }
+        }
+        if s.format != SEAL_FORMAT {
+            return Err(folder_err(
+                &p,
+                format!("format {} is not {SEAL_FORMAT}", s.format),
+            ));
+        }
+        Ok(Some(s))
+    }
+
+    fn write(&self, dir: &Path) -> Result<(), RunError> {
+        let p = dir.join(SEAL_FILE);
+        let json = record::with_digest(serde_json::to_vec(self).expect("a seal serialises"));
+        files::write_atomic(&p, &json).map_err(io(&p))
+    }
+}
+
+/// A blocking claim on a study folder while it is prepared or checked, so that two
+/// processes (Slurm array tasks starting together) do not write its files at once; the
+/// runs themselves are claimed one by one (src/experiment/lock.rs).
+fn claim(dir: &Path) -> Result<std::fs::File, RunError> {
+    let p = dir.join("lock");
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&p)
+        .map_err(|e| {
+            folder_err(
+                dir,
+                format!(
+                    "cannot claim the study folder: cannot open {} for writing ({e}); is the \
+                     folder read-only?",
+                    p.display()
+                ),
+            )
+        })?;
+    // A file system without locks: no claim, as for run folders.
+    let _ = f.lock();
+    Ok(f)
+}
+
+/// Creates the study folder of `study` in `out` — its seal first, then each condition's
+/// `config.toml` (a fixed body copied beside it) and last `study.toml` — or, when `out`
+/// already holds a study, checks that it is this very study and completes what a kill
+/// left out. Returns the conditions' configs, in the record's order.
+pub fn prepare(study: &Study, out: &Path) -> Result<(StudyRecord, Vec<Config>), RunError> {
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let _claim = claim(out)?;
+    let want = StudySeal::of(study);
+    match StudySeal::read(out)? {
+        Some(have) => {
+            let mut differs = Vec::new();
+            if have.record != want.record {
+                differs.push(format!(
+                    "it holds {} with {} runs of {}",
+                    have.record.name,
+                    have.record.runs,
+                    have.record.conditions.join(", ")
+                ));
+            } else {
+                for c in &study.conditions {
+                    let sealed = &have.conditions[&c.name].config;
+                    let file = format!("condition {}", c.name);
+                    differs.extend(record::config_changes(
+                        sealed,
+                        &as_written(&c.config),
+                        &file,
+                    ));
+                }
+            }
+            if !differs.is_empty() {
+                return Err(folder_err(
+                    out,
+                    format!(
+                        "holds another study than this study file's ({}): choose another \
+                         --out, or continue the study in it with `modevo resume {}`",
+                        differs.join("; "),
+                        out.display()
+                    ),
+                ));
+            }
+        }
+        None if is_study_folder(out) => {
+            // A folder from before seals: the study must be the one it records.
+            let have = read_record(out)?;
+            if have != want.record {
+                return Err(folder_err(
+                    out,
+                    format!(
+                        "holds another study ({} with {} runs of {}): choose another --out",
+                        have.name,
+                        have.runs,
+                        have.conditions.join(", ")
+                    ),
+                ));
+            }
+        }
+        None => want.write(out)?,
+    }
+    open_claimed(out, crate::experiment::Edits::Refuse)
+}
+
+/// Opens a study folder to continue it: completes what a kill in its first second left
+/// out (from the seal), checks `study.toml` and every condition's `config.toml` against
+/// the seal, and returns the record and the conditions' configs. An edit is refused unless
+/// accepted (then recorded in the seal's amendments); a folder from before seals is sealed
+/// as it stands.
+pub fn open(
+    dir: &Path,
+    edits: crate::experiment::Edits,
+) -> Result<(StudyRecord, Vec<Config>), RunError> {
+    if !is_study_folder(dir) {
+        return Err(folder_err(
+            dir,
+            format!("is not a study folder (no {STUDY_FILE} or {SEAL_FILE})"),
+        ));
+    }
+    let _claim = claim(dir)?;
+    open_claimed(dir, edits)
+}
+
+fn open_claimed(
+    dir: &Path,
+    edits: crate::experiment::Edits,
+) -> Result<(StudyRecord, Vec<Config>), RunError> {
+    let mut seal = match StudySeal::read(dir)? {
+        Some(s) => s,
+        None => {
+            // Sealed as it stands.
+            let record = read_record(dir)?;
+            let configs = load_conditions(dir, &record)?;
+            let mut conditions = BTreeMap::new();
+            for (name, c) in record.conditions.iter().zip(&configs) {
+                conditions.insert(name.clone(), Seal::of(c));
+            }
+            let s = StudySeal {
+                format: SEAL_FORMAT,
+                record,
+                conditions,
+                fixed_bodies: BTreeMap::new(),
+                amendments: vec![Amendment::now(vec![
+                    "sealed as it stood: the study folder was made before modevo recorded \
+                     digests, so edits made before this cannot be detected"
+                        .into(),
+                ])],
+            };
+            s.write(dir)?;
+            s
+        }
+    };
+    // What a kill in the first second may have left out.
+    for name in &seal.record.conditions {
+        let cdir = dir.join(name);
+        std::fs::create_dir_all(&cdir).map_err(io(&cdir))?;
+        if let Some(body) = seal.fixed_bodies.get(name) {
+            let p = cdir.join(crate::genome::FIXED_BODY_FILE);
+            if !p.exists() {
+                files::write_atomic(&p, body.as_bytes()).map_err(io(&p))?;
+            }
+        }
+        let p = cdir.join("config.toml");
+        if !p.exists() {
+            let text = toml::to_string_pretty(&seal.conditions[name].config)
+                .expect("a TOML table serialises");
+            files::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        }
+    }
+    let p = dir.join(STUDY_FILE);
+    if !p.exists() {
+        let text = toml::to_string(&seal.record).expect("a study record serialises");
+        files::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+    }
+    let found = check(dir, &seal)?;
+    if !found.edits.is_empty() {
+        if edits == crate::experiment::Edits::Refuse {
+            return Err(folder_err(
+                dir,
+                format!(
+                    "was changed since modevo wrote it: {}. Nothing was changed. Restore what \
+                     was edited, or continue with the edits with `modevo resume {} \
+                     --accept-edits` (they are then recorded in {SEAL_FILE} and shown by \
+                     `modevo status`)",
+                    found.edits.join("; "),
+                    dir.display()
+                ),
+            ));
+        }
+        seal.record = found.record.clone();
+        seal.conditions = found
+            .record
+            .conditions
+            .iter()
+            .zip(&found.configs)
+            .map(|(n, c)| (n.clone(), Seal::of(c)))
+            .collect();
+        seal.amendments.push(Amendment::now(found.edits));
+        seal.write(dir)?;
+    }
+    Ok((found.record, found.configs))
+}
+
+/// A study folder read against its seal.
+pub struct StudyCheck {
+    /// `study.toml` as it is now.
+    pub record: StudyRecord,
+    /// Each condition's config as its folder holds it now.
+    pub configs: Vec<Config>,
+    /// What differs from the seal, each naming the file and the key.
+    pub edits: Vec<String>,
+    /// The seal's amendments, one line each.
+    pub amendments: Vec<String>,
+}
+
+fn check(dir: &Path, seal: &StudySeal) -> Result<StudyCheck, RunError> {
+    let record = read_record(dir)?;
+    let file = dir.join(STUDY_FILE);
+    let mut edits = Vec::new();
+    let was = &seal.record;
+    if record.name != was.name {
+        edits.push(format!(
+            "{}: `name` is {:?}, the study was started as {:?}",
+            file.display(),
+            record.name,
+            was.name
+        ));
+    }
+    if record.runs != was.runs {
+        edits.push(format!(
+            "{}: `runs` is {}, the study was started with {}",
+            file.display(),
+            record.runs,
+            was.runs
+        ));
+    }
+    if record.conditions != was.conditions {
+        edits.push(format!(
+            "{}: `conditions` are {}, the study was started with {}",
+            file.display(),
+            record.conditions.join(", "),
+            was.conditions.join(", ")
+        ));
+    }
+    let mut configs = Vec::new();
+    for name in &record.conditions {
+        let p = dir.join(name).join("config.toml");
+        if std::fs::read(&p).is_ok_and(|t| t.iter().all(u8::is_ascii_whitespace)) {
+            return Err(folder_err(
+                &p,
+                "is empty: it should hold the condition's resolved config (as written, it \
+                 would run the paper's defaults); restore it, e.g. by preparing the study \
+                 again into a new folder and copying that condition's config.toml",
+            ));
+        }
+        let config = Config::load(&p)?;
+        match seal.conditions.get(name) {
+            Some(s) => edits.extend(s.changes(&config, &p.display().to_string())),
+            None => edits.push(format!(
+                "{}: condition {name} is not one the study was started with",
+                file.display()
+            )),
+        }
+        configs.push(config);
+    }
+    Ok(StudyCheck {
+        record,
+        configs,
+        edits,
+        amendments: seal.amendments.iter().map(Amendment::describe).collect(),
+    })
+}
+
+/// Reads a study folder against its seal, changing nothing (`modevo status`, `modevo
+/// compare`); a folder from before seals has no edits to find.
+pub fn inspect(dir: &Path) -> Result<StudyCheck, RunError> {
+    match StudySeal::read(dir)? {
+        Some(seal) => check(dir, &seal),
+        None => {
+            let record = read_record(dir)?;
+            let configs = load_conditions(dir, &record)?;
+            Ok(StudyCheck {
+                record,
+                configs,
+                edits: Vec::new(),
+                amendments: Vec::new(),
+            })
+        }
+    }
+}
+
+/// Each condition's config, as the study folder holds it.
+fn load_conditions(dir: &Path, record: &StudyRecord) -> Result<Vec<Config>, RunError> {
+    record
+        .conditions
+        .iter()
+        .map(|c| Ok(Config::load(&dir.join(c).join("config.toml"))?))
+        .collect()
 }
 
 #[cfg(test)]

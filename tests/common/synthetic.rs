@@ -59,6 +59,8 @@ pub fn start_run(dir: &Path, experiment: &str, index: usize, seed: u64, config: 
         modevo_version: "test".into(),
         mujoco_version: "2.2.2".into(),
         started: "2024-01-01T00:00:00Z".into(),
+        record: None,
+        amendments: Vec::new(),
     };
     std::fs::write(dir.join("run.json"), serde_json::to_string(&info).unwrap()).unwrap();
     std::fs::write(dir.join("config.toml"), config.to_toml()).unwrap();

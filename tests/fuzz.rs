@@ -1,6 +1,7 @@
-//! A short, deterministic pass of the fuzzer of `examples/fuzz` (docs/fuzz.md) over every
-//! input kind against the binary under test: no input may crash, panic or hang it. The
-//! full pass is `make fuzz` (10 minutes).
+//! A short, deterministic pass of the fuzzer of `examples/fuzz` (docs/fuzz.md) over the
+//! input kinds of [`SHORT_PASS`] against the binary under test: no input may crash, panic
+//! or hang it, nor a killed study diverge. The full pass is `make fuzz` (10 minutes, every
+//! kind).
 
 #[allow(dead_code)]
 #[path = "../examples/fuzz/harness.rs"]
@@ -14,9 +15,24 @@ mod inputs;
 #[allow(dead_code)]
 #[path = "../examples/fuzz/mutate.rs"]
 mod mutate;
+#[allow(dead_code)]
+#[path = "../examples/fuzz/records.rs"]
+mod records;
 
 use std::path::PathBuf;
 use std::time::Duration;
+
+/// The kinds of the short pass: every kind but record-edit, which finds silent
+/// acceptances in the binary of today (run folders not yet tamper-evident; docs/fuzz.md):
+/// add it here once that is fixed.
+const SHORT_PASS: [inputs::Kind; 6] = [
+    inputs::Kind::Genome,
+    inputs::Kind::Config,
+    inputs::Kind::Mjcf,
+    inputs::Kind::Cli,
+    inputs::Kind::RunFolder,
+    inputs::Kind::StudyKill,
+];
 
 #[test]
 fn a_short_seeded_pass_finds_no_crash_panic_hang_or_silent_acceptance() {
@@ -30,7 +46,7 @@ fn a_short_seeded_pass_finds_no_crash_panic_hang_or_silent_acceptance() {
         max_cases: Some(60),
         only_case: None,
         case_timeout: Duration::from_secs(60),
-        kinds: inputs::Kind::ALL.to_vec(),
+        kinds: SHORT_PASS.to_vec(),
         jobs: 2,
         keep: false,
         verbose: false,
@@ -51,7 +67,7 @@ fn a_short_seeded_pass_finds_no_crash_panic_hang_or_silent_acceptance() {
         );
     }
     assert_eq!(report.cases + report.skipped, 60);
-    for kind in inputs::Kind::ALL {
+    for kind in SHORT_PASS {
         let n: usize = report
             .counts
             .iter()
@@ -106,4 +122,77 @@ fn the_history_check_accepts_a_whole_run_and_refuses_a_cut_one() {
     std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
     let e = history::check(&run, false).unwrap_err();
     assert!(e.contains("generations.csv"), "{e}");
+}
+
+#[test]
+fn record_edits_change_one_digit_and_keep_numbers_valid() {
+    use rand::SeedableRng;
+    let config = modevo::config::Config::default().to_toml();
+    let spans = records::number_spans(&config, true);
+    assert!(spans.len() > 30, "{spans:?}");
+    for (a, b) in &spans {
+        // values only: never a key or a table header
+        let line_start = config[..*a].rfind('\n').map_or(0, |i| i + 1);
+        let line = &config[line_start..];
+        assert!(!line.starts_with('['), "{line}");
+        assert!(config[*a..*b].parse::<f64>().is_ok(), "{}", &config[*a..*b]);
+    }
+    let json = r#"{"a":[0.125,-3.5e-7,12,255,1],"s":"x9","n":10}"#;
+    assert_eq!(records::number_spans(json, false).len(), 6);
+    for seed in 0..200 {
+        let mut rng = mutate::Rng8::seed_from_u64(seed);
+        for tok in ["0.125", "-3.5e-7", "12", "255", "31", "9223372036854775807"] {
+            let new = records::digit_edit(&mut rng, tok).unwrap();
+            assert_ne!(new, tok);
+            assert_eq!(new.len(), tok.len());
+            if let Ok(i) = tok.parse::<i64>() {
+                // an integer only shrinks (stays in its type) and keeps its leading digit
+                let j: i64 = new.parse().unwrap();
+                assert!(j.abs() < i.abs() && !new.starts_with('0'), "{tok} → {new}");
+            } else {
+                new.parse::<f64>().unwrap();
+            }
+        }
+        assert_eq!(records::digit_edit(&mut rng, "0"), None);
+    }
+}
+
+#[test]
+fn the_study_comparison_ignores_wall_times_and_finds_a_changed_result() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("base.toml"), inputs::TINY).unwrap();
+    let file = dir.path().join("study.toml");
+    std::fs::write(&file, inputs::STUDY).unwrap();
+    let reference = dir.path().join("reference");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .arg("study")
+        .arg(&file)
+        .arg("--out")
+        .arg(&reference)
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let copy = dir.path().join("copy");
+    inputs::copy_dir(&reference, &copy);
+    history::same_study(&copy, &reference).unwrap();
+    // Another wall time is the same result.
+    let csv = copy.join("paper/run_000/generations.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let wall = lines[0]
+        .split(',')
+        .position(|c| c == "wall_time_s")
+        .unwrap();
+    let mut f: Vec<String> = lines[1].split(',').map(str::to_string).collect();
+    f[wall] = "999.5".into();
+    lines[1] = f.join(",");
+    std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+    history::same_study(&copy, &reference).unwrap();
+    // Another front is not.
+    let fronts = copy.join("blind/run_000/fronts.jsonl");
+    let text = std::fs::read_to_string(&fronts).unwrap();
+    std::fs::write(&fronts, text.replacen("\"dis\":0.", "\"dis\":1.", 1)).unwrap();
+    let e = history::same_study(&copy, &reference).unwrap_err();
+    assert!(e.contains("blind/run_000/fronts.jsonl"), "{e}");
 }

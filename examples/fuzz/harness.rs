@@ -33,12 +33,16 @@ pub enum Class {
     /// "panicked" or "RUST_BACKTRACE" in the output (or exit 101).
     Panic,
     /// Exit 0 on a run folder whose history the harness finds inconsistent (before
-    /// status/report, after resume).
+    /// status/report, after resume), or on a record edited to another valid value: what a
+    /// correct modevo refuses.
     Silent,
+    /// A study killed in its first second that resume (or study again) did not finish, or
+    /// finished with other results than the uninterrupted study's.
+    Diverged,
 }
 
 impl Class {
-    pub const ALL: [Class; 8] = [
+    pub const ALL: [Class; 9] = [
         Class::Ok,
         Class::CleanError,
         Class::UnclearError,
@@ -47,6 +51,7 @@ impl Class {
         Class::Crash,
         Class::Panic,
         Class::Silent,
+        Class::Diverged,
     ];
 
     pub fn name(self) -> &'static str {
@@ -59,6 +64,7 @@ impl Class {
             Class::Crash => "crash",
             Class::Panic => "panic",
             Class::Silent => "silent acceptance",
+            Class::Diverged => "diverged",
         }
     }
 }
@@ -126,11 +132,13 @@ impl Report {
             .sum()
     }
 
-    /// Crashes, panics and hangs, and with `silent` also silent acceptances.
+    /// Crashes, panics, hangs and diverged studies, and with `silent` also silent
+    /// acceptances.
     pub fn failures(&self, silent: bool) -> usize {
         self.count(Class::Crash)
             + self.count(Class::Panic)
             + self.count(Class::Hang)
+            + self.count(Class::Diverged)
             + if silent { self.count(Class::Silent) } else { 0 }
     }
 
@@ -145,7 +153,7 @@ impl Report {
         s.push('\n');
         let mut kinds: Vec<Kind> = self.counts.keys().map(|(k, _)| *k).collect();
         kinds.dedup();
-        let mut total = [0usize; 8];
+        let mut total = [0usize; Class::ALL.len()];
         for k in &kinds {
             let row: Vec<usize> = Class::ALL
                 .iter()
@@ -181,7 +189,8 @@ fn run_command(bin: &Path, args: &[String], cwd: &Path, timeout: Duration) -> Ra
     use std::os::unix::process::CommandExt;
     let out = cwd.join(".stdout");
     let err = cwd.join(".stderr");
-    let mut child = match Command::new(bin)
+    let mut command = Command::new(bin);
+    let mut child = match command
         .args(args)
         .current_dir(cwd)
         .env_remove("RUST_BACKTRACE")
@@ -240,6 +249,11 @@ fn run_command(bin: &Path, args: &[String], cwd: &Path, timeout: Duration) -> Ra
     }
 }
 
+/// Whether stderr is clap's usage error (`error: …`, blank line, `Usage: …`).
+fn is_usage_error(stderr: &str) -> bool {
+    stderr.contains("Usage: modevo") || stderr.contains("For more information, try '--help'")
+}
+
 /// Whether stderr is one clean `error:` paragraph: warnings may come first; clap's usage
 /// errors (`error: …`, blank line, `Usage: …`) count as clean.
 fn clean_message(stderr: &str) -> Result<(), String> {
@@ -254,7 +268,7 @@ fn clean_message(stderr: &str) -> Result<(), String> {
         return Err(format!("stderr does not start with error: {first:?}"));
     }
     let text = body.join("\n");
-    if text.contains("Usage: modevo") || text.contains("For more information, try '--help'") {
+    if is_usage_error(&text) {
         return Ok(()); // clap's own format
     }
     if text.trim_end().contains("\n\n") {
@@ -269,7 +283,9 @@ fn clean_message(stderr: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn classify(case: &Case, ran: &Ran) -> (Class, String) {
+/// Every classification rule (docs/fuzz.md, "What the classes mean"). `follow` is the
+/// output of the check's follow-up command (`status` after `resume --accept-edits`).
+fn classify(case: &Case, ran: &Ran, follow: Option<&Ran>) -> (Class, String) {
     let tail = |s: &str| {
         let t: String = s.chars().rev().take(400).collect();
         t.chars().rev().collect::<String>()
@@ -290,8 +306,68 @@ fn classify(case: &Case, ran: &Ran) -> (Class, String) {
     if !(0..128).contains(&code) {
         return (Class::Crash, format!("exit {code}: {}", tail(&ran.stderr)));
     }
+    if let Check::SameAs { dir, reference } = &case.check {
+        // A killed study must always be continued, to the uninterrupted study's results.
+        return match code {
+            0 => match history::same_study(dir, reference) {
+                Ok(()) => (Class::Ok, String::new()),
+                Err(why) => (Class::Diverged, why),
+            },
+            c => (
+                Class::Diverged,
+                format!(
+                    "exit {c} continuing the killed study: {}",
+                    tail(&ran.stderr)
+                ),
+            ),
+        };
+    }
     if ran.log_written {
         return (Class::UnclearError, "MuJoCo wrote MUJOCO_LOG.TXT".into());
+    }
+    let error_line = || {
+        ran.stderr
+            .lines()
+            .find(|l| l.starts_with("error:"))
+            .unwrap_or_default()
+            .to_string()
+    };
+    if let Check::Edited { file, what, accept } = &case.check {
+        return match (code, accept, follow) {
+            (0, None, _) => (Class::Silent, format!("exit 0 after the edit {what}")),
+            (0, Some(_), Some(f)) => {
+                let said = format!("{}{}", f.stdout, f.stderr).to_ascii_lowercase();
+                if said.contains("amend") || said.contains("edit") {
+                    (Class::Ok, String::new())
+                } else {
+                    (
+                        Class::Silent,
+                        format!("resume --accept-edits exit 0, but status does not mention the edit {what}"),
+                    )
+                }
+            }
+            (0, Some(_), None) => (
+                Class::Silent,
+                "no status after resume --accept-edits".into(),
+            ),
+            // status reported the problem
+            (2, _, _) if !ran.stderr.contains("error:") => (Class::Ok, String::new()),
+            (1 | 2, _, _) => match clean_message(&ran.stderr) {
+                // a usage error (e.g. a binary without --accept-edits) names no file
+                Ok(()) if ran.stderr.contains(file.as_str()) || is_usage_error(&ran.stderr) => {
+                    (Class::CleanError, error_line())
+                }
+                Ok(()) => (
+                    Class::UnclearError,
+                    format!("the error does not name {file}: {}", error_line()),
+                ),
+                Err(why) => (Class::UnclearError, format!("{why}: {}", tail(&ran.stderr))),
+            },
+            (c, _, _) => (
+                Class::UnclearError,
+                format!("exit {c}: {}", tail(&ran.stderr)),
+            ),
+        };
     }
     match code {
         0 => match &case.check {
@@ -304,14 +380,7 @@ fn classify(case: &Case, ran: &Ran) -> (Class, String) {
         },
         2 if !ran.stderr.contains("error:") => (Class::Ok, String::new()),
         1 | 2 => match clean_message(&ran.stderr) {
-            Ok(()) => (
-                Class::CleanError,
-                ran.stderr
-                    .lines()
-                    .find(|l| l.starts_with("error:"))
-                    .unwrap_or_default()
-                    .to_string(),
-            ),
+            Ok(()) => (Class::CleanError, error_line()),
             Err(why) => (Class::UnclearError, format!("{why}: {}", tail(&ran.stderr))),
         },
         c => (
@@ -332,12 +401,12 @@ fn case_seed(seed: u64, n: usize) -> u64 {
 /// Runs the session; progress and findings go to stderr as they happen.
 pub fn run(opts: &Options) -> Result<Report, String> {
     let start = Instant::now();
-    let shared = inputs::setup(&opts.root, &opts.work.join("shared"), &opts.bin)?;
     let kinds = if opts.kinds.is_empty() {
         Kind::ALL.to_vec()
     } else {
         opts.kinds.clone()
     };
+    let shared = inputs::setup(&opts.root, &opts.work.join("shared"), &opts.bin, &kinds)?;
     let next = AtomicUsize::new(opts.only_case.unwrap_or(0));
     let report = Mutex::new(Report::default());
     let deadline = Duration::from_secs_f64(opts.seconds.max(0.0));
@@ -382,13 +451,41 @@ fn one_case(
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("case folder");
     let mut rng = inputs_rng(opts.seed, n);
-    let case = inputs::make(kind, &mut rng, shared, &dir);
+    let mut case = inputs::make(kind, &mut rng, shared, &dir);
     if case.budget && opts.skip_budget {
         let _ = std::fs::remove_dir_all(&dir);
         return None;
     }
-    let ran = run_command(&opts.bin, &case.args, &dir, opts.case_timeout);
-    let (class, detail) = classify(&case, &ran);
+    let timeout = opts.case_timeout;
+    if let Some(pre) = case.pre.clone() {
+        // Started and killed -9 (with its process group) after its moment.
+        let killed = run_command(&opts.bin, &pre.args, &dir, pre.kill_after);
+        case.what.push_str(if killed.timed_out {
+            ""
+        } else {
+            " (it had finished before the kill)"
+        });
+        if let Some((path, fallback)) = pre.fallback {
+            if !path.exists() {
+                case.what.push_str(&format!(
+                    "; no {} yet, so started again",
+                    path.file_name().unwrap_or_default().to_string_lossy()
+                ));
+                case.args = fallback;
+            }
+        }
+    }
+    let ran = run_command(&opts.bin, &case.args, &dir, timeout);
+    let follow = match (&case.check, ran.code) {
+        (
+            Check::Edited {
+                accept: Some(a), ..
+            },
+            Some(0),
+        ) => Some(run_command(&opts.bin, a, &dir, timeout)),
+        _ => None,
+    };
+    let (class, detail) = classify(&case, &ran, follow.as_ref());
     let notable = !matches!(class, Class::Ok | Class::CleanError | Class::Slow);
     if opts.verbose || notable {
         eprintln!(

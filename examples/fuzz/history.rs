@@ -145,3 +145,126 @@ fn jsonl(dir: &Path, file: &str, g: u64, settled: bool) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// The result files of a run folder, named, as tests/common/run_folder.rs's `run_results`
+/// reads them: `generations.csv` without its `wall_time_s` column (the only one that
+/// varies between runs with the same results on one machine), `fronts.jsonl`, the final
+/// files, the last checkpoint and the exported robots.
+fn run_results(dir: &Path) -> Vec<(String, String)> {
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_else(|e| format!("({e})"));
+    let csv = read(&dir.join("generations.csv"));
+    let wall = csv
+        .lines()
+        .next()
+        .and_then(|h| h.split(',').position(|c| c == "wall_time_s"));
+    let rows: Vec<String> = csv
+        .lines()
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(k, _)| Some(*k) != wall)
+                .map(|(_, x)| x)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect();
+    let mut out = vec![("generations.csv".to_string(), rows.join("\n"))];
+    for f in [
+        "fronts.jsonl",
+        "final_population.json",
+        "final_front.json",
+        "checkpoint.json",
+    ] {
+        out.push((f.to_string(), read(&dir.join(f))));
+    }
+    let mut robots = Vec::new();
+    files_under(&dir.join("robots"), &mut robots);
+    robots.sort();
+    for p in robots {
+        let name = p.strip_prefix(dir).unwrap_or(&p).display().to_string();
+        out.push((name, read(&p)));
+    }
+    out
+}
+
+fn files_under(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for p in std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+    {
+        if p.is_dir() {
+            files_under(&p, out);
+        } else {
+            out.push(p);
+        }
+    }
+}
+
+/// Folders of `dir` (sorted) for which `has` holds.
+fn subfolders(dir: &Path, has: impl Fn(&Path) -> bool) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().is_dir() && has(&e.path()))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Whether study folder `dir` holds the results of the uninterrupted `reference`: its
+/// study.toml, every condition's config.toml and every run's result files ([`run_results`]).
+pub fn same_study(dir: &Path, reference: &Path) -> Result<(), String> {
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| e.to_string());
+    let mut files = vec![(
+        "study.toml".to_string(),
+        read(&reference.join("study.toml")),
+        read(&dir.join("study.toml")),
+    )];
+    for c in subfolders(reference, |p| p.join("config.toml").is_file()) {
+        let f = format!("{c}/config.toml");
+        files.push((f.clone(), read(&reference.join(&f)), read(&dir.join(&f))));
+        for r in subfolders(&reference.join(&c), |p| p.join("run.json").is_file()) {
+            let run = format!("{c}/{r}");
+            if !dir.join(&run).join("run.json").is_file() {
+                return Err(format!("{run} is missing after the resume"));
+            }
+            let want = run_results(&reference.join(&run));
+            let got = run_results(&dir.join(&run));
+            for ((name, w), (_, g)) in want.iter().zip(&got) {
+                if w != g {
+                    let line = w
+                        .lines()
+                        .zip(g.lines())
+                        .position(|(a, b)| a != b)
+                        .map_or(String::new(), |k| format!(", from line {}", k + 1));
+                    return Err(format!(
+                        "{run}/{name} differs from the uninterrupted study's{line}"
+                    ));
+                }
+            }
+            if want.len() != got.len() {
+                return Err(format!(
+                    "{run} has {} result files, the uninterrupted study {}",
+                    got.len(),
+                    want.len()
+                ));
+            }
+        }
+    }
+    for (f, want, got) in files {
+        if want != got {
+            return Err(format!(
+                "{f} differs from the uninterrupted study's ({})",
+                match got {
+                    Err(e) => e,
+                    Ok(_) => "other content".into(),
+                }
+            ));
+        }
+    }
+    Ok(())
+}

@@ -1,6 +1,7 @@
-//! The five input kinds and how a case of each is made: the seeds (files of the
-//! repository and of a tiny run made at start-up), the mutations, and the `modevo` command
-//! that reads the result.
+//! The input kinds and how a case of each is made: the seeds (files of the repository and
+//! of a tiny run, study and repertoire made at start-up), the mutations, and the `modevo`
+//! command that reads the result. The kinds of records edited with valid values and of
+//! killed studies are in `records.rs`.
 
 use crate::mutate::{
     attr_value, damage_text, mutate_json, mutate_toml, number_literal, parse_xml, pick,
@@ -17,15 +18,21 @@ pub enum Kind {
     Mjcf,
     Cli,
     RunFolder,
+    /// A run, study or repertoire folder with one value changed to another valid one.
+    RecordEdit,
+    /// A study killed -9 in its first 1.5 s, then resumed.
+    StudyKill,
 }
 
 impl Kind {
-    pub const ALL: [Kind; 5] = [
+    pub const ALL: [Kind; 7] = [
         Kind::Genome,
         Kind::Config,
         Kind::Mjcf,
         Kind::Cli,
         Kind::RunFolder,
+        Kind::RecordEdit,
+        Kind::StudyKill,
     ];
 
     pub fn name(self) -> &'static str {
@@ -35,6 +42,8 @@ impl Kind {
             Kind::Mjcf => "mjcf",
             Kind::Cli => "cli",
             Kind::RunFolder => "run-folder",
+            Kind::RecordEdit => "record-edit",
+            Kind::StudyKill => "study-kill",
         }
     }
 
@@ -52,6 +61,29 @@ pub enum Check {
     Before(Result<(), String>),
     /// resume wrote this folder: after exit 0 its history must be consistent.
     After(PathBuf),
+    /// A record was edited to another valid value (`what`): exit 0 is silent acceptance,
+    /// a failure must name `file`; with `accept` (`resume --accept-edits`) exit 0 is
+    /// allowed, but then the `status` command `accept` must mention the edit.
+    Edited {
+        file: String,
+        what: String,
+        accept: Option<Vec<String>>,
+    },
+    /// A killed study continued: it must end with exit 0 and the results of `reference`.
+    SameAs {
+        dir: PathBuf,
+        reference: PathBuf,
+    },
+}
+
+/// A command run before the case's own, killed -9 after `kill_after` (if still running).
+#[derive(Clone, Debug)]
+pub struct Pre {
+    pub args: Vec<String>,
+    pub kill_after: std::time::Duration,
+    /// If this path does not exist after the kill, the case runs `fallback` instead of its
+    /// own command (a study killed before it wrote its study.toml is started again).
+    pub fallback: Option<(PathBuf, Vec<String>)>,
 }
 
 /// One prepared case: the command line (files already written) and its description.
@@ -62,6 +94,21 @@ pub struct Case {
     /// the timeout is `slow`, not `hang`.
     pub budget: bool,
     pub check: Check,
+    /// Run first, and killed (study-kill).
+    pub pre: Option<Pre>,
+}
+
+impl Case {
+    /// A case with no check, no budget, nothing run before it.
+    pub fn plain(what: String, args: Vec<String>) -> Case {
+        Case {
+            what,
+            args,
+            budget: false,
+            check: Check::None,
+            pre: None,
+        }
+    }
 }
 
 /// Inputs made once per session, shared (read-only) by every case.
@@ -76,12 +123,35 @@ pub struct Shared {
     pub model: PathBuf,
     /// A finished 3-generation run folder (exp/run_000).
     pub run: PathBuf,
-    /// A small repertoire folder, if one could be made.
+    /// A small repertoire folder, if one could be made ([`REPERTOIRE`] of the walker).
     pub repertoire: Option<PathBuf>,
+    /// The tiny study's file (with its base.toml beside it, `study_src/`), and the study
+    /// folder it makes uninterrupted (record-edit and study-kill sessions only).
+    pub study_file: PathBuf,
+    pub study: Option<PathBuf>,
 }
 
 /// The tiny experiment: what every config case and the run folder start from.
 pub const TINY: &str = "[experiment]\nname = \"fuzz\"\nruns = 1\npopulation = 4\ngenerations = 3\nthreads = 1\n\n[evaluation]\nsettle_time = 0.2\nduration = 0.5\n\n[development]\nmax_modules = 6\n";
+
+/// The tiny study: 2 conditions × 1 run of [`TINY`] (its `base.toml`).
+pub const STUDY: &str = "[study]\nname = \"fuzz\"\nbase = \"base.toml\"\nruns = 1\n\n[conditions.paper]\n\n[conditions.blind.task]\nkind = \"damage_blind\"\n";
+
+/// The settings of the shared repertoire of the walker (with [`TINY`]): 3 batches, so
+/// `progress.csv` has a middle row.
+pub const REPERTOIRE: &[&str] = &[
+    "--evaluations",
+    "24",
+    "--initial",
+    "8",
+    "--batch",
+    "8",
+    "--bins",
+    "4",
+    "--threads",
+    "1",
+    "-q",
+];
 
 /// Budget keys of a config and the most a user may mean (modevo's documented bounds):
 /// past the timeout with a value up to it is `slow`; with more, `hang`. For the timestep
@@ -118,11 +188,11 @@ const CLI_BUDGETS: &[(&str, f64, f64)] = &[
     ("--replicates", 1.0, 1_000.0),
 ];
 
-fn s(p: &Path) -> String {
+pub fn s(p: &Path) -> String {
     p.display().to_string()
 }
 
-fn args(v: &[&str]) -> Vec<String> {
+pub fn args(v: &[&str]) -> Vec<String> {
     v.iter().map(|x| x.to_string()).collect()
 }
 
@@ -137,7 +207,8 @@ fn toml_number(v: &toml::Value) -> Option<f64> {
 
 /// Builds the shared inputs in `dir` with the binary `bin` (a tiny run, a repertoire,
 /// an exported robot, a few random genomes) and reads the repository's seeds from `root`.
-pub fn setup(root: &Path, dir: &Path, bin: &Path) -> Result<Shared, String> {
+/// Only what `kinds` need is made: the study for record-edit and study-kill.
+pub fn setup(root: &Path, dir: &Path, bin: &Path, kinds: &[Kind]) -> Result<Shared, String> {
     let _ = std::fs::remove_dir_all(dir);
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let tiny = dir.join("tiny.toml");
@@ -218,27 +289,39 @@ pub fn setup(root: &Path, dir: &Path, bin: &Path) -> Result<Shared, String> {
     }
     let rep = dir.join("repertoire");
     if !rep.join("archive.csv").exists() {
-        let _ = run_ok(&args(&[
+        let mut a = args(&[
             "repertoire",
             &s(&genome_file),
             "--out",
             &s(&rep),
             "--config",
             &s(&tiny),
-            "--evaluations",
-            "16",
-            "--initial",
-            "8",
-            "--batch",
-            "8",
-            "--bins",
-            "4",
-            "--threads",
-            "1",
-            "-q",
-        ]));
+        ]);
+        a.extend(args(REPERTOIRE));
+        let _ = run_ok(&a);
     }
     let repertoire = rep.join("archive.csv").exists().then_some(rep);
+    let study_src = dir.join("study_src");
+    std::fs::create_dir_all(&study_src).map_err(|e| e.to_string())?;
+    std::fs::write(study_src.join("base.toml"), TINY).map_err(|e| e.to_string())?;
+    let study_file = study_src.join("study.toml");
+    std::fs::write(&study_file, STUDY).map_err(|e| e.to_string())?;
+    let study_dir = dir.join("study");
+    let study = if kinds
+        .iter()
+        .any(|k| matches!(k, Kind::RecordEdit | Kind::StudyKill))
+    {
+        run_ok(&args(&[
+            "study",
+            &s(&study_file),
+            "--out",
+            &s(&study_dir),
+            "-q",
+        ]))?;
+        Some(study_dir)
+    } else {
+        None
+    };
 
     let mut configs = Vec::new();
     let mut names: Vec<PathBuf> = std::fs::read_dir(root.join("configs"))
@@ -265,6 +348,43 @@ pub fn setup(root: &Path, dir: &Path, bin: &Path) -> Result<Shared, String> {
         }
         configs.push((p.file_name().unwrap().to_string_lossy().into_owned(), table));
     }
+    let vocab = vocab()?;
+
+    let mut mjcf = Vec::new();
+    for p in [
+        root.join("mjcf_templates/scene.xml"),
+        golden.join("snake5.xml"),
+        golden.join("quadruped.xml"),
+        root.join("benches/models/snake5.xml"),
+        export.join("robot.xml"),
+    ] {
+        if let Ok(t) = std::fs::read_to_string(&p) {
+            if let Some(e) = parse_xml(&t) {
+                mjcf.push((p.file_name().unwrap().to_string_lossy().into_owned(), e));
+            }
+        }
+    }
+    if mjcf.is_empty() {
+        return Err("no MJCF seed could be read".into());
+    }
+    Ok(Shared {
+        study_file,
+        study,
+        tiny,
+        genomes,
+        genome_file,
+        configs,
+        vocab,
+        mjcf,
+        model: golden.join("snake5.xml"),
+        run: exp.join("run_000"),
+        repertoire,
+    })
+}
+
+/// Every `(section, key, default)` of the resolved default config, and a few keys it
+/// leaves out (`evaluation.max_com_drop`, `physics.friction_model`).
+pub fn vocab() -> Result<Vec<(String, String, toml::Value)>, String> {
     let defaults: toml::Table = modevo::config::Config::default()
         .to_toml()
         .parse()
@@ -295,43 +415,15 @@ pub fn setup(root: &Path, dir: &Path, bin: &Path) -> Result<Shared, String> {
         "friction_model".into(),
         toml::Value::String("stick".into()),
     ));
-
-    let mut mjcf = Vec::new();
-    for p in [
-        root.join("mjcf_templates/scene.xml"),
-        golden.join("snake5.xml"),
-        golden.join("quadruped.xml"),
-        root.join("benches/models/snake5.xml"),
-        export.join("robot.xml"),
-    ] {
-        if let Ok(t) = std::fs::read_to_string(&p) {
-            if let Some(e) = parse_xml(&t) {
-                mjcf.push((p.file_name().unwrap().to_string_lossy().into_owned(), e));
-            }
-        }
-    }
-    if mjcf.is_empty() {
-        return Err("no MJCF seed could be read".into());
-    }
-    Ok(Shared {
-        tiny,
-        genomes,
-        genome_file,
-        configs,
-        vocab,
-        mjcf,
-        model: golden.join("snake5.xml"),
-        run: exp.join("run_000"),
-        repertoire,
-    })
+    Ok(vocab)
 }
 
 /// The valid inputs a case may name, copied into its folder: a command that writes where
 /// it should not (an output flag given an input's path) damages only its own case.
-struct Local {
-    tiny: PathBuf,
-    genome: PathBuf,
-    model: PathBuf,
+pub struct Local {
+    pub tiny: PathBuf,
+    pub genome: PathBuf,
+    pub model: PathBuf,
 }
 
 fn local(sh: &Shared, dir: &Path) -> Local {
@@ -356,6 +448,8 @@ pub fn make(kind: Kind, rng: &mut Rng8, sh: &Shared, dir: &Path) -> Case {
         Kind::Mjcf => mjcf(rng, sh, dir),
         Kind::Cli => cli(rng, sh, &l, dir),
         Kind::RunFolder => run_folder(rng, sh, dir),
+        Kind::RecordEdit => crate::records::record_edit(rng, sh, &l, dir),
+        Kind::StudyKill => crate::records::study_kill(rng, sh, dir),
     }
 }
 
@@ -438,6 +532,7 @@ fn genome(rng: &mut Rng8, sh: &Shared, l: &Local, dir: &Path) -> Case {
         args: a,
         budget: false,
         check: Check::None,
+        pre: None,
     }
 }
 
@@ -521,6 +616,7 @@ fn config(rng: &mut Rng8, sh: &Shared, l: &Local, dir: &Path) -> Case {
         args: a,
         budget,
         check: Check::None,
+        pre: None,
     }
 }
 
@@ -872,6 +968,7 @@ fn mjcf(rng: &mut Rng8, sh: &Shared, dir: &Path) -> Case {
         args: a,
         budget: false,
         check: Check::None,
+        pre: None,
     }
 }
 
@@ -1292,7 +1389,7 @@ fn include_chain(rng: &mut Rng8, root: &mut Element, dir: &Path, d: usize) -> St
 
 /// How a flag's value is drawn.
 #[derive(Clone, Copy)]
-enum V {
+pub enum V {
     Int,
     Float,
     File,
@@ -1302,9 +1399,9 @@ enum V {
 
 /// A subcommand, its valid base arguments, and the flags the fuzzer varies.
 /// A subcommand's valid base arguments and the flags the fuzzer varies.
-type Subcommand = (Vec<String>, Vec<(&'static str, V)>);
+pub type Subcommand = (Vec<String>, Vec<(&'static str, V)>);
 
-fn commands(l: &Local, dir: &Path) -> Vec<Subcommand> {
+pub fn commands(l: &Local, dir: &Path) -> Vec<Subcommand> {
     let g = s(&l.genome);
     let t = s(&l.tiny);
     let m = s(&l.model);
@@ -1591,6 +1688,7 @@ fn cli(rng: &mut Rng8, sh: &Shared, l: &Local, dir: &Path) -> Case {
         args: a,
         budget,
         check,
+        pre: None,
     }
 }
 
@@ -1763,5 +1861,6 @@ fn run_folder(rng: &mut Rng8, sh: &Shared, dir: &Path) -> Case {
         args: a,
         budget: false,
         check,
+        pre: None,
     }
 }

@@ -1,7 +1,9 @@
 //! A seeded, structure-aware fuzzer of modevo's inputs (docs/fuzz.md): genomes (JSON),
-//! configs (TOML), MJCF models, CLI values and corrupted run folders, each fed to the real
+//! configs (TOML), MJCF models, CLI values, corrupted run folders, records edited to other
+//! valid values and killed studies, each fed to the real
 //! release binary as a subprocess. Every outcome is classified (ok, clean error, unclear
-//! error, slow, hang, crash, panic, silent acceptance) and counted per input kind.
+//! error, slow, hang, crash, panic, silent acceptance, diverged) and counted per input
+//! kind.
 //!
 //! ```text
 //! cargo build --release
@@ -9,16 +11,19 @@
 //! ```
 //!
 //! Options: `--seconds S` (default 60), `--seed N` (1), `--cases N`, `--case N` (rerun one
-//! case), `--kinds genome,config,mjcf,cli,run-folder`, `--timeout S` per case (30),
+//! case), `--kinds genome,config,mjcf,cli,run-folder,record-edit,study-kill`,
+//! `--timeout S` per case (30),
 //! `--jobs J` (1), `--bin PATH` (target/release/modevo beside this example), `--work DIR`
 //! (target/fuzz), `--keep` (keep findings' folders in DIR/findings), `--fail-on-silent`
 //! (silent acceptance fails the session too), `--verbose`. Exit status: 0, or 1 when a
-//! case crashed, panicked or hung (or was silently accepted, with `--fail-on-silent`).
+//! case crashed, panicked, hung or diverged (or was silently accepted, with
+//! `--fail-on-silent`).
 
 mod harness;
 mod history;
 mod inputs;
 mod mutate;
+mod records;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -18,13 +18,17 @@ mod mutate;
 #[allow(dead_code)]
 #[path = "../examples/fuzz/records.rs"]
 mod records;
+#[allow(dead_code)]
+#[path = "../examples/fuzz/values.rs"]
+mod values;
 
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// The kinds of the short pass: every kind but record-edit, which finds silent
-/// acceptances in the binary of today (run folders not yet tamper-evident; docs/fuzz.md):
-/// add it here once that is fixed.
+/// The kinds of the short pass: every kind but record-edit, device and non-finite, which
+/// find silent acceptances and hangs in the binary of today (run folders not yet
+/// tamper-evident, device files read without a bound, a few non-finite values taken;
+/// docs/fuzz.md): add them here once those are fixed.
 const SHORT_PASS: [inputs::Kind; 6] = [
     inputs::Kind::Genome,
     inputs::Kind::Config,
@@ -155,6 +159,26 @@ fn record_edits_change_one_digit_and_keep_numbers_valid() {
         }
         assert_eq!(records::digit_edit(&mut rng, "0"), None);
     }
+}
+
+#[test]
+fn float_keys_come_from_the_defaults_and_every_terrain_kind() {
+    let keys = values::float_keys(&inputs::vocab().unwrap()).unwrap();
+    let names: Vec<String> = keys.iter().map(|k| k.name()).collect();
+    for want in [
+        "evaluation.duration",
+        "physics.timestep",
+        "evaluation.max_com_drop",
+        "genome.mutation.weight_sigma",
+        "environment.angle (terrain = \"slope\")",
+        "environment.resolution (terrain = \"rugged\")",
+        "environment.depth (terrain = \"steps\")",
+        "environment.size (terrain = \"file\")",
+        "task.heading (kind = \"heading\")",
+    ] {
+        assert!(names.iter().any(|n| n == want), "{want} not in {names:?}");
+    }
+    assert!(!names.iter().any(|n| n.starts_with("experiment.population")));
 }
 
 #[test]

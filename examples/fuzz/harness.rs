@@ -33,8 +33,8 @@ pub enum Class {
     /// "panicked" or "RUST_BACKTRACE" in the output (or exit 101).
     Panic,
     /// Exit 0 on a run folder whose history the harness finds inconsistent (before
-    /// status/report, after resume), or on a record edited to another valid value: what a
-    /// correct modevo refuses.
+    /// status/report, after resume), on a record edited to another valid value, or after a
+    /// non-finite value: what a correct modevo refuses.
     Silent,
     /// A study killed in its first second that resume (or study again) did not finish, or
     /// finished with other results than the uninterrupted study's.
@@ -71,6 +71,15 @@ impl Class {
 
 /// Longest error message (from `error:` to the end) that still counts as clean.
 pub const MAX_MESSAGE: usize = 600;
+
+/// Address-space limit of a bounded case (device files): a read without a bound ends in an
+/// allocation failure within seconds instead of taking the machine's memory (modevo's own
+/// commands need well under 1 GiB).
+pub const BOUNDED_MEMORY_KIB: u64 = 2 << 20;
+
+/// Timeout of a bounded case (or the session's, if shorter): refusing a device file takes
+/// milliseconds.
+pub const BOUNDED_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// What to run.
 #[derive(Clone, Debug)]
@@ -184,12 +193,23 @@ struct Ran {
     log_written: bool,
 }
 
-/// Runs `bin args` in `cwd` with `timeout`, killing its process group after it.
-fn run_command(bin: &Path, args: &[String], cwd: &Path, timeout: Duration) -> Ran {
+/// Runs `bin args` in `cwd` with `timeout`, killing its process group after it; with
+/// `bounded`, under the address-space limit [`BOUNDED_MEMORY_KIB`].
+fn run_command(bin: &Path, args: &[String], cwd: &Path, timeout: Duration, bounded: bool) -> Ran {
     use std::os::unix::process::CommandExt;
     let out = cwd.join(".stdout");
     let err = cwd.join(".stderr");
-    let mut command = Command::new(bin);
+    let mut command = if bounded {
+        let mut c = Command::new("sh");
+        c.arg("-c")
+            .arg(format!(
+                "ulimit -v {BOUNDED_MEMORY_KIB} && exec \"$0\" \"$@\""
+            ))
+            .arg(bin);
+        c
+    } else {
+        Command::new(bin)
+    };
     let mut child = match command
         .args(args)
         .current_dir(cwd)
@@ -283,6 +303,15 @@ fn clean_message(stderr: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// Whether `stderr` says an allocation failed: a bounded case read without a bound.
+fn out_of_memory(stderr: &str) -> bool {
+    let e = stderr.to_ascii_lowercase();
+    e.contains("out of memory")
+        || e.contains("memory allocation of")
+        || e.contains("cannot allocate memory")
+        || e.contains("capacity overflow")
+}
+
 /// Every classification rule (docs/fuzz.md, "What the classes mean"). `follow` is the
 /// output of the check's follow-up command (`status` after `resume --accept-edits`).
 fn classify(case: &Case, ran: &Ran, follow: Option<&Ran>) -> (Class, String) {
@@ -297,6 +326,16 @@ fn classify(case: &Case, ran: &Ran, follow: Option<&Ran>) -> (Class, String) {
             Class::Hang
         };
         return (class, "past the timeout".into());
+    }
+    if case.bounded && out_of_memory(&ran.stderr) {
+        return (
+            Class::Hang,
+            format!(
+                "ran out of the harness's {} GiB of address space (the input read whole, without a bound): {}",
+                BOUNDED_MEMORY_KIB >> 20,
+                tail(&ran.stderr)
+            ),
+        );
     }
     let all = format!("{}{}", ran.stdout, ran.stderr);
     if all.contains("panicked") || all.contains("RUST_BACKTRACE") || ran.code == Some(101) {
@@ -372,6 +411,7 @@ fn classify(case: &Case, ran: &Ran, follow: Option<&Ran>) -> (Class, String) {
     match code {
         0 => match &case.check {
             Check::Before(Err(why)) => (Class::Silent, format!("exit 0, but {why}")),
+            Check::Refuse(why) => (Class::Silent, format!("exit 0: {why}")),
             Check::After(dir) => match history::check(dir, true) {
                 Ok(()) => (Class::Ok, String::new()),
                 Err(why) => (Class::Silent, format!("exit 0, but after it {why}")),
@@ -422,7 +462,8 @@ pub fn run(opts: &Options) -> Result<Report, String> {
                     break;
                 }
                 let kind = kinds[n % kinds.len()];
-                let Some((class, finding)) = one_case(opts, &shared, n, kind) else {
+                let slot = n / kinds.len();
+                let Some((class, finding)) = one_case(opts, &shared, n, kind, slot) else {
                     report.lock().expect("report lock").skipped += 1;
                     continue;
                 };
@@ -446,20 +487,25 @@ fn one_case(
     shared: &Shared,
     n: usize,
     kind: Kind,
+    slot: usize,
 ) -> Option<(Class, Option<Finding>)> {
     let dir = opts.work.join(format!("case_{n:06}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("case folder");
     let mut rng = inputs_rng(opts.seed, n);
-    let mut case = inputs::make(kind, &mut rng, shared, &dir);
+    let mut case = inputs::make(kind, &mut rng, shared, &dir, slot);
     if case.budget && opts.skip_budget {
         let _ = std::fs::remove_dir_all(&dir);
         return None;
     }
-    let timeout = opts.case_timeout;
+    let timeout = if case.bounded {
+        opts.case_timeout.min(BOUNDED_TIMEOUT)
+    } else {
+        opts.case_timeout
+    };
     if let Some(pre) = case.pre.clone() {
         // Started and killed -9 (with its process group) after its moment.
-        let killed = run_command(&opts.bin, &pre.args, &dir, pre.kill_after);
+        let killed = run_command(&opts.bin, &pre.args, &dir, pre.kill_after, false);
         case.what.push_str(if killed.timed_out {
             ""
         } else {
@@ -475,14 +521,14 @@ fn one_case(
             }
         }
     }
-    let ran = run_command(&opts.bin, &case.args, &dir, timeout);
+    let ran = run_command(&opts.bin, &case.args, &dir, timeout, case.bounded);
     let follow = match (&case.check, ran.code) {
         (
             Check::Edited {
                 accept: Some(a), ..
             },
             Some(0),
-        ) => Some(run_command(&opts.bin, a, &dir, timeout)),
+        ) => Some(run_command(&opts.bin, a, &dir, timeout, false)),
         _ => None,
     };
     let (class, detail) = classify(&case, &ran, follow.as_ref());

@@ -1,7 +1,7 @@
 //! The input kinds and how a case of each is made: the seeds (files of the repository and
 //! of a tiny run, study and repertoire made at start-up), the mutations, and the `modevo`
 //! command that reads the result. The kinds of records edited with valid values and of
-//! killed studies are in `records.rs`.
+//! killed studies are in `records.rs`, device files and non-finite values in `values.rs`.
 
 use crate::mutate::{
     attr_value, damage_text, mutate_json, mutate_toml, number_literal, parse_xml, pick,
@@ -20,19 +20,25 @@ pub enum Kind {
     RunFolder,
     /// A run, study or repertoire folder with one value changed to another valid one.
     RecordEdit,
+    /// /dev/zero, /dev/urandom, /dev/null, a FIFO or a 300 MB sparse file as an input.
+    Device,
     /// A study killed -9 in its first 1.5 s, then resumed.
     StudyKill,
+    /// NaN, ±∞ or −1 in a float key of the config or a float flag of the CLI.
+    NonFinite,
 }
 
 impl Kind {
-    pub const ALL: [Kind; 7] = [
+    pub const ALL: [Kind; 9] = [
         Kind::Genome,
         Kind::Config,
         Kind::Mjcf,
         Kind::Cli,
         Kind::RunFolder,
         Kind::RecordEdit,
+        Kind::Device,
         Kind::StudyKill,
+        Kind::NonFinite,
     ];
 
     pub fn name(self) -> &'static str {
@@ -43,7 +49,9 @@ impl Kind {
             Kind::Cli => "cli",
             Kind::RunFolder => "run-folder",
             Kind::RecordEdit => "record-edit",
+            Kind::Device => "device",
             Kind::StudyKill => "study-kill",
+            Kind::NonFinite => "non-finite",
         }
     }
 
@@ -61,6 +69,8 @@ pub enum Check {
     Before(Result<(), String>),
     /// resume wrote this folder: after exit 0 its history must be consistent.
     After(PathBuf),
+    /// The input is one a correct modevo refuses (why): exit 0 is silent acceptance.
+    Refuse(String),
     /// A record was edited to another valid value (`what`): exit 0 is silent acceptance,
     /// a failure must name `file`; with `accept` (`resume --accept-edits`) exit 0 is
     /// allowed, but then the `status` command `accept` must mention the edit.
@@ -96,6 +106,10 @@ pub struct Case {
     pub check: Check,
     /// Run first, and killed (study-kill).
     pub pre: Option<Pre>,
+    /// Run under the harness's address-space limit and a short timeout (device files): an
+    /// unbounded read then ends in an allocation failure instead of taking the machine's
+    /// memory.
+    pub bounded: bool,
 }
 
 impl Case {
@@ -107,6 +121,7 @@ impl Case {
             budget: false,
             check: Check::None,
             pre: None,
+            bounded: false,
         }
     }
 }
@@ -129,6 +144,11 @@ pub struct Shared {
     /// folder it makes uninterrupted (record-edit and study-kill sessions only).
     pub study_file: PathBuf,
     pub study: Option<PathBuf>,
+    /// Every float key of the config (non-finite sessions only; `values.rs`).
+    pub float_keys: Vec<crate::values::FloatKey>,
+    /// Every float-valued flag of every subcommand, `(subcommand, --flag, help line)`, as
+    /// the binary parses them (non-finite sessions only).
+    pub float_flags: Vec<crate::values::FloatFlag>,
 }
 
 /// The tiny experiment: what every config case and the run folder start from.
@@ -207,7 +227,8 @@ fn toml_number(v: &toml::Value) -> Option<f64> {
 
 /// Builds the shared inputs in `dir` with the binary `bin` (a tiny run, a repertoire,
 /// an exported robot, a few random genomes) and reads the repository's seeds from `root`.
-/// Only what `kinds` need is made: the study for record-edit and study-kill.
+/// Only what `kinds` need is made: the study for record-edit and study-kill, the float
+/// keys and flags for non-finite.
 pub fn setup(root: &Path, dir: &Path, bin: &Path, kinds: &[Kind]) -> Result<Shared, String> {
     let _ = std::fs::remove_dir_all(dir);
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -309,7 +330,7 @@ pub fn setup(root: &Path, dir: &Path, bin: &Path, kinds: &[Kind]) -> Result<Shar
     let study_dir = dir.join("study");
     let study = if kinds
         .iter()
-        .any(|k| matches!(k, Kind::RecordEdit | Kind::StudyKill))
+        .any(|k| matches!(k, Kind::RecordEdit | Kind::StudyKill | Kind::NonFinite))
     {
         run_ok(&args(&[
             "study",
@@ -367,9 +388,19 @@ pub fn setup(root: &Path, dir: &Path, bin: &Path, kinds: &[Kind]) -> Result<Shar
     if mjcf.is_empty() {
         return Err("no MJCF seed could be read".into());
     }
+    let (float_keys, float_flags) = if kinds.contains(&Kind::NonFinite) {
+        (
+            crate::values::float_keys(&vocab)?,
+            crate::values::float_flags(bin),
+        )
+    } else {
+        (vec![], vec![])
+    };
     Ok(Shared {
         study_file,
         study,
+        float_keys,
+        float_flags,
         tiny,
         genomes,
         genome_file,
@@ -440,7 +471,9 @@ fn local(sh: &Shared, dir: &Path) -> Local {
 }
 
 /// Makes case `kind` in the empty folder `dir`.
-pub fn make(kind: Kind, rng: &mut Rng8, sh: &Shared, dir: &Path) -> Case {
+/// `slot` counts the cases of this kind in the session (case number / kinds): non-finite
+/// cases walk through their keys and flags with it.
+pub fn make(kind: Kind, rng: &mut Rng8, sh: &Shared, dir: &Path, slot: usize) -> Case {
     let l = local(sh, dir);
     match kind {
         Kind::Genome => genome(rng, sh, &l, dir),
@@ -449,7 +482,9 @@ pub fn make(kind: Kind, rng: &mut Rng8, sh: &Shared, dir: &Path) -> Case {
         Kind::Cli => cli(rng, sh, &l, dir),
         Kind::RunFolder => run_folder(rng, sh, dir),
         Kind::RecordEdit => crate::records::record_edit(rng, sh, &l, dir),
+        Kind::Device => crate::values::device(rng, &l, dir),
         Kind::StudyKill => crate::records::study_kill(rng, sh, dir),
+        Kind::NonFinite => crate::values::non_finite(rng, sh, &l, dir, slot),
     }
 }
 
@@ -533,6 +568,7 @@ fn genome(rng: &mut Rng8, sh: &Shared, l: &Local, dir: &Path) -> Case {
         budget: false,
         check: Check::None,
         pre: None,
+        bounded: false,
     }
 }
 
@@ -617,6 +653,7 @@ fn config(rng: &mut Rng8, sh: &Shared, l: &Local, dir: &Path) -> Case {
         budget,
         check: Check::None,
         pre: None,
+        bounded: false,
     }
 }
 
@@ -969,6 +1006,7 @@ fn mjcf(rng: &mut Rng8, sh: &Shared, dir: &Path) -> Case {
         budget: false,
         check: Check::None,
         pre: None,
+        bounded: false,
     }
 }
 
@@ -1689,6 +1727,7 @@ fn cli(rng: &mut Rng8, sh: &Shared, l: &Local, dir: &Path) -> Case {
         budget,
         check,
         pre: None,
+        bounded: false,
     }
 }
 
@@ -1862,5 +1901,6 @@ fn run_folder(rng: &mut Rng8, sh: &Shared, dir: &Path) -> Case {
         budget: false,
         check,
         pre: None,
+        bounded: false,
     }
 }

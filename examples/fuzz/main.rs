@@ -1,6 +1,6 @@
 //! A seeded, structure-aware fuzzer of modevo's inputs (docs/fuzz.md): genomes (JSON),
 //! configs (TOML), MJCF models, CLI values, corrupted run folders, records edited to other
-//! valid values and killed studies, each fed to the real
+//! valid values, device files, killed studies and non-finite values, each fed to the real
 //! release binary as a subprocess. Every outcome is classified (ok, clean error, unclear
 //! error, slow, hang, crash, panic, silent acceptance, diverged) and counted per input
 //! kind.
@@ -11,7 +11,7 @@
 //! ```
 //!
 //! Options: `--seconds S` (default 60), `--seed N` (1), `--cases N`, `--case N` (rerun one
-//! case), `--kinds genome,config,mjcf,cli,run-folder,record-edit,study-kill`,
+//! case), `--kinds genome,config,mjcf,cli,run-folder,record-edit,device,study-kill,non-finite`,
 //! `--timeout S` per case (30),
 //! `--jobs J` (1), `--bin PATH` (target/release/modevo beside this example), `--work DIR`
 //! (target/fuzz), `--keep` (keep findings' folders in DIR/findings), `--fail-on-silent`
@@ -24,6 +24,7 @@ mod history;
 mod inputs;
 mod mutate;
 mod records;
+mod values;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

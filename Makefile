@@ -56,9 +56,10 @@ bench: build
 	$(MODEVO) bench
 
 # The seeded structure-aware fuzzer (docs/fuzz.md) against the release binary: genomes,
-# configs, MJCF, CLI values and corrupted run folders, 10 minutes by default. Fails on a
-# crash, panic, hang or silent acceptance of a corrupted run folder (FUZZ_ARGS=
-# to report silent acceptance without failing). Findings: target/fuzz/findings/.
+# configs, MJCF, CLI values, corrupted run folders, records edited to other valid values,
+# device files, killed studies and non-finite values, 10 minutes by default. Fails on a
+# crash, panic, hang, diverged study or silent acceptance (FUZZ_ARGS= to report silent
+# acceptance without failing). Findings: target/fuzz/findings/.
 FUZZ_SECONDS ?= 600
 FUZZ_SEED ?= 1
 FUZZ_JOBS ?= 1

@@ -720,12 +720,24 @@ impl Run {
             sha256: record::sha256_hex(&bytes),
             history: history.clone(),
         };
-        let old = digests.unwrap_or_default();
+        // checkpoint.prev.json as it is (verified, or its edit accepted).
+        let prev = std::fs::read(dir.join(CHECKPOINT_PREV))
+            .ok()
+            .and_then(|bytes| {
+                let c: Checkpoint = serde_json::from_slice(&bytes).ok()?;
+                let history = if c.generation == g {
+                    history.clone()
+                } else {
+                    History::scan(dir).ok()?.digests(c.generation + 1).ok()?
+                };
+                (c.generation <= g).then(|| CheckpointDigest {
+                    generation: c.generation,
+                    sha256: record::sha256_hex(&bytes),
+                    history,
+                })
+            });
         let digests = Digests {
-            prev: old
-                .checkpoint
-                .filter(|e| !from_prev && e.generation + 1 == g)
-                .or(old.prev.filter(|e| e.generation + 1 == g)),
+            prev,
             checkpoint: Some(entry),
         };
         if Some(&digests) != digests_before.as_ref() {
@@ -1298,7 +1310,12 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
             )));
         }
     }
-    let _ = from_prev;
+    if !from_prev && dir.join(CHECKPOINT_PREV).exists() {
+        // The previous checkpoint is part of the record too: what resume falls back on.
+        if let Ok((_, Verdict::Edited(e))) = read(CHECKPOINT_PREV) {
+            edits.push(e);
+        }
+    }
     let (checkpoint, verdict) = checkpoint;
     let verified = match verdict {
         Verdict::Verified(d) => Some(d),

@@ -221,12 +221,17 @@ const PROGRESS_HEADER: &str =
     "batch,evaluations,filled,coverage,qd_score,best_distance,wall_time_s";
 
 impl RepertoireState {
-    /// Reads `dir/repertoire.json`, refusing one edited since modevo wrote it.
+    /// Reads `dir/repertoire.json`, refusing one edited since modevo wrote it, or whose
+    /// `progress.csv` was (a row changed or missing).
     pub fn load(dir: &Path) -> Result<RepertoireState, RecoveryError> {
         let (s, edit) = RepertoireState::load_checked(dir)?;
+        let edit = match edit {
+            Some(e) => Some(e),
+            None => reconcile_progress(dir, &s)?.edit,
+        };
         match edit {
             Some(e) => Err(RecoveryError::Folder {
-                path: dir.join(STATE),
+                path: dir.to_owned(),
                 reason: format!(
                     "{e}: restore it, or accept the edit with `modevo repertoire GENOME --out \
                      {} --accept-edits` (it is then recorded in the file)",
@@ -253,10 +258,11 @@ impl RepertoireState {
             serde_json::from_slice(&text).map_err(|e| bad(format!("not a repertoire: {e}")))?;
         let edit = match (s.format_version, record::check_digest(&text)) {
             (1, _) | (STATE_VERSION, SelfDigest::Matches) => None,
-            (STATE_VERSION, _) => Some(
-                "its contents do not match its digest: the file was edited after modevo wrote it"
-                    .to_owned(),
-            ),
+            (STATE_VERSION, _) => Some(format!(
+                "{}: its contents do not match its digest: the file was edited after modevo \
+                 wrote it",
+                path.display()
+            )),
             (v, _) => {
                 return Err(bad(format!(
                     "format_version {v} is not {STATE_VERSION} (or 1)"
@@ -340,7 +346,7 @@ pub fn build_repertoire_with(
     let mut found = Vec::new();
     let mut state = if dir.join(STATE).exists() {
         let (s, edit) = RepertoireState::load_checked(dir)?;
-        found.extend(edit.map(|e| format!("{}: {e}", dir.join(STATE).display())));
+        found.extend(edit);
         let same = s.genome == *genome
             && s.config == config_toml
             && RepertoireSettings {

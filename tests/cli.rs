@@ -705,3 +705,134 @@ fn bench_steps_are_bounded() {
     ]);
     assert_clean_failure(&o, "--steps must be at most 10000000");
 }
+
+/// `modevo args…`, killed if it has not ended within `secs` seconds (then the test fails
+/// saying so instead of hanging).
+fn modevo_within(args: &[&str], secs: u64) -> std::process::Output {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed().as_secs() >= secs {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("modevo {args:?} still ran after {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// Files that are not regular files — a device that never ends, a FIFO that blocks, a
+/// folder — are refused before they are read, wherever modevo reads a user's file: a
+/// genome, a config, an MJCF model and what it includes, a height map, render's robot.
+#[test]
+fn devices_fifos_and_folders_are_refused_unread() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let fifo = d.join("fifo.csv");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.csv")).unwrap();
+    std::fs::create_dir(d.join("folder.csv")).unwrap();
+    let walker = "tests/golden/walker_genome.json";
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_owned();
+    let config = |name: &str, body: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, body).unwrap();
+        s(&p)
+    };
+    let map = |file: &str| {
+        format!("[environment]\nterrain = \"file\"\npath = \"{file}\"\nsize = [2, 2]\n")
+    };
+    let include = config(
+        "include.xml",
+        "<mujoco><include file=\"/dev/zero\"/></mujoco>",
+    );
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["eval".into(), "/dev/zero".into()],
+            "genome file /dev/zero: is a character device, not a regular file",
+        ),
+        (vec!["eval".into(), s(d)], "is a folder, not a regular file"),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                "/dev/zero".into(),
+            ],
+            "cannot read config file /dev/zero: is a character device, not a regular file",
+        ),
+        (
+            vec!["sim".into(), "/dev/zero".into()],
+            "cannot read MJCF file /dev/zero: is a character device",
+        ),
+        (
+            vec!["sim".into(), include],
+            "cannot read MJCF file /dev/zero: is a character device",
+        ),
+        (
+            vec![
+                "render".into(),
+                "/dev/zero".into(),
+                "--out".into(),
+                s(&d.join("x.png")),
+            ],
+            "cannot read /dev/zero: is a character device",
+        ),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                config("zero.toml", &map("zero.csv")),
+            ],
+            "`environment.path` is \"zero.csv\"",
+        ),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                config("fifo.toml", &map("fifo.csv")),
+            ],
+            "fifo.csv: is a FIFO, not a regular file",
+        ),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                config("folder.toml", &map("folder.csv")),
+            ],
+            "folder.csv: is a folder, not a regular file",
+        ),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                config("dev.toml", &map("/dev/zero")),
+            ],
+            "unknown height-map format",
+        ),
+    ];
+    for (args, needle) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = modevo_within(&args, 60);
+        assert_clean_failure(&o, needle);
+    }
+    let o = modevo_within(&["eval", walker, "--config", &s(&d.join("zero.toml"))], 60);
+    assert_clean_failure(&o, "zero.csv: is a character device, not a regular file");
+    assert_clean_failure(&o, "zero.toml");
+}

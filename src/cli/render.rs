@@ -66,7 +66,13 @@ fn robot_kind(path: &Path) -> Result<RobotFile> {
         Some("xml") | Some("mjcf") => return Ok(RobotFile::Mjcf),
         _ => {}
     }
-    let text = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    // Through the bounded read: `render /dev/zero` read without end.
+    let text = crate::config::read_user_file(
+        path,
+        crate::mujoco::guard::MAX_FILE_BYTES,
+        "a robot file (a genome or an MJCF model)",
+    )
+    .with_context(|| format!("cannot read {}", path.display()))?;
     match text.iter().find(|b| !b.is_ascii_whitespace()) {
         Some(b'{') => Ok(RobotFile::Genome),
         Some(b'<') => Ok(RobotFile::Mjcf),

@@ -20,10 +20,16 @@ struct VersionProbe {
     format_version: u32,
 }
 
+/// Largest genome file modevo reads (bytes): 256 MiB. A genome is 2–25 kB of JSON (the
+/// 20-module tower of tests/golden/ is 22 kB), so a list of 10 000 of the largest fits.
+pub const MAX_GENOME_FILE_BYTES: u64 = 256 << 20;
+
 fn read(path: &Path) -> Result<String, GenomeError> {
-    std::fs::read_to_string(path).map_err(|source| GenomeError::Io {
-        path: path.to_path_buf(),
-        source,
+    crate::config::read_user_text(path, MAX_GENOME_FILE_BYTES, "a genome file").map_err(|source| {
+        GenomeError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
     })
 }
 

@@ -97,7 +97,7 @@ pub(crate) fn check_file(path: &Path) -> Result<(), MujocoError> {
     if let Ok(c) = std::fs::canonicalize(path) {
         scan.seen.insert(c);
     }
-    let text = read_limited(path, &label)?;
+    let text = read_limited(path)?;
     scan.document(&text, &label, 1, false)
 }
 
@@ -123,19 +123,17 @@ fn refused(label: &str, message: String) -> MujocoError {
     }
 }
 
-fn read_limited(path: &Path, label: &str) -> Result<String, MujocoError> {
-    let read_err = |source| MujocoError::Read {
-        path: path.to_owned(),
-        source,
-    };
-    let len = std::fs::metadata(path).map_err(read_err)?.len();
-    if len > MAX_FILE_BYTES {
-        return Err(refused(
-            label,
-            format!("the file's {len} bytes exceed modevo's limit of {MAX_FILE_BYTES} bytes for an MJCF file"),
-        ));
-    }
-    let bytes = std::fs::read(path).map_err(read_err)?;
+/// An MJCF file (the model's or an included one) through the shared bounded read
+/// ([`crate::config::read_user_file`]): a folder, a device (`<include file="/dev/zero"/>`
+/// read without end), a FIFO or a file above [`MAX_FILE_BYTES`] is refused unread.
+fn read_limited(path: &Path) -> Result<String, MujocoError> {
+    let bytes =
+        crate::config::read_user_file(path, MAX_FILE_BYTES, "an MJCF file").map_err(|source| {
+            MujocoError::Read {
+                path: path.to_owned(),
+                source,
+            }
+        })?;
     // MuJoCo reads bytes; invalid UTF-8 is its parser's business, the scan needs none of it.
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
@@ -356,7 +354,7 @@ impl Scan {
             )));
         }
         let label = path.display().to_string();
-        let text = read_limited(&path, &label)?;
+        let text = read_limited(&path)?;
         // The included root replaces the <include>'s parent level: its children sit where
         // the <include> was.
         self.document(&text, &label, depth - 1, true)

@@ -212,18 +212,7 @@ impl Model {
     pub fn from_xml_file(path: &Path) -> Result<Model, MujocoError> {
         init()?;
         let label = path.display().to_string();
-        std::fs::metadata(path)
-            .and_then(|m| {
-                if m.is_file() {
-                    Ok(())
-                } else {
-                    Err(std::io::Error::other("not a regular file"))
-                }
-            })
-            .map_err(|source| MujocoError::Read {
-                path: path.to_owned(),
-                source,
-            })?;
+        // Also refuses what is not a regular file, before MuJoCo opens it.
         guard::check_file(path)?;
         let cpath =
             CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| MujocoError::Load {

@@ -31,6 +31,10 @@ pub const FIELD_BASE: f64 = 0.1;
 /// Most points a height field may have (2²², e.g. 2048 × 2048), far below MuJoCo 2.2's
 /// buffer limit (src/mujoco/guard.rs).
 pub const MAX_FIELD_POINTS: usize = 1 << 22;
+/// Largest height-map file (`terrain = "file"`) modevo reads (bytes): 256 MiB, room for
+/// [`MAX_FIELD_POINTS`] values of a CSV at 64 characters each, and 8× a 16-bit RGBA PNG of
+/// 2048 × 2048 stored without compression.
+pub const MAX_MAP_BYTES: u64 = 256 << 20;
 /// The file name of a height field's data in an export and in MuJoCo's virtual file system.
 pub const FIELD_FILE: &str = "terrain.bin";
 /// Half-width of each step across the staircase (m).
@@ -727,21 +731,26 @@ struct Map {
     values: Vec<f64>,
 }
 
+/// A height map as decoded: rows, columns, values row-major with the far (+y) row first.
+type Decoded = (usize, usize, Vec<f64>);
+
 fn read_map(path: &Path) -> Result<Map, String> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
-    let (rows, cols, mut values) = match ext.as_str() {
-        "png" => read_png(&bytes)?,
-        "csv" | "txt" => read_csv(&bytes)?,
+    let read: fn(&[u8]) -> Result<Decoded, String> = match ext.as_str() {
+        "png" => read_png,
+        "csv" | "txt" => read_csv,
         other => {
             return Err(format!(
                 "unknown height-map format {other:?}: use a .png or a .csv file"
             ))
         }
     };
+    let bytes = crate::config::read_user_file(path, MAX_MAP_BYTES, "a height map")
+        .map_err(|e| e.to_string())?;
+    let (rows, cols, mut values) = read(&bytes)?;
     // Files list the far (+y) row first; the grid starts at −y.
     let mut flipped = Vec::with_capacity(values.len());
     for r in (0..rows).rev() {
@@ -751,7 +760,7 @@ fn read_map(path: &Path) -> Result<Map, String> {
     Ok(Map { rows, cols, values })
 }
 
-fn read_csv(bytes: &[u8]) -> Result<(usize, usize, Vec<f64>), String> {
+fn read_csv(bytes: &[u8]) -> Result<Decoded, String> {
     let text = std::str::from_utf8(bytes).map_err(|_| "the CSV is not UTF-8 text".to_string())?;
     let mut values = Vec::new();
     let mut cols = None;
@@ -793,7 +802,7 @@ fn read_csv(bytes: &[u8]) -> Result<(usize, usize, Vec<f64>), String> {
     Ok((rows, cols, values))
 }
 
-fn read_png(bytes: &[u8]) -> Result<(usize, usize, Vec<f64>), String> {
+fn read_png(bytes: &[u8]) -> Result<Decoded, String> {
     let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::EXPAND);
     let mut reader = decoder

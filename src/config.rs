@@ -235,6 +235,14 @@ impl Default for DevelopmentSection {
     }
 }
 
+/// Only the `[environment]` table of a config file, the other sections ignored
+/// ([`Config::from_toml_in`]).
+#[derive(Deserialize)]
+struct EnvironmentOnly {
+    #[serde(default)]
+    environment: Option<crate::terrain::EnvironmentKeys>,
+}
+
 /// A whole configuration file.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -280,15 +288,36 @@ impl Config {
         label: &str,
         base: Option<&Path>,
     ) -> Result<Config, ConfigError> {
-        let mut c: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let parse_error = |e: toml::de::Error| ConfigError::Parse {
             path: label.to_owned(),
             message: toml_error(text, &e),
-        })?;
+        };
+        // `[environment]` first, on its own: which keys it may have depends on its
+        // `terrain`, and an error about that found inside the whole parse (serde's
+        // `try_from`) would point at the section's header, not name the key as a BadValue.
+        let env: EnvironmentOnly = toml::from_str(text).map_err(parse_error)?;
+        if let Some(keys) = env.environment {
+            Terrain::from_keys(keys).map_err(|(field, reason)| ConfigError::BadValue {
+                path: label.to_owned(),
+                field,
+                reason,
+            })?;
+        }
+        let mut c: Config = toml::from_str(text).map_err(parse_error)?;
         c.genome
             .load_fixed_body(base)
             .map_err(|(f, reason)| ConfigError::BadValue {
                 path: label.to_owned(),
                 field: format!("genome.{f}"),
+                reason,
+            })?;
+        // The terrain's ranges before its file is read: `height = nan` is about the height,
+        // not about the map it would scale.
+        c.environment
+            .validate()
+            .map_err(|(field, reason)| ConfigError::BadValue {
+                path: label.to_owned(),
+                field,
                 reason,
             })?;
         c.environment
@@ -678,6 +707,73 @@ mod tests {
             shown,
             "cannot read config file /dev/zero: is a character device, not a regular file"
         );
+    }
+
+    /// `[environment]`: a value of the wrong type names its key and line, a key of
+    /// another terrain kind is a BadValue naming it, and a bound between two keys blames
+    /// the one that was set.
+    #[test]
+    fn environment_errors_name_the_key() {
+        for (env, expected) in [
+            (
+                "terrain = \"slope\"\nangle = \"abc\"\n",
+                "x.toml: line 3, column 9 (`environment.angle`): invalid type: string \"abc\", expected f64",
+            ),
+            (
+                "terrain = \"flat\"\nangle = 5\n",
+                "x.toml: `environment.angle` applies to terrain = \"slope\", not \"flat\"",
+            ),
+            (
+                "terrain = \"rugged\"\ndirection = 5\n",
+                "x.toml: `environment.direction` applies to terrain = \"slope\" or \"steps\", not \"rugged\"",
+            ),
+            (
+                "terrain = \"rugged\"\nsize = 1e-9\n",
+                "x.toml: `environment.size` = 1e-9 m is smaller than the wavelength (0.3 m, the default): the field must span at least one wavelength",
+            ),
+            (
+                "terrain = \"rugged\"\nwavelength = 10\n",
+                "x.toml: `environment.wavelength` = 10 m is larger than the field (size = 4 m, the default): the field must span at least one wavelength",
+            ),
+            (
+                "terrain = \"rugged\"\nwavelength = 0.06\n",
+                "x.toml: `environment.wavelength` = 0.06 m is less than twice the grid resolution (0.05 m, the default): a wave needs at least two grid cells",
+            ),
+            (
+                "terrain = \"rugged\"\nsize = [1, 2]\n",
+                "x.toml: `environment.size` is one number for terrain = \"rugged\" (the side of the square field, m), got [1, 2]",
+            ),
+            (
+                "angle = 5\n",
+                "x.toml: `environment.terrain` is missing: the section needs terrain = one of \"flat\", \"slope\", \"rugged\", \"steps\", \"file\"",
+            ),
+            (
+                "terrain = \"hills\"\n",
+                "x.toml: `environment.terrain` must be one of \"flat\", \"slope\", \"rugged\", \"steps\", \"file\", got \"hills\"",
+            ),
+            (
+                "terrain = \"steps\"\ncount = -1\n",
+                "x.toml: line 3, column 9 (`environment.count`): invalid value: integer `-1`, expected usize",
+            ),
+        ] {
+            let text = format!("[environment]\n{env}");
+            let e = Config::from_toml(&text, "x.toml").unwrap_err().to_string();
+            assert_eq!(e, expected, "{text}");
+        }
+        // Every value type error names its key, whatever the kind and the key.
+        for (kind, keys) in crate::terrain::TERRAIN_KEYS {
+            for key in keys.iter() {
+                let text = format!("[environment]\nterrain = \"{kind}\"\n{key} = {{ a = 1 }}\n");
+                let e = Config::from_toml(&text, "x.toml").unwrap_err().to_string();
+                assert!(e.contains(&format!("(`environment.{key}`)")), "{text}: {e}");
+            }
+        }
+        // Written configs read back as they were, every kind.
+        for kind in ["slope", "rugged", "steps"] {
+            let c =
+                Config::from_toml(&format!("[environment]\nterrain = \"{kind}\"\n"), "k").unwrap();
+            assert_eq!(Config::from_toml(&c.to_toml(), "back").unwrap(), c);
+        }
     }
 
     #[test]

@@ -42,9 +42,15 @@ pub const STEP_HALF_WIDTH: f64 = 5.0;
 /// Length of the landing beyond the last step (m).
 pub const STEP_LANDING: f64 = 5.0;
 
-/// The `[environment]` section: which terrain, and its shape.
+/// The `[environment]` section: which terrain, and its shape. Written as an internally
+/// tagged table (`terrain = "slope"` and the kind's keys); read through
+/// [`EnvironmentKeys`], so that every error names its key.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(tag = "terrain", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(
+    tag = "terrain",
+    rename_all = "lowercase",
+    try_from = "EnvironmentKeys"
+)]
 pub enum Terrain {
     /// The paper's infinite flat floor at z = 0.
     #[default]
@@ -52,45 +58,33 @@ pub enum Terrain {
     /// A plane through the origin rising at `angle` degrees towards `direction`.
     Slope {
         /// Inclination (degrees, −60…60): positive rises towards `direction`.
-        #[serde(default = "default_slope_angle")]
         angle: f64,
         /// Compass direction of the rise (degrees counter-clockwise from +x).
-        #[serde(default)]
         direction: f64,
     },
     /// A seeded random height field: a sum of plane waves around `wavelength`, rescaled so
     /// that its lowest point is at z = 0 and its highest at `amplitude`.
     Rugged {
         /// Peak-to-valley height of the whole field (m).
-        #[serde(default = "default_amplitude")]
         amplitude: f64,
         /// Typical distance between bumps (m); the waves' wavelengths span ½…2× it.
-        #[serde(default = "default_wavelength")]
         wavelength: f64,
         /// Side of the square field, centred on the start (m).
-        #[serde(default = "default_field_size")]
         size: f64,
         /// Grid spacing (m). MuJoCo's cost grows with the cells a module covers: 0.05 m
         /// (the default) took 1.5× the wall time of flat ground for a 7-module walker, 0.02 m 2.4×.
-        #[serde(default = "default_resolution")]
         resolution: f64,
         /// Seed of the field (the same seed is the same ground, whatever the run's seed).
-        #[serde(default)]
         seed: u64,
     },
     /// A staircase rising towards `direction`: `count` steps of `height` and `depth`, the
     /// first edge `start` metres ahead of the start, then a landing.
     Steps {
-        #[serde(default = "default_step_height")]
         height: f64,
-        #[serde(default = "default_step_depth")]
         depth: f64,
-        #[serde(default = "default_step_start")]
         start: f64,
-        #[serde(default = "default_step_count")]
         count: usize,
         /// Compass direction of the climb (degrees counter-clockwise from +x).
-        #[serde(default)]
         direction: f64,
     },
     /// A height map from a file: a PNG (grey or colour, 8 or 16 bit; its luminance × `height`
@@ -103,7 +97,6 @@ pub enum Terrain {
         /// Extent [x, y] of the map (m).
         size: [f64; 2],
         /// Metres per unit of the file's values (PNG: per full white).
-        #[serde(default = "default_file_height")]
         height: f64,
         /// The map as read (filled by [`Terrain::load_file`]).
         #[serde(skip)]
@@ -140,6 +133,217 @@ fn default_step_count() -> usize {
 }
 fn default_file_height() -> f64 {
     1.0
+}
+
+/// The keys each `terrain` kind takes besides `terrain` itself (docs/config.md's table).
+pub const TERRAIN_KEYS: [(&str, &[&str]); 5] = [
+    ("flat", &[]),
+    ("slope", &["angle", "direction"]),
+    (
+        "rugged",
+        &["amplitude", "wavelength", "size", "resolution", "seed"],
+    ),
+    ("steps", &["height", "depth", "start", "count", "direction"]),
+    ("file", &["path", "size", "height"]),
+];
+
+/// `[environment]` as written: every key of every kind, each optional. serde reads it as a
+/// plain table, so a value of the wrong type is reported at its key (`environment.angle`,
+/// its line), and [`Terrain::from_keys`] then tells a key that belongs to another kind
+/// (`angle` on flat ground) from an unknown one, naming it.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentKeys {
+    pub terrain: Option<String>,
+    pub angle: Option<f64>,
+    pub direction: Option<f64>,
+    pub amplitude: Option<f64>,
+    pub wavelength: Option<f64>,
+    pub size: Option<SizeKey>,
+    pub resolution: Option<f64>,
+    pub seed: Option<u64>,
+    pub height: Option<f64>,
+    pub depth: Option<f64>,
+    pub start: Option<f64>,
+    pub count: Option<usize>,
+    pub path: Option<PathBuf>,
+}
+
+/// `environment.size`: one number (a rugged field's side) or two (a file map's [x, y]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SizeKey {
+    Side(f64),
+    Extent([f64; 2]),
+}
+
+impl<'de> Deserialize<'de> for SizeKey {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::{Error, IgnoredAny, SeqAccess, Visitor};
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = SizeKey;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a number of metres (terrain = \"rugged\") or [x, y] in metres (terrain = \"file\")",
+                )
+            }
+            fn visit_f64<E: Error>(self, v: f64) -> Result<SizeKey, E> {
+                Ok(SizeKey::Side(v))
+            }
+            fn visit_i64<E: Error>(self, v: i64) -> Result<SizeKey, E> {
+                Ok(SizeKey::Side(v as f64))
+            }
+            fn visit_u64<E: Error>(self, v: u64) -> Result<SizeKey, E> {
+                Ok(SizeKey::Side(v as f64))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<SizeKey, A::Error> {
+                let x = a
+                    .next_element::<f64>()?
+                    .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+                let y = a
+                    .next_element::<f64>()?
+                    .ok_or_else(|| A::Error::invalid_length(1, &self))?;
+                let mut n = 2;
+                while a.next_element::<IgnoredAny>()?.is_some() {
+                    n += 1;
+                }
+                if n > 2 {
+                    return Err(A::Error::invalid_length(n, &self));
+                }
+                Ok(SizeKey::Extent([x, y]))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl TryFrom<EnvironmentKeys> for Terrain {
+    type Error = String;
+    fn try_from(k: EnvironmentKeys) -> Result<Terrain, String> {
+        Terrain::from_keys(k).map_err(|(field, reason)| format!("`{field}` {reason}"))
+    }
+}
+
+impl Terrain {
+    /// The terrain an `[environment]` table describes, its keys' defaults filled in; the
+    /// error names the key (`environment.<key>`) and the reason: a missing or unknown
+    /// `terrain`, a key of another kind (`angle` with `terrain = "flat"`), a `size` of the
+    /// wrong shape, a missing `path` or `size` of a file map. Ranges are
+    /// [`Terrain::validate`]'s.
+    pub fn from_keys(k: EnvironmentKeys) -> Result<Terrain, (String, String)> {
+        let bad = |key: &str, why: String| Err((format!("environment.{key}"), why));
+        let kinds = || {
+            TERRAIN_KEYS
+                .iter()
+                .map(|(kind, _)| format!("\"{kind}\""))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let Some(kind) = k.terrain.as_deref() else {
+            return bad(
+                "terrain",
+                format!("is missing: the section needs terrain = one of {}", kinds()),
+            );
+        };
+        let Some(&(_, allowed)) = TERRAIN_KEYS.iter().find(|(name, _)| *name == kind) else {
+            return bad(
+                "terrain",
+                format!("must be one of {}, got {kind:?}", kinds()),
+            );
+        };
+        let given = [
+            ("angle", k.angle.is_some()),
+            ("direction", k.direction.is_some()),
+            ("amplitude", k.amplitude.is_some()),
+            ("wavelength", k.wavelength.is_some()),
+            ("size", k.size.is_some()),
+            ("resolution", k.resolution.is_some()),
+            ("seed", k.seed.is_some()),
+            ("height", k.height.is_some()),
+            ("depth", k.depth.is_some()),
+            ("start", k.start.is_some()),
+            ("count", k.count.is_some()),
+            ("path", k.path.is_some()),
+        ];
+        for (key, set) in given {
+            if set && !allowed.contains(&key) {
+                let owners: Vec<String> = TERRAIN_KEYS
+                    .iter()
+                    .filter(|(_, keys)| keys.contains(&key))
+                    .map(|(name, _)| format!("\"{name}\""))
+                    .collect();
+                return bad(
+                    key,
+                    format!(
+                        "applies to terrain = {}, not \"{kind}\"",
+                        owners.join(" or ")
+                    ),
+                );
+            }
+        }
+        Ok(match kind {
+            "flat" => Terrain::Flat,
+            "slope" => Terrain::Slope {
+                angle: k.angle.unwrap_or_else(default_slope_angle),
+                direction: k.direction.unwrap_or(0.0),
+            },
+            "rugged" => Terrain::Rugged {
+                amplitude: k.amplitude.unwrap_or_else(default_amplitude),
+                wavelength: k.wavelength.unwrap_or_else(default_wavelength),
+                size: match k.size {
+                    None => default_field_size(),
+                    Some(SizeKey::Side(s)) => s,
+                    Some(SizeKey::Extent([x, y])) => {
+                        return bad(
+                            "size",
+                            format!(
+                                "is one number for terrain = \"rugged\" (the side of the square field, m), got [{x}, {y}]"
+                            ),
+                        )
+                    }
+                },
+                resolution: k.resolution.unwrap_or_else(default_resolution),
+                seed: k.seed.unwrap_or(0),
+            },
+            "steps" => Terrain::Steps {
+                height: k.height.unwrap_or_else(default_step_height),
+                depth: k.depth.unwrap_or_else(default_step_depth),
+                start: k.start.unwrap_or_else(default_step_start),
+                count: k.count.unwrap_or_else(default_step_count),
+                direction: k.direction.unwrap_or(0.0),
+            },
+            _ => Terrain::File {
+                path: match k.path {
+                    Some(p) => p,
+                    None => {
+                        return bad(
+                            "path",
+                            "is required for terrain = \"file\": the PNG or CSV height map, relative to the config's folder".into(),
+                        )
+                    }
+                },
+                size: match k.size {
+                    Some(SizeKey::Extent(e)) => e,
+                    Some(SizeKey::Side(s)) => {
+                        return bad(
+                            "size",
+                            format!(
+                                "is [x, y] for terrain = \"file\" (the map's extent, m), got {s}"
+                            ),
+                        )
+                    }
+                    None => {
+                        return bad(
+                            "size",
+                            "is required for terrain = \"file\": the map's extent [x, y] in metres".into(),
+                        )
+                    }
+                },
+                height: k.height.unwrap_or_else(default_file_height),
+                grid: None,
+            },
+        })
+    }
 }
 
 /// A height field on a regular grid, stored as MuJoCo stores it: `data[r * ncol + c]` is the
@@ -521,24 +725,78 @@ impl Terrain {
             } => {
                 positive("amplitude", *amplitude, 1.0)?;
                 positive("size", *size, 100.0)?;
-                positive("wavelength", *wavelength, *size)?;
-                positive("resolution", *resolution, *wavelength / 2.0).or_else(|_| {
-                    bad(
-                        "resolution",
-                        format!(
-                            "must be in (0, wavelength / 2 = {}], got {resolution}",
-                            wavelength / 2.0
-                        ),
-                    )
-                })?;
-                let n = (size / resolution).round() + 1.0;
-                if n * n > MAX_FIELD_POINTS as f64 {
-                    return bad(
-                        "resolution",
-                        format!(
-                            "{resolution} m over {size} m makes {n} × {n} points, more than modevo's limit of {MAX_FIELD_POINTS}"
-                        ),
+                positive("wavelength", *wavelength, 100.0)?;
+                positive("resolution", *resolution, 100.0)?;
+                // A bound between two keys blames the one the user moved from its default
+                // (the other is shown with its value): `size = 1e-9` is about the size, not
+                // about the default wavelength it is smaller than.
+                let n = crate::mjcf::num;
+                let shown = |v: f64, default: f64| {
+                    if v == default {
+                        format!("{} m, the default", n(v))
+                    } else {
+                        format!("{} m", n(v))
+                    }
+                };
+                let (w0, s0, r0) = (
+                    default_wavelength(),
+                    default_field_size(),
+                    default_resolution(),
+                );
+                if wavelength > size {
+                    return if *size != s0 || *wavelength == w0 {
+                        bad(
+                            "size",
+                            format!(
+                                "= {} m is smaller than the wavelength ({}): the field must span at least one wavelength",
+                                n(*size),
+                                shown(*wavelength, w0)
+                            ),
+                        )
+                    } else {
+                        bad(
+                            "wavelength",
+                            format!(
+                                "= {} m is larger than the field (size = {}): the field must span at least one wavelength",
+                                n(*wavelength),
+                                shown(*size, s0)
+                            ),
+                        )
+                    };
+                }
+                if *resolution > wavelength / 2.0 {
+                    return if *resolution != r0 || *wavelength == w0 {
+                        bad(
+                            "resolution",
+                            format!(
+                                "= {} m is coarser than half the wavelength ({}): a wave needs at least two grid cells",
+                                n(*resolution),
+                                shown(*wavelength, w0)
+                            ),
+                        )
+                    } else {
+                        bad(
+                            "wavelength",
+                            format!(
+                                "= {} m is less than twice the grid resolution ({}): a wave needs at least two grid cells",
+                                n(*wavelength),
+                                shown(*resolution, r0)
+                            ),
+                        )
+                    };
+                }
+                let points = (size / resolution).round() + 1.0;
+                if points * points > MAX_FIELD_POINTS as f64 {
+                    let why = format!(
+                        "{} m over {} m makes {points} × {points} points, more than modevo's limit of {MAX_FIELD_POINTS}",
+                        n(*resolution),
+                        n(*size)
                     );
+                    return if *resolution != r0 || *size == s0 {
+                        bad("resolution", why)
+                    } else {
+                        bad("size", why)
+                    };
                 }
                 Ok(())
             }

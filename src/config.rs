@@ -19,6 +19,19 @@ use std::sync::Arc;
 /// at 600 s it is already about 6 million steps at 2 ms; i64::MAX seconds would never end.
 pub const MAX_SIMULATED_SECONDS: f64 = 600.0;
 
+/// Longest distance (m) modevo accepts where a setting is a distance a robot travels in a
+/// run (`evaluation.target_distance`, `evaluation.penalty_below`, `repertoire --range`):
+/// 1000× the paper's 1 m target. The fastest robot modevo evolved walked 1.4 m in 10 s
+/// (0.14 m/s), so even the longest run allowed ([`MAX_SIMULATED_SECONDS`]) takes it about
+/// 85 m; a rem this far stays far below the 10⁹ an invalid robot scores
+/// ([`crate::task::UNSTABLE_REM`]), and `1e308` made rem infinite.
+pub const MAX_TRAVEL_DISTANCE: f64 = 1000.0;
+
+/// Largest `evaluation.penalty_factor`: 1000× (the paper: 1.5). Times a rem of at most
+/// about [`MAX_TRAVEL_DISTANCE`] that keeps a penalised robot's rem below the 10⁹ of an
+/// invalid one, so that every valid robot still dominates every invalid one.
+pub const MAX_PENALTY_FACTOR: f64 = 1000.0;
+
 /// Largest `experiment.population` (μ = λ): 1250× the paper's 80. A generation holds
 /// μ + λ genomes with their evaluations in memory and the checkpoint writes them all.
 pub const MAX_POPULATION: usize = 100_000;
@@ -456,6 +469,38 @@ impl Config {
                 return Err(bad(k, format!("must be a positive number, got {x}")));
             }
         }
+        for (k, x) in [
+            ("evaluation.target_distance", v.target_distance),
+            ("evaluation.penalty_below", v.penalty_below),
+        ] {
+            if x > MAX_TRAVEL_DISTANCE {
+                return Err(bad(
+                    k,
+                    format!(
+                        "must be at most {MAX_TRAVEL_DISTANCE} m, far beyond what a robot travels in a run (the fastest modevo evolved: 1.4 m in 10 s), got {}",
+                        crate::mjcf::num(x)
+                    ),
+                ));
+            }
+        }
+        if v.penalty_factor > MAX_PENALTY_FACTOR {
+            return Err(bad(
+                "evaluation.penalty_factor",
+                format!(
+                    "must be at most {MAX_PENALTY_FACTOR}, so that a penalised rem stays below the 1e9 of an invalid robot, got {}",
+                    crate::mjcf::num(v.penalty_factor)
+                ),
+            ));
+        }
+        let k = v.weak_factor;
+        if !(k > 0.0 && k < 1.0) {
+            return Err(bad(
+                "evaluation.weak_factor",
+                format!(
+                    "must be a torque factor in (0, 1) (0 is the mode `passive`, 1 an intact motor), got {k}"
+                ),
+            ));
+        }
         if let Some(x) = v.max_com_drop {
             if !(x.is_finite() && x > 0.0) {
                 return Err(bad(
@@ -679,6 +724,124 @@ mod tests {
         Config::from_toml(ok, "ok.toml").unwrap();
     }
 
+    /// Keys where a negative value means something: directions and angles, and the
+    /// objectives an invalid robot gets (whatever the program driving the run says).
+    const NEGATIVE_ALLOWED: &[&str] = &[
+        "environment.angle",
+        "environment.direction",
+        "task.heading",
+        "task.params.invalid",
+    ];
+
+    /// Where a float sits in a config table: the key's path and, in an array, the index.
+    type FloatAt = (Vec<String>, Option<usize>);
+
+    fn float_keys(t: &toml::Table, prefix: &[String], out: &mut Vec<FloatAt>) {
+        for (k, v) in t {
+            let path: Vec<String> = prefix.iter().cloned().chain([k.clone()]).collect();
+            match v {
+                toml::Value::Float(_) => out.push((path, None)),
+                toml::Value::Array(a) => {
+                    for (i, x) in a.iter().enumerate() {
+                        if x.is_float() {
+                            out.push((path.clone(), Some(i)));
+                        }
+                    }
+                }
+                toml::Value::Table(sub) => float_keys(sub, &path, out),
+                _ => {}
+            }
+        }
+    }
+
+    fn set_float(t: &mut toml::Table, (path, index): &FloatAt, x: f64) {
+        let (last, sections) = path.split_last().unwrap();
+        let mut t = t;
+        for s in sections {
+            t = t.get_mut(s).unwrap().as_table_mut().unwrap();
+        }
+        match index {
+            None => t[last] = toml::Value::Float(x),
+            Some(i) => t[last].as_array_mut().unwrap()[*i] = toml::Value::Float(x),
+        }
+    }
+
+    /// The config schema's every float key, from the resolved default config and the
+    /// variants that have keys of their own (`evaluation.max_com_drop`, each terrain kind
+    /// as it is written, the `heading` and `external` tasks): NaN, ∞ and −∞ are refused
+    /// naming the key, and so is −1 but where [`NEGATIVE_ALLOWED`] (where it is accepted).
+    /// A new float key is covered without a new test.
+    #[test]
+    fn every_float_key_refuses_nan_infinity_and_meaningless_negatives() {
+        use crate::terrain::{EnvironmentKeys, SizeKey, TERRAIN_KEYS};
+        let dir = tempfile::tempdir().unwrap();
+        let map = dir.path().join("map.csv");
+        std::fs::write(&map, "0,1\n1,0\n").unwrap();
+        let base: toml::Table = Config::default().to_toml().parse().unwrap();
+        let mut variants = vec![base.clone()];
+        let mut guard = base.clone();
+        guard["evaluation"]
+            .as_table_mut()
+            .unwrap()
+            .insert("max_com_drop".into(), toml::Value::Float(0.05));
+        variants.push(guard);
+        for (kind, _) in TERRAIN_KEYS {
+            let file = kind == "file";
+            let terrain = Terrain::from_keys(EnvironmentKeys {
+                terrain: Some(kind.into()),
+                path: file.then(|| map.clone()),
+                size: file.then_some(SizeKey::Extent([2.0, 2.0])),
+                ..EnvironmentKeys::default()
+            })
+            .unwrap();
+            let mut t = base.clone();
+            t.insert(
+                "environment".into(),
+                toml::Value::try_from(&terrain).unwrap(),
+            );
+            variants.push(t);
+        }
+        for task in [
+            "kind = \"heading\"\nheading = 0.0\n",
+            "kind = \"external\"\nparams = { invalid = [0.0, 1e9] }\n",
+        ] {
+            let mut t = base.clone();
+            t.insert("task".into(), toml::Value::Table(task.parse().unwrap()));
+            variants.push(t);
+        }
+        let mut cases = 0;
+        for v in &variants {
+            Config::from_toml(&toml::to_string(v).unwrap(), "ok.toml").unwrap();
+            let mut floats = Vec::new();
+            float_keys(v, &[], &mut floats);
+            for at in floats {
+                let key = at.0.join(".");
+                let negative_ok = NEGATIVE_ALLOWED.contains(&key.as_str());
+                for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0] {
+                    let mut t = v.clone();
+                    set_float(&mut t, &at, x);
+                    let text = toml::to_string(&t).unwrap();
+                    let r = Config::from_toml(&text, "x.toml");
+                    if x == -1.0 && negative_ok {
+                        r.unwrap_or_else(|e| panic!("{key} = -1 is meaningful: {e}"));
+                        continue;
+                    }
+                    let e = match r {
+                        Ok(_) => panic!("{key} = {x} was accepted"),
+                        Err(e) => e.to_string(),
+                    };
+                    assert!(
+                        e.starts_with("x.toml: ") && e.contains(&format!("`{key}")),
+                        "{key} = {x}: {e}"
+                    );
+                    cases += 1;
+                }
+            }
+        }
+        // The defaults alone have more than 40 float keys; every kind adds its own.
+        assert!(cases > 4 * 40, "only {cases} cases");
+    }
+
     #[test]
     fn user_files_are_read_only_when_regular_and_bounded() {
         let dir = tempfile::tempdir().unwrap();
@@ -707,6 +870,47 @@ mod tests {
             shown,
             "cannot read config file /dev/zero: is a character device, not a regular file"
         );
+    }
+
+    #[test]
+    fn distances_and_factors_are_bounded() {
+        for (text, key, reason) in [
+            (
+                "[evaluation]\ntarget_distance = 1e308\n",
+                "evaluation.target_distance",
+                "at most 1000 m",
+            ),
+            (
+                "[evaluation]\npenalty_below = 1001\n",
+                "evaluation.penalty_below",
+                "at most 1000 m",
+            ),
+            (
+                "[evaluation]\npenalty_factor = 1e300\n",
+                "evaluation.penalty_factor",
+                "at most 1000",
+            ),
+            (
+                "[evaluation]\nweak_factor = 1\n",
+                "evaluation.weak_factor",
+                "in (0, 1)",
+            ),
+            (
+                "[evaluation]\nweak_factor = 0\n",
+                "evaluation.weak_factor",
+                "in (0, 1)",
+            ),
+            (
+                "[physics]\ntimestep = 1e308\n",
+                "physics.timestep",
+                "too coarse (max 0.05)",
+            ),
+        ] {
+            let e = Config::from_toml(text, "x.toml").unwrap_err().to_string();
+            assert!(e.contains(key) && e.contains(reason), "{text}: {e}");
+        }
+        let ok = "[evaluation]\ntarget_distance = 1000\npenalty_below = 1000\npenalty_factor = 1000\nweak_factor = 0.999\n";
+        Config::from_toml(ok, "ok.toml").unwrap();
     }
 
     /// `[environment]`: a value of the wrong type names its key and line, a key of

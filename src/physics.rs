@@ -9,6 +9,12 @@ use serde::{Deserialize, Serialize};
 /// more than 100 000 steps, and `1e-300` would never end.
 pub const MIN_TIMESTEP: f64 = 1e-5;
 
+/// Largest physics timestep modevo accepts (s), in configs and `modevo sim --timestep`:
+/// 50 ms, 25× the paper's 2 ms (with the default 100 Hz controller a config cannot even
+/// go above 10 ms: `control.rate` must fit in a step). `sim --timestep 1e308` stepped once
+/// and reported 10³⁰⁸ s simulated.
+pub const MAX_TIMESTEP: f64 = 0.05;
+
 /// Physical parameters of the world and the robots.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -251,10 +257,14 @@ impl PhysicsConfig {
                 ),
             ));
         }
-        if self.timestep > 0.05 {
+        if self.timestep > MAX_TIMESTEP {
             return Err((
                 "physics.timestep".into(),
-                format!("{} s is too coarse (max 0.05)", self.timestep),
+                format!(
+                    "{} s is too coarse (max {})",
+                    crate::mjcf::num(self.timestep),
+                    crate::mjcf::num(MAX_TIMESTEP)
+                ),
             ));
         }
         Ok(())

@@ -836,3 +836,47 @@ fn devices_fifos_and_folders_are_refused_unread() {
     assert_clean_failure(&o, "zero.csv: is a character device, not a regular file");
     assert_clean_failure(&o, "zero.toml");
 }
+
+/// Config values docs/config.md says are refused but were accepted: the file, the key and
+/// the reason, exit code 1, nothing run.
+#[test]
+fn unphysical_config_values_name_the_file_and_key() {
+    let t = tempfile::tempdir().unwrap();
+    let walker = "tests/golden/walker_genome.json";
+    for (body, needle) in [
+        (
+            "[evaluation]\nweak_factor = nan\n",
+            "`evaluation.weak_factor` must be a torque factor in (0, 1)",
+        ),
+        (
+            "[evaluation]\nweak_factor = inf\n",
+            "`evaluation.weak_factor` must be a torque factor in (0, 1)",
+        ),
+        (
+            "[evaluation]\nweak_factor = -1\n",
+            "`evaluation.weak_factor` must be a torque factor in (0, 1)",
+        ),
+        (
+            "[evaluation]\ntarget_distance = 1e308\n",
+            "`evaluation.target_distance` must be at most 1000 m",
+        ),
+        (
+            "[environment]\nterrain = \"flat\"\nangle = 5\n",
+            "`environment.angle` applies to terrain = \"slope\", not \"flat\"",
+        ),
+        (
+            "[environment]\nterrain = \"slope\"\nangle = \"abc\"\n",
+            "line 3, column 9 (`environment.angle`): invalid type: string \"abc\", expected f64",
+        ),
+        (
+            "[environment]\nterrain = \"rugged\"\nsize = 1e-9\n",
+            "`environment.size` = 1e-9 m is smaller than the wavelength (0.3 m, the default)",
+        ),
+    ] {
+        let cfg = t.path().join("values.toml");
+        std::fs::write(&cfg, body).unwrap();
+        let o = modevo_within(&["eval", walker, "--config", cfg.to_str().unwrap()], 60);
+        assert_clean_failure(&o, needle);
+        assert_clean_failure(&o, "values.toml: ");
+    }
+}

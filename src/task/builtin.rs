@@ -164,18 +164,20 @@ impl External {
     /// From `[task] kind = "external"` and its `params`: `senses` (two of `"max"`,
     /// `"min"`; default the paper's), `names` (default `["dis", "rem"]`), `invalid` (the
     /// objectives of an invalid robot; default 0 for a maximised objective and 10⁹ for a
-    /// minimised one, as the paper's task).
-    pub fn from_config(c: &TaskConfig) -> Result<External, String> {
+    /// minimised one, as the paper's task). The error names the parameter
+    /// (`task.params.invalid`) and the reason.
+    pub fn from_config(c: &TaskConfig) -> Result<External, (String, String)> {
         let mut e = External {
             senses: [Sense::Maximize, Sense::Minimize],
             names: ["dis".into(), "rem".into()],
             invalid: [0.0, UNSTABLE_REM],
         };
         for (key, v) in &c.params {
-            let pair = |v: &toml::Value| -> Result<[toml::Value; 2], String> {
+            let bad = |reason: String| (format!("task.params.{key}"), reason);
+            let pair = |v: &toml::Value| -> Result<[toml::Value; 2], (String, String)> {
                 match v.as_array().map(|a| a.as_slice()) {
                     Some([a, b]) => Ok([a.clone(), b.clone()]),
-                    _ => Err(format!("`{key}` must be a list of two values, got {v}")),
+                    _ => Err(bad(format!("must be a list of two values, got {v}"))),
                 }
             };
             match key.as_str() {
@@ -184,9 +186,7 @@ impl External {
                     let one = |x: &toml::Value| match x.as_str() {
                         Some("max" | "maximize" | "maximise") => Ok(Sense::Maximize),
                         Some("min" | "minimize" | "minimise") => Ok(Sense::Minimize),
-                        _ => Err(format!(
-                            "`senses` entries must be \"max\" or \"min\", got {x}"
-                        )),
+                        _ => Err(bad(format!("entries must be \"max\" or \"min\", got {x}"))),
                     };
                     e.senses = [one(&a)?, one(&b)?];
                     if !c.params.contains_key("invalid") {
@@ -201,7 +201,7 @@ impl External {
                     let one = |x: &toml::Value| {
                         x.as_str()
                             .map(str::to_owned)
-                            .ok_or_else(|| format!("`names` entries must be strings, got {x}"))
+                            .ok_or_else(|| bad(format!("entries must be strings, got {x}")))
                     };
                     e.names = [one(&a)?, one(&b)?];
                 }
@@ -211,16 +211,14 @@ impl External {
                         x.as_float()
                             .or_else(|| x.as_integer().map(|i| i as f64))
                             .filter(|f| f.is_finite())
-                            .ok_or_else(|| {
-                                format!("`invalid` entries must be finite numbers, got {x}")
-                            })
+                            .ok_or_else(|| bad(format!("entries must be finite numbers, got {x}")))
                     };
                     e.invalid = [one(&a)?, one(&b)?];
                 }
-                other => {
-                    return Err(format!(
-                    "unknown parameter `{other}` of kind = \"external\" (senses, names, invalid)"
-                ))
+                _ => {
+                    return Err(bad(
+                        "is not a parameter of kind = \"external\" (senses, names, invalid)".into(),
+                    ))
                 }
             }
         }

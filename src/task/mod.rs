@@ -281,9 +281,7 @@ impl TaskConfig {
             }
             "external" => {
                 only("heading", self.heading.is_some())?;
-                External::from_config(self)
-                    .map(TaskRef::new)
-                    .map_err(|r| ("task.params".to_owned(), r))
+                External::from_config(self).map(TaskRef::new)
             }
             name => {
                 only("heading", self.heading.is_some())?;

@@ -837,6 +837,76 @@ fn devices_fifos_and_folders_are_refused_unread() {
     assert_clean_failure(&o, "zero.toml");
 }
 
+/// `repertoire --range 1e308` never drew archive.png (plotters' axis ticks over an
+/// infinite span): the range is bounded by what a robot travels in a run. Other flags that
+/// were accepted though meaningless, each refused naming the flag, before any file is read.
+#[test]
+fn meaningless_flags_are_refused_naming_the_flag() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("rep");
+    let out = out.to_str().unwrap();
+    let walker = "tests/golden/walker_genome.json";
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["repertoire", walker, "--out", out, "--range", "1e308", "-q"],
+            "--range must be at most 1000 m",
+        ),
+        (
+            vec![
+                "repertoire",
+                walker,
+                "--out",
+                out,
+                "--evaluations",
+                "0",
+                "-q",
+            ],
+            "--evaluations, --bins and --batch must be at least 1",
+        ),
+        (
+            vec!["recover", out, "--fail", "0", "--kappa", "nan"],
+            "--kappa must be a finite number ≥ 0, got NaN",
+        ),
+        (
+            vec!["recover", out, "--fail", "0", "--kappa", "inf"],
+            "--kappa must be a finite number ≥ 0, got inf",
+        ),
+        (
+            vec!["recover", out, "--fail", "0", "--kappa=-5"],
+            "--kappa must be a finite number ≥ 0, got -5",
+        ),
+        (
+            vec!["bench", "--ctrl-noise", "nan", "--stepping-only"],
+            "--ctrl-noise must be a finite number ≥ 0, got NaN",
+        ),
+        (
+            vec!["bench", "--ctrl-noise=-1", "--stepping-only"],
+            "--ctrl-noise must be a finite number ≥ 0, got -1",
+        ),
+        (
+            vec!["bench", "--seconds", "inf"],
+            "--seconds must be a finite number of seconds > 0, got inf",
+        ),
+        (
+            vec!["sim", "benches/models/snake5.xml", "--timestep", "1e308"],
+            "--timestep must be at most 0.05 s",
+        ),
+        (
+            vec!["render", walker, "--out", out, "--time", "nan"],
+            "--time must be a finite number of seconds ≥ 0, got NaN",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = modevo_within(&args, 60);
+        assert_clean_failure(&o, needle);
+        assert!(o.stdout.is_empty(), "{args:?}: nothing ran");
+    }
+    assert!(
+        !t.path().join("rep").exists(),
+        "no repertoire folder was made"
+    );
+}
+
 /// Config values docs/config.md says are refused but were accepted: the file, the key and
 /// the reason, exit code 1, nothing run.
 #[test]

@@ -10,7 +10,7 @@
 //! cost); `stiff_cost_ratio` the same with `contacts = "stiff"` added (the recommended
 //! physics, configs/robust.toml); `--no-stick` skips both.
 
-use super::Outcome;
+use super::{flags, Outcome};
 use crate::mujoco::{Data, Model};
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -46,7 +46,7 @@ pub(crate) struct BenchArgs {
     /// Measurements per side, at most 1000; the best of each side is compared.
     #[arg(long, default_value_t = 3)]
     repeats: u32,
-    /// Uniform control noise amplitude (testspeed's `ctrlnoise`).
+    /// Uniform control noise amplitude (testspeed's `ctrlnoise`), ≥ 0.
     #[arg(long, default_value_t = 0.01)]
     ctrl_noise: f64,
     /// Print one JSON object instead of text.
@@ -92,8 +92,8 @@ pub(crate) struct BenchArgs {
     /// its `[environment]` replaced by each terrain (default: configs/quick.toml).
     #[arg(long, requires = "terrains")]
     config: Option<PathBuf>,
-    /// With `--terrains`: simulated seconds of each timed run, after an untimed passive
-    /// settle.
+    /// With `--terrains`: simulated seconds of each timed run (at most 600), after an
+    /// untimed passive settle.
     #[arg(long, default_value_t = 2.0)]
     seconds: f64,
 }
@@ -198,6 +198,16 @@ fn testspeed(model: &Path, steps: u64, noise: f64) -> Result<f64> {
 }
 
 pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
+    // Every float flag, whichever benchmark uses it, before anything runs.
+    flags::non_negative("--ctrl-noise", a.ctrl_noise, "")?;
+    flags::positive("--seconds", a.seconds, "seconds")?;
+    flags::at_most(
+        "--seconds",
+        a.seconds,
+        crate::config::MAX_SIMULATED_SECONDS,
+        "s",
+        " of simulated time (evaluation.duration's bound)",
+    )?;
     if !a.configs.is_empty() {
         return configs(&a);
     }
@@ -350,12 +360,8 @@ fn configs(a: &BenchArgs) -> Result<Outcome> {
 
 /// `modevo bench --terrains`.
 fn terrains(a: &BenchArgs) -> Result<Outcome> {
-    if !(a.seconds > 0.0 && a.seconds <= 600.0) || a.repeats == 0 || a.repeats > MAX_REPEATS {
-        bail!(
-            "--seconds must be in (0, 600] and --repeats in 1…{MAX_REPEATS}, got {} and {}",
-            a.seconds,
-            a.repeats
-        );
+    if a.repeats == 0 || a.repeats > MAX_REPEATS {
+        bail!("--repeats must be in 1…{MAX_REPEATS}, got {}", a.repeats);
     }
     let genome = a
         .genome

@@ -8,6 +8,7 @@ mod bench_eval;
 #[cfg(feature = "rapier")]
 mod crossval;
 mod damage;
+mod flags;
 mod recovery;
 mod render;
 mod report;
@@ -94,7 +95,22 @@ pub fn main() -> ExitCode {
             };
         }
     };
-    let result = match cli.command {
+    match dispatch(cli.command) {
+        Ok(Outcome::Ok) => ExitCode::SUCCESS,
+        Ok(Outcome::Problem) => ExitCode::from(2),
+        Err(e) => {
+            if is_broken_pipe(&e) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("error: {}", error_message(&e));
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// Runs one subcommand.
+fn dispatch(command: Command) -> anyhow::Result<Outcome> {
+    match command {
         Command::Sim(a) => sim::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Random(a) => robot::random(a),
@@ -114,17 +130,6 @@ pub fn main() -> ExitCode {
         Command::Study(a) => study::run(a),
         Command::Compare(a) => study::compare(a),
         Command::View(a) => view::run(a),
-    };
-    match result {
-        Ok(Outcome::Ok) => ExitCode::SUCCESS,
-        Ok(Outcome::Problem) => ExitCode::from(2),
-        Err(e) => {
-            if is_broken_pipe(&e) {
-                return ExitCode::SUCCESS;
-            }
-            eprintln!("error: {}", error_message(&e));
-            ExitCode::from(1)
-        }
     }
 }
 

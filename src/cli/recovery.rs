@@ -3,7 +3,8 @@
 
 use super::robot::{load_genome, ConfigArg};
 use super::run::{pool, stop_flag};
-use super::Outcome;
+use super::{flags, Outcome};
+use crate::config::MAX_TRAVEL_DISTANCE;
 use crate::eval::FailureMode;
 use crate::moo::map_elites::MapElitesParams;
 use crate::recovery::{
@@ -34,13 +35,13 @@ pub(crate) struct RepertoireArgs {
     out: PathBuf,
     #[command(flatten)]
     config: ConfigArg,
-    /// Total evaluations (intact trials), at most 10⁸.
+    /// Total evaluations (intact trials), 1 to 10⁸.
     #[arg(long, default_value_t = 10_000)]
     evaluations: u64,
     /// Cells per side of the (Δx, Δy) grid, at most 1000.
     #[arg(long, default_value_t = 20)]
     bins: usize,
-    /// The grid spans [−RANGE, RANGE]² metres.
+    /// The grid spans [−RANGE, RANGE]² metres (RANGE at most 1000).
     #[arg(long, default_value_t = 1.0)]
     range: f64,
     /// Candidates per batch (one checkpoint per batch), at most 100000.
@@ -61,10 +62,21 @@ pub(crate) struct RepertoireArgs {
 }
 
 pub(crate) fn repertoire(a: RepertoireArgs) -> Result<Outcome> {
-    let config = a.config.load()?;
-    let genome = load_genome(&a.genome)?;
-    if a.bins == 0 || a.batch == 0 {
-        bail!("--bins and --batch must be at least 1");
+    flags::positive("--range", a.range, "metres")?;
+    flags::at_most(
+        "--range",
+        a.range,
+        MAX_TRAVEL_DISTANCE,
+        "m",
+        ", far beyond what a robot travels in a run (the fastest modevo evolved: 1.4 m in 10 s; displacements beyond the range fall into the border cells)",
+    )?;
+    if a.evaluations == 0 || a.bins == 0 || a.batch == 0 {
+        bail!(
+            "--evaluations, --bins and --batch must be at least 1, got {}, {} and {}",
+            a.evaluations,
+            a.bins,
+            a.batch
+        );
     }
     for (flag, v, max) in [
         ("--evaluations", a.evaluations, MAX_EVALUATIONS),
@@ -76,12 +88,8 @@ pub(crate) fn repertoire(a: RepertoireArgs) -> Result<Outcome> {
             bail!("{flag} must be at most {max}, got {v}");
         }
     }
-    if !(a.range.is_finite() && a.range > 0.0) {
-        bail!(
-            "--range must be a positive number of metres, got {}",
-            a.range
-        );
-    }
+    let config = a.config.load()?;
+    let genome = load_genome(&a.genome)?;
     let settings = RepertoireSettings {
         evaluations: a.evaluations,
         bins: a.bins,
@@ -143,7 +151,7 @@ pub(crate) struct RecoverArgs {
     /// Stop once a trial reaches ALPHA × the best expected progress.
     #[arg(long, default_value_t = 0.9)]
     alpha: f64,
-    /// UCB exploration weight.
+    /// UCB exploration weight (≥ 0).
     #[arg(long, default_value_t = 0.05)]
     kappa: f64,
     /// Print one JSON object per failure (also written to DIR/recovery_jJ.json).
@@ -152,6 +160,8 @@ pub(crate) struct RecoverArgs {
 }
 
 pub(crate) fn recover(a: RecoverArgs) -> Result<Outcome> {
+    flags::within("--alpha", a.alpha, 0.0, 1.0, "")?;
+    flags::non_negative("--kappa", a.kappa, "")?;
     let mode = FailureMode::parse(&a.mode).with_context(|| {
         format!(
             "--mode {}: not a damage mode (passive, locked, weak, sensor_loss)",
@@ -160,9 +170,6 @@ pub(crate) fn recover(a: RecoverArgs) -> Result<Outcome> {
     })?;
     if mode == FailureMode::LimbLoss {
         bail!("--mode limb_loss changes the body, which a repertoire of this body cannot cover");
-    }
-    if !(0.0..=1.0).contains(&a.alpha) {
-        bail!("--alpha must be in [0, 1], got {}", a.alpha);
     }
     let state = RepertoireState::load(&a.dir)?;
     let config = state.config()?;

@@ -4,7 +4,7 @@
 #![cfg_attr(not(feature = "render"), allow(dead_code, unused_imports))]
 
 use super::robot::{load_genome, ConfigArg};
-use super::Outcome;
+use super::{flags, Outcome};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -83,8 +83,24 @@ fn robot_kind(path: &Path) -> Result<RobotFile> {
     }
 }
 
+pub(crate) fn run(a: RenderArgs) -> Result<Outcome> {
+    // The flags first, named as the user wrote them (src/render.rs checks the same
+    // options again for callers from code).
+    flags::non_negative("--time", a.time, "seconds")?;
+    flags::at_most("--time", a.time, MAX_TIME, "s", " of simulated time")?;
+    flags::finite("--azimuth", a.azimuth, "degrees")?;
+    flags::finite("--elevation", a.elevation, "degrees")?;
+    if let Some(d) = a.distance {
+        flags::positive("--distance", d, "metres")?;
+    }
+    draw(a)
+}
+
+/// Longest `--time` (s): an hour of simulated time (`sim --seconds` has the same bound).
+const MAX_TIME: f64 = 3600.0;
+
 #[cfg(not(feature = "render"))]
-pub(crate) fn run(_a: RenderArgs) -> Result<Outcome> {
+fn draw(_a: RenderArgs) -> Result<Outcome> {
     bail!(
         "this modevo was built without the `render` feature: rebuild with default features \
          (it needs Debian's libosmesa6-dev)"
@@ -92,7 +108,7 @@ pub(crate) fn run(_a: RenderArgs) -> Result<Outcome> {
 }
 
 #[cfg(feature = "render")]
-pub(crate) fn run(a: RenderArgs) -> Result<Outcome> {
+fn draw(a: RenderArgs) -> Result<Outcome> {
     use crate::render::{self as r, RenderOptions};
 
     let kind = robot_kind(&a.robot)?;

@@ -1,10 +1,11 @@
 //! `modevo sim FILE.xml --seconds S`: load, step, report speed and stability. Ctrl-C stops
 //! the stepping and reports what was stepped so far.
 
+use super::flags;
 use super::Outcome;
 use crate::mjcf::num;
 use crate::mujoco::{Data, Model};
-use crate::physics::MIN_TIMESTEP;
+use crate::physics::{MAX_TIMESTEP, MIN_TIMESTEP};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use std::io::Write;
@@ -20,8 +21,8 @@ pub(crate) struct SimArgs {
     /// Simulated time to run (s), at most 3600 (as `render --time`).
     #[arg(long, default_value_t = 10.0)]
     seconds: f64,
-    /// Physics timestep override (s), at least 1e-5 (10 µs, 25× finer than modevo's finest
-    /// studies); default: the model's.
+    /// Physics timestep override (s), from 1e-5 (10 µs, 25× finer than modevo's finest
+    /// studies) to 0.05 (as physics.timestep); default: the model's.
     #[arg(long)]
     timestep: Option<f64>,
 }
@@ -31,22 +32,16 @@ pub(crate) struct SimArgs {
 const MAX_SECONDS: f64 = 3600.0;
 
 pub(crate) fn run(a: SimArgs) -> Result<Outcome> {
-    if !(a.seconds.is_finite() && a.seconds > 0.0) {
-        bail!(
-            "--seconds must be a positive number, got {}",
-            num(a.seconds)
-        );
-    }
-    if a.seconds > MAX_SECONDS {
-        bail!(
-            "--seconds must be at most {MAX_SECONDS} s of simulated time, got {}",
-            num(a.seconds)
-        );
-    }
+    flags::positive("--seconds", a.seconds, "seconds")?;
+    flags::at_most(
+        "--seconds",
+        a.seconds,
+        MAX_SECONDS,
+        "s",
+        " of simulated time",
+    )?;
     if let Some(dt) = a.timestep {
-        if !(dt.is_finite() && dt > 0.0) {
-            bail!("--timestep must be a positive number, got {}", num(dt));
-        }
+        flags::positive("--timestep", dt, "seconds")?;
         if dt < MIN_TIMESTEP {
             bail!(
                 "--timestep must be at least {} s, got {}: a simulated second would take more than 100000 steps",
@@ -54,6 +49,13 @@ pub(crate) fn run(a: SimArgs) -> Result<Outcome> {
                 num(dt)
             );
         }
+        flags::at_most(
+            "--timestep",
+            dt,
+            MAX_TIMESTEP,
+            "s",
+            " (physics.timestep's bound: 25× the paper's 2 ms)",
+        )?;
     }
     let mut model = Model::from_xml_file(&a.file)?;
     if let Some(dt) = a.timestep {

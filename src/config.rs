@@ -19,6 +19,19 @@ use std::sync::Arc;
 /// at 600 s it is already about 6 million steps at 2 ms; i64::MAX seconds would never end.
 pub const MAX_SIMULATED_SECONDS: f64 = 600.0;
 
+/// Longest distance (m) modevo accepts where a setting is a distance a robot travels in a
+/// run (`evaluation.target_distance`, `evaluation.penalty_below`, `repertoire --range`):
+/// 1000× the paper's 1 m target. The fastest robot modevo evolved walked 1.4 m in 10 s
+/// (0.14 m/s), so even the longest run allowed ([`MAX_SIMULATED_SECONDS`]) takes it about
+/// 85 m; a rem this far stays far below the 10⁹ an invalid robot scores
+/// ([`crate::task::UNSTABLE_REM`]), and `1e308` made rem infinite.
+pub const MAX_TRAVEL_DISTANCE: f64 = 1000.0;
+
+/// Largest `evaluation.penalty_factor`: 1000× (the paper: 1.5). Times a rem of at most
+/// about [`MAX_TRAVEL_DISTANCE`] that keeps a penalised robot's rem below the 10⁹ of an
+/// invalid one, so that every valid robot still dominates every invalid one.
+pub const MAX_PENALTY_FACTOR: f64 = 1000.0;
+
 /// Largest `experiment.population` (μ = λ): 1250× the paper's 80. A generation holds
 /// μ + λ genomes with their evaluations in memory and the checkpoint writes them all.
 pub const MAX_POPULATION: usize = 100_000;
@@ -51,6 +64,94 @@ pub fn check_threads(threads: usize) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+/// Largest config file modevo reads (bytes): 16 MiB. A config is a few kilobytes; even a
+/// `failure_joints` list naming thousands of joints is far below it.
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// Reads a file a user named whose size modevo does not control (a config, a genome, a
+/// height map, an MJCF model), refusing before reading anything what is not a regular file
+/// — a folder, a device such as `/dev/zero` (which never ends), a FIFO or a socket (which
+/// block) — and a file of more than `limit` bytes; `what` names the kind of file in that
+/// message ("a config file"). The file is read through [`std::io::Read::take`], so one that
+/// grows while it is read stops at the limit too. The error is the reason, for the caller
+/// to put after the file's name: "is a character device, not a regular file".
+pub fn read_user_file(path: &Path, limit: u64, what: &str) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let refuse = |why: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, why);
+    let too_large = |len: u64| {
+        refuse(format!(
+            "holds {len} bytes, more than modevo's limit of {limit} bytes ({}) for {what}",
+            human_bytes(limit)
+        ))
+    };
+    let kind = |m: &std::fs::Metadata| -> Option<&'static str> {
+        let t = m.file_type();
+        if t.is_file() {
+            return None;
+        }
+        if t.is_dir() {
+            return Some("a folder");
+        }
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::FileTypeExt;
+            if t.is_char_device() {
+                return Some("a character device");
+            }
+            if t.is_block_device() {
+                return Some("a block device");
+            }
+            if t.is_fifo() {
+                return Some("a FIFO");
+            }
+            if t.is_socket() {
+                return Some("a socket");
+            }
+        }
+        Some("not a regular file")
+    };
+    let not_a_file = |k: &str| refuse(format!("is {k}, not a regular file"));
+    // Before opening: opening a FIFO for reading blocks until a writer comes.
+    let meta = std::fs::metadata(path)?;
+    if let Some(k) = kind(&meta) {
+        return Err(not_a_file(k));
+    }
+    if meta.len() > limit {
+        return Err(too_large(meta.len()));
+    }
+    let file = std::fs::File::open(path)?;
+    // The file opened may not be the one looked at (replaced in between).
+    if let Some(k) = kind(&file.metadata()?) {
+        return Err(not_a_file(k));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(limit + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+/// [`read_user_file`] for a text file: UTF-8 or refused.
+pub fn read_user_text(path: &Path, limit: u64, what: &str) -> std::io::Result<String> {
+    String::from_utf8(read_user_file(path, limit, what)?).map_err(|_| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("is not UTF-8 text, which {what} must be"),
+        )
+    })
+}
+
+/// 16 MiB, 64 KiB, 100 bytes.
+fn human_bytes(n: u64) -> String {
+    match n {
+        n if n >= 1 << 30 && n % (1 << 30) == 0 => format!("{} GiB", n >> 30),
+        n if n >= 1 << 20 && n % (1 << 20) == 0 => format!("{} MiB", n >> 20),
+        n if n >= 1 << 10 && n % (1 << 10) == 0 => format!("{} KiB", n >> 10),
+        n => format!("{n} bytes"),
+    }
 }
 
 /// A configuration problem: which file, which key, why.
@@ -147,6 +248,14 @@ impl Default for DevelopmentSection {
     }
 }
 
+/// Only the `[environment]` table of a config file, the other sections ignored
+/// ([`Config::from_toml_in`]).
+#[derive(Deserialize)]
+struct EnvironmentOnly {
+    #[serde(default)]
+    environment: Option<crate::terrain::EnvironmentKeys>,
+}
+
 /// A whole configuration file.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -170,9 +279,11 @@ pub struct Config {
 impl Config {
     /// Reads and validates a config file.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-            path: path.to_owned(),
-            source,
+        let text = read_user_text(path, MAX_CONFIG_BYTES, "a config file").map_err(|source| {
+            ConfigError::Read {
+                path: path.to_owned(),
+                source,
+            }
         })?;
         Config::from_toml_in(&text, &path.display().to_string(), path.parent())
     }
@@ -190,15 +301,36 @@ impl Config {
         label: &str,
         base: Option<&Path>,
     ) -> Result<Config, ConfigError> {
-        let mut c: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let parse_error = |e: toml::de::Error| ConfigError::Parse {
             path: label.to_owned(),
             message: toml_error(text, &e),
-        })?;
+        };
+        // `[environment]` first, on its own: which keys it may have depends on its
+        // `terrain`, and an error about that found inside the whole parse (serde's
+        // `try_from`) would point at the section's header, not name the key as a BadValue.
+        let env: EnvironmentOnly = toml::from_str(text).map_err(parse_error)?;
+        if let Some(keys) = env.environment {
+            Terrain::from_keys(keys).map_err(|(field, reason)| ConfigError::BadValue {
+                path: label.to_owned(),
+                field,
+                reason,
+            })?;
+        }
+        let mut c: Config = toml::from_str(text).map_err(parse_error)?;
         c.genome
             .load_fixed_body(base)
             .map_err(|(f, reason)| ConfigError::BadValue {
                 path: label.to_owned(),
                 field: format!("genome.{f}"),
+                reason,
+            })?;
+        // The terrain's ranges before its file is read: `height = nan` is about the height,
+        // not about the map it would scale.
+        c.environment
+            .validate()
+            .map_err(|(field, reason)| ConfigError::BadValue {
+                path: label.to_owned(),
+                field,
                 reason,
             })?;
         c.environment
@@ -336,6 +468,38 @@ impl Config {
             if !(x.is_finite() && x > 0.0) {
                 return Err(bad(k, format!("must be a positive number, got {x}")));
             }
+        }
+        for (k, x) in [
+            ("evaluation.target_distance", v.target_distance),
+            ("evaluation.penalty_below", v.penalty_below),
+        ] {
+            if x > MAX_TRAVEL_DISTANCE {
+                return Err(bad(
+                    k,
+                    format!(
+                        "must be at most {MAX_TRAVEL_DISTANCE} m, far beyond what a robot travels in a run (the fastest modevo evolved: 1.4 m in 10 s), got {}",
+                        crate::mjcf::num(x)
+                    ),
+                ));
+            }
+        }
+        if v.penalty_factor > MAX_PENALTY_FACTOR {
+            return Err(bad(
+                "evaluation.penalty_factor",
+                format!(
+                    "must be at most {MAX_PENALTY_FACTOR}, so that a penalised rem stays below the 1e9 of an invalid robot, got {}",
+                    crate::mjcf::num(v.penalty_factor)
+                ),
+            ));
+        }
+        let k = v.weak_factor;
+        if !(k > 0.0 && k < 1.0) {
+            return Err(bad(
+                "evaluation.weak_factor",
+                format!(
+                    "must be a torque factor in (0, 1) (0 is the mode `passive`, 1 an intact motor), got {k}"
+                ),
+            ));
         }
         if let Some(x) = v.max_com_drop {
             if !(x.is_finite() && x > 0.0) {
@@ -558,6 +722,262 @@ mod tests {
         // The bounds themselves are allowed.
         let ok = "[evaluation]\nsettle_time = 600\nduration = 600\n[physics]\ntimestep = 1e-5\n";
         Config::from_toml(ok, "ok.toml").unwrap();
+    }
+
+    /// Keys where a negative value means something: directions and angles, and the
+    /// objectives an invalid robot gets (whatever the program driving the run says).
+    const NEGATIVE_ALLOWED: &[&str] = &[
+        "environment.angle",
+        "environment.direction",
+        "task.heading",
+        "task.params.invalid",
+    ];
+
+    /// Where a float sits in a config table: the key's path and, in an array, the index.
+    type FloatAt = (Vec<String>, Option<usize>);
+
+    fn float_keys(t: &toml::Table, prefix: &[String], out: &mut Vec<FloatAt>) {
+        for (k, v) in t {
+            let path: Vec<String> = prefix.iter().cloned().chain([k.clone()]).collect();
+            match v {
+                toml::Value::Float(_) => out.push((path, None)),
+                toml::Value::Array(a) => {
+                    for (i, x) in a.iter().enumerate() {
+                        if x.is_float() {
+                            out.push((path.clone(), Some(i)));
+                        }
+                    }
+                }
+                toml::Value::Table(sub) => float_keys(sub, &path, out),
+                _ => {}
+            }
+        }
+    }
+
+    fn set_float(t: &mut toml::Table, (path, index): &FloatAt, x: f64) {
+        let (last, sections) = path.split_last().unwrap();
+        let mut t = t;
+        for s in sections {
+            t = t.get_mut(s).unwrap().as_table_mut().unwrap();
+        }
+        match index {
+            None => t[last] = toml::Value::Float(x),
+            Some(i) => t[last].as_array_mut().unwrap()[*i] = toml::Value::Float(x),
+        }
+    }
+
+    /// The config schema's every float key, from the resolved default config and the
+    /// variants that have keys of their own (`evaluation.max_com_drop`, each terrain kind
+    /// as it is written, the `heading` and `external` tasks): NaN, ∞ and −∞ are refused
+    /// naming the key, and so is −1 but where [`NEGATIVE_ALLOWED`] (where it is accepted).
+    /// A new float key is covered without a new test.
+    #[test]
+    fn every_float_key_refuses_nan_infinity_and_meaningless_negatives() {
+        use crate::terrain::{EnvironmentKeys, SizeKey, TERRAIN_KEYS};
+        let dir = tempfile::tempdir().unwrap();
+        let map = dir.path().join("map.csv");
+        std::fs::write(&map, "0,1\n1,0\n").unwrap();
+        let base: toml::Table = Config::default().to_toml().parse().unwrap();
+        let mut variants = vec![base.clone()];
+        let mut guard = base.clone();
+        guard["evaluation"]
+            .as_table_mut()
+            .unwrap()
+            .insert("max_com_drop".into(), toml::Value::Float(0.05));
+        variants.push(guard);
+        for (kind, _) in TERRAIN_KEYS {
+            let file = kind == "file";
+            let terrain = Terrain::from_keys(EnvironmentKeys {
+                terrain: Some(kind.into()),
+                path: file.then(|| map.clone()),
+                size: file.then_some(SizeKey::Extent([2.0, 2.0])),
+                ..EnvironmentKeys::default()
+            })
+            .unwrap();
+            let mut t = base.clone();
+            t.insert(
+                "environment".into(),
+                toml::Value::try_from(&terrain).unwrap(),
+            );
+            variants.push(t);
+        }
+        for task in [
+            "kind = \"heading\"\nheading = 0.0\n",
+            "kind = \"external\"\nparams = { invalid = [0.0, 1e9] }\n",
+        ] {
+            let mut t = base.clone();
+            t.insert("task".into(), toml::Value::Table(task.parse().unwrap()));
+            variants.push(t);
+        }
+        let mut cases = 0;
+        for v in &variants {
+            Config::from_toml(&toml::to_string(v).unwrap(), "ok.toml").unwrap();
+            let mut floats = Vec::new();
+            float_keys(v, &[], &mut floats);
+            for at in floats {
+                let key = at.0.join(".");
+                let negative_ok = NEGATIVE_ALLOWED.contains(&key.as_str());
+                for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0] {
+                    let mut t = v.clone();
+                    set_float(&mut t, &at, x);
+                    let text = toml::to_string(&t).unwrap();
+                    let r = Config::from_toml(&text, "x.toml");
+                    if x == -1.0 && negative_ok {
+                        r.unwrap_or_else(|e| panic!("{key} = -1 is meaningful: {e}"));
+                        continue;
+                    }
+                    let e = match r {
+                        Ok(_) => panic!("{key} = {x} was accepted"),
+                        Err(e) => e.to_string(),
+                    };
+                    assert!(
+                        e.starts_with("x.toml: ") && e.contains(&format!("`{key}")),
+                        "{key} = {x}: {e}"
+                    );
+                    cases += 1;
+                }
+            }
+        }
+        // The defaults alone have more than 40 float keys; every kind adds its own.
+        assert!(cases > 4 * 40, "only {cases} cases");
+    }
+
+    #[test]
+    fn user_files_are_read_only_when_regular_and_bounded() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("a.toml");
+        std::fs::write(&f, "x = 1\n").unwrap();
+        assert_eq!(read_user_text(&f, 6, "a config file").unwrap(), "x = 1\n");
+        let e = read_user_file(&f, 5, "a config file")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "holds 6 bytes, more than modevo's limit of 5 bytes (5 bytes) for a config file"
+        );
+        let e = read_user_file(dir.path(), 100, "a config file").unwrap_err();
+        assert_eq!(e.to_string(), "is a folder, not a regular file");
+        let e = read_user_file(Path::new("/dev/zero"), 100, "a config file").unwrap_err();
+        assert_eq!(e.to_string(), "is a character device, not a regular file");
+        std::fs::write(&f, [0xff, 0xfe]).unwrap();
+        let e = read_user_text(&f, 100, "a config file").unwrap_err();
+        assert!(e.to_string().contains("not UTF-8"), "{e}");
+        assert_eq!(human_bytes(MAX_CONFIG_BYTES), "16 MiB");
+        // Config::load says which file and why.
+        let e = Config::load(Path::new("/dev/zero")).unwrap_err();
+        let shown = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+        assert_eq!(
+            shown,
+            "cannot read config file /dev/zero: is a character device, not a regular file"
+        );
+    }
+
+    #[test]
+    fn distances_and_factors_are_bounded() {
+        for (text, key, reason) in [
+            (
+                "[evaluation]\ntarget_distance = 1e308\n",
+                "evaluation.target_distance",
+                "at most 1000 m",
+            ),
+            (
+                "[evaluation]\npenalty_below = 1001\n",
+                "evaluation.penalty_below",
+                "at most 1000 m",
+            ),
+            (
+                "[evaluation]\npenalty_factor = 1e300\n",
+                "evaluation.penalty_factor",
+                "at most 1000",
+            ),
+            (
+                "[evaluation]\nweak_factor = 1\n",
+                "evaluation.weak_factor",
+                "in (0, 1)",
+            ),
+            (
+                "[evaluation]\nweak_factor = 0\n",
+                "evaluation.weak_factor",
+                "in (0, 1)",
+            ),
+            (
+                "[physics]\ntimestep = 1e308\n",
+                "physics.timestep",
+                "too coarse (max 0.05)",
+            ),
+        ] {
+            let e = Config::from_toml(text, "x.toml").unwrap_err().to_string();
+            assert!(e.contains(key) && e.contains(reason), "{text}: {e}");
+        }
+        let ok = "[evaluation]\ntarget_distance = 1000\npenalty_below = 1000\npenalty_factor = 1000\nweak_factor = 0.999\n";
+        Config::from_toml(ok, "ok.toml").unwrap();
+    }
+
+    /// `[environment]`: a value of the wrong type names its key and line, a key of
+    /// another terrain kind is a BadValue naming it, and a bound between two keys blames
+    /// the one that was set.
+    #[test]
+    fn environment_errors_name_the_key() {
+        for (env, expected) in [
+            (
+                "terrain = \"slope\"\nangle = \"abc\"\n",
+                "x.toml: line 3, column 9 (`environment.angle`): invalid type: string \"abc\", expected f64",
+            ),
+            (
+                "terrain = \"flat\"\nangle = 5\n",
+                "x.toml: `environment.angle` applies to terrain = \"slope\", not \"flat\"",
+            ),
+            (
+                "terrain = \"rugged\"\ndirection = 5\n",
+                "x.toml: `environment.direction` applies to terrain = \"slope\" or \"steps\", not \"rugged\"",
+            ),
+            (
+                "terrain = \"rugged\"\nsize = 1e-9\n",
+                "x.toml: `environment.size` = 1e-9 m is smaller than the wavelength (0.3 m, the default): the field must span at least one wavelength",
+            ),
+            (
+                "terrain = \"rugged\"\nwavelength = 10\n",
+                "x.toml: `environment.wavelength` = 10 m is larger than the field (size = 4 m, the default): the field must span at least one wavelength",
+            ),
+            (
+                "terrain = \"rugged\"\nwavelength = 0.06\n",
+                "x.toml: `environment.wavelength` = 0.06 m is less than twice the grid resolution (0.05 m, the default): a wave needs at least two grid cells",
+            ),
+            (
+                "terrain = \"rugged\"\nsize = [1, 2]\n",
+                "x.toml: `environment.size` is one number for terrain = \"rugged\" (the side of the square field, m), got [1, 2]",
+            ),
+            (
+                "angle = 5\n",
+                "x.toml: `environment.terrain` is missing: the section needs terrain = one of \"flat\", \"slope\", \"rugged\", \"steps\", \"file\"",
+            ),
+            (
+                "terrain = \"hills\"\n",
+                "x.toml: `environment.terrain` must be one of \"flat\", \"slope\", \"rugged\", \"steps\", \"file\", got \"hills\"",
+            ),
+            (
+                "terrain = \"steps\"\ncount = -1\n",
+                "x.toml: line 3, column 9 (`environment.count`): invalid value: integer `-1`, expected usize",
+            ),
+        ] {
+            let text = format!("[environment]\n{env}");
+            let e = Config::from_toml(&text, "x.toml").unwrap_err().to_string();
+            assert_eq!(e, expected, "{text}");
+        }
+        // Every value type error names its key, whatever the kind and the key.
+        for (kind, keys) in crate::terrain::TERRAIN_KEYS {
+            for key in keys.iter() {
+                let text = format!("[environment]\nterrain = \"{kind}\"\n{key} = {{ a = 1 }}\n");
+                let e = Config::from_toml(&text, "x.toml").unwrap_err().to_string();
+                assert!(e.contains(&format!("(`environment.{key}`)")), "{text}: {e}");
+            }
+        }
+        // Written configs read back as they were, every kind.
+        for kind in ["slope", "rugged", "steps"] {
+            let c =
+                Config::from_toml(&format!("[environment]\nterrain = \"{kind}\"\n"), "k").unwrap();
+            assert_eq!(Config::from_toml(&c.to_toml(), "back").unwrap(), c);
+        }
     }
 
     #[test]

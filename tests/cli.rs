@@ -705,3 +705,248 @@ fn bench_steps_are_bounded() {
     ]);
     assert_clean_failure(&o, "--steps must be at most 10000000");
 }
+
+/// `modevo args…`, killed if it has not ended within `secs` seconds (then the test fails
+/// saying so instead of hanging).
+fn modevo_within(args: &[&str], secs: u64) -> std::process::Output {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_modevo"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed().as_secs() >= secs {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("modevo {args:?} still ran after {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// Files that are not regular files — a device that never ends, a FIFO that blocks, a
+/// folder — are refused before they are read, wherever modevo reads a user's file: a
+/// genome, a config, an MJCF model and what it includes, a height map, render's robot.
+#[test]
+fn devices_fifos_and_folders_are_refused_unread() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let fifo = d.join("fifo.csv");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.csv")).unwrap();
+    std::fs::create_dir(d.join("folder.csv")).unwrap();
+    let walker = "tests/golden/walker_genome.json";
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_owned();
+    let config = |name: &str, body: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, body).unwrap();
+        s(&p)
+    };
+    let map = |file: &str| {
+        format!("[environment]\nterrain = \"file\"\npath = \"{file}\"\nsize = [2, 2]\n")
+    };
+    let include = config(
+        "include.xml",
+        "<mujoco><include file=\"/dev/zero\"/></mujoco>",
+    );
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["eval".into(), "/dev/zero".into()],
+            "genome file /dev/zero: is a character device, not a regular file",
+        ),
+        (vec!["eval".into(), s(d)], "is a folder, not a regular file"),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                "/dev/zero".into(),
+            ],
+            "cannot read config file /dev/zero: is a character device, not a regular file",
+        ),
+        (
+            vec!["sim".into(), "/dev/zero".into()],
+            "cannot read MJCF file /dev/zero: is a character device",
+        ),
+        (
+            vec!["sim".into(), include],
+            "cannot read MJCF file /dev/zero: is a character device",
+        ),
+        (
+            vec![
+                "render".into(),
+                "/dev/zero".into(),
+                "--out".into(),
+                s(&d.join("x.png")),
+            ],
+            "cannot read /dev/zero: is a character device",
+        ),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                config("zero.toml", &map("zero.csv")),
+            ],
+            "`environment.path` is \"zero.csv\"",
+        ),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                config("fifo.toml", &map("fifo.csv")),
+            ],
+            "fifo.csv: is a FIFO, not a regular file",
+        ),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                config("folder.toml", &map("folder.csv")),
+            ],
+            "folder.csv: is a folder, not a regular file",
+        ),
+        (
+            vec![
+                "eval".into(),
+                walker.into(),
+                "--config".into(),
+                config("dev.toml", &map("/dev/zero")),
+            ],
+            "unknown height-map format",
+        ),
+    ];
+    for (args, needle) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = modevo_within(&args, 60);
+        assert_clean_failure(&o, needle);
+    }
+    let o = modevo_within(&["eval", walker, "--config", &s(&d.join("zero.toml"))], 60);
+    assert_clean_failure(&o, "zero.csv: is a character device, not a regular file");
+    assert_clean_failure(&o, "zero.toml");
+}
+
+/// `repertoire --range 1e308` never drew archive.png (plotters' axis ticks over an
+/// infinite span): the range is bounded by what a robot travels in a run. Other flags that
+/// were accepted though meaningless, each refused naming the flag, before any file is read.
+#[test]
+fn meaningless_flags_are_refused_naming_the_flag() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("rep");
+    let out = out.to_str().unwrap();
+    let walker = "tests/golden/walker_genome.json";
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["repertoire", walker, "--out", out, "--range", "1e308", "-q"],
+            "--range must be at most 1000 m",
+        ),
+        (
+            vec![
+                "repertoire",
+                walker,
+                "--out",
+                out,
+                "--evaluations",
+                "0",
+                "-q",
+            ],
+            "--evaluations, --bins and --batch must be at least 1",
+        ),
+        (
+            vec!["recover", out, "--fail", "0", "--kappa", "nan"],
+            "--kappa must be a finite number ≥ 0, got NaN",
+        ),
+        (
+            vec!["recover", out, "--fail", "0", "--kappa", "inf"],
+            "--kappa must be a finite number ≥ 0, got inf",
+        ),
+        (
+            vec!["recover", out, "--fail", "0", "--kappa=-5"],
+            "--kappa must be a finite number ≥ 0, got -5",
+        ),
+        (
+            vec!["bench", "--ctrl-noise", "nan", "--stepping-only"],
+            "--ctrl-noise must be a finite number ≥ 0, got NaN",
+        ),
+        (
+            vec!["bench", "--ctrl-noise=-1", "--stepping-only"],
+            "--ctrl-noise must be a finite number ≥ 0, got -1",
+        ),
+        (
+            vec!["bench", "--seconds", "inf"],
+            "--seconds must be a finite number of seconds > 0, got inf",
+        ),
+        (
+            vec!["sim", "benches/models/snake5.xml", "--timestep", "1e308"],
+            "--timestep must be at most 0.05 s",
+        ),
+        (
+            vec!["render", walker, "--out", out, "--time", "nan"],
+            "--time must be a finite number of seconds ≥ 0, got NaN",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = modevo_within(&args, 60);
+        assert_clean_failure(&o, needle);
+        assert!(o.stdout.is_empty(), "{args:?}: nothing ran");
+    }
+    assert!(
+        !t.path().join("rep").exists(),
+        "no repertoire folder was made"
+    );
+}
+
+/// Config values docs/config.md says are refused but were accepted: the file, the key and
+/// the reason, exit code 1, nothing run.
+#[test]
+fn unphysical_config_values_name_the_file_and_key() {
+    let t = tempfile::tempdir().unwrap();
+    let walker = "tests/golden/walker_genome.json";
+    for (body, needle) in [
+        (
+            "[evaluation]\nweak_factor = nan\n",
+            "`evaluation.weak_factor` must be a torque factor in (0, 1)",
+        ),
+        (
+            "[evaluation]\nweak_factor = inf\n",
+            "`evaluation.weak_factor` must be a torque factor in (0, 1)",
+        ),
+        (
+            "[evaluation]\nweak_factor = -1\n",
+            "`evaluation.weak_factor` must be a torque factor in (0, 1)",
+        ),
+        (
+            "[evaluation]\ntarget_distance = 1e308\n",
+            "`evaluation.target_distance` must be at most 1000 m",
+        ),
+        (
+            "[environment]\nterrain = \"flat\"\nangle = 5\n",
+            "`environment.angle` applies to terrain = \"slope\", not \"flat\"",
+        ),
+        (
+            "[environment]\nterrain = \"slope\"\nangle = \"abc\"\n",
+            "line 3, column 9 (`environment.angle`): invalid type: string \"abc\", expected f64",
+        ),
+        (
+            "[environment]\nterrain = \"rugged\"\nsize = 1e-9\n",
+            "`environment.size` = 1e-9 m is smaller than the wavelength (0.3 m, the default)",
+        ),
+    ] {
+        let cfg = t.path().join("values.toml");
+        std::fs::write(&cfg, body).unwrap();
+        let o = modevo_within(&["eval", walker, "--config", cfg.to_str().unwrap()], 60);
+        assert_clean_failure(&o, needle);
+        assert_clean_failure(&o, "values.toml: ");
+    }
+}

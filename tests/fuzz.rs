@@ -29,13 +29,16 @@ use std::time::Duration;
 /// find silent acceptances and hangs in the binary of today (run folders not yet
 /// tamper-evident, device files read without a bound, a few non-finite values taken;
 /// docs/fuzz.md): add them here once those are fixed.
-const SHORT_PASS: [inputs::Kind; 6] = [
+const SHORT_PASS: [inputs::Kind; 9] = [
     inputs::Kind::Genome,
     inputs::Kind::Config,
     inputs::Kind::Mjcf,
     inputs::Kind::Cli,
     inputs::Kind::RunFolder,
+    inputs::Kind::RecordEdit,
+    inputs::Kind::Device,
     inputs::Kind::StudyKill,
+    inputs::Kind::NonFinite,
 ];
 
 #[test]
@@ -47,7 +50,7 @@ fn a_short_seeded_pass_finds_no_crash_panic_hang_or_silent_acceptance() {
         work: work.path().to_owned(),
         seed: 20_251,
         seconds: 600.0, // a bound only: the pass stops after its cases
-        max_cases: Some(60),
+        max_cases: Some(72),
         only_case: None,
         case_timeout: Duration::from_secs(60),
         kinds: SHORT_PASS.to_vec(),
@@ -70,7 +73,7 @@ fn a_short_seeded_pass_finds_no_crash_panic_hang_or_silent_acceptance() {
             f.detail
         );
     }
-    assert_eq!(report.cases + report.skipped, 60);
+    assert_eq!(report.cases + report.skipped, 72);
     for kind in SHORT_PASS {
         let n: usize = report
             .counts

@@ -234,8 +234,8 @@ fn is_float_value(v: &toml::Value) -> bool {
 
 /// The float keys of the config, from modevo's own definitions: the resolved default
 /// config (`vocab`, which also holds `evaluation.max_com_drop`), every `[environment]`
-/// terrain kind's keys (the kinds from the library's `Terrain`: its error for an unknown
-/// kind lists them; their keys from each kind's defaults, serialised) and `task.heading`.
+/// terrain kind's keys (the kinds from the library's `TERRAIN_KEYS`; their keys from each
+/// kind's defaults, serialised) and `task.heading`.
 pub fn float_keys(vocab: &[(String, String, toml::Value)]) -> Result<Vec<FloatKey>, String> {
     use modevo::terrain::Terrain;
     let mut out: Vec<FloatKey> = vocab
@@ -248,21 +248,12 @@ pub fn float_keys(vocab: &[(String, String, toml::Value)]) -> Result<Vec<FloatKe
             with: vec![],
         })
         .collect();
-    let e = toml::from_str::<Terrain>("terrain = \"fuzz-no-such-terrain\"")
-        .err()
-        .ok_or("an unknown terrain kind was accepted")?
-        .to_string();
-    let kinds: Vec<String> = e
-        .split("expected one of")
-        .nth(1)
-        .ok_or(format!("no terrain kinds in {e:?}"))?
-        .split('`')
-        .skip(1)
-        .step_by(2)
-        .map(str::to_string)
+    let kinds: Vec<String> = modevo::terrain::TERRAIN_KEYS
+        .iter()
+        .map(|(kind, _)| kind.to_string())
         .collect();
     if kinds.is_empty() {
-        return Err(format!("no terrain kinds in {e:?}"));
+        return Err("no terrain kinds in modevo::terrain::TERRAIN_KEYS".into());
     }
     // A file terrain's required keys (src/terrain/mod.rs): a small map beside the config.
     let file_keys = "path = \"terrain.csv\"\nsize = [2.0, 2.0]\n";

@@ -1060,16 +1060,37 @@ pub enum Edits {
 const SEALED_OLD: &str = "sealed as it stood: the folder was made before modevo recorded \
                           digests, so edits made before this cannot be detected";
 
+/// Adds to `edits` a sentence for each history file whose lines through generation `g`
+/// (when it holds them whole) are not the ones `want` records.
+fn chain_edits(
+    h: &History,
+    g: usize,
+    want: &HistoryDigests,
+    edits: &mut Vec<String>,
+) -> std::io::Result<()> {
+    for (scan, want) in h.files().into_iter().zip(want.as_array()) {
+        if scan.whole() > g && scan.chain(g + 1)? != *want {
+            let e = format!(
+                "{}: its lines of generations 0 to {g} differ from their digest in {DIGESTS}: \
+                 edited after they were written",
+                scan.path.display(),
+            );
+            if !edits.contains(&e) {
+                edits.push(e);
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The refusal of an edited folder.
 fn edited(dir: &Path, edits: &[String]) -> RunError {
     RunError::BadRunFolder {
         path: dir.to_owned(),
         reason: format!(
-            "was changed since modevo wrote it: {}. Nothing was changed. Restore what was \
-             edited, or continue with the edits with `modevo resume {} --accept-edits` \
-             (they are then recorded in run.json and shown by `modevo status` and the report)",
-            edits.join("; "),
-            dir.display()
+            "was changed since modevo wrote it: {}. Nothing was changed: restore it, or \
+             continue with `modevo resume --accept-edits` (recorded in run.json)",
+            edits.join("; ")
         ),
     }
 }
@@ -1230,21 +1251,31 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
         );
     }
     // A checkpoint with its verdict; Err: why it cannot be continued from.
+    let verdict = |name: &str, g: usize, bytes: &[u8]| match &book {
+        None => Verdict::Unsealed,
+        Some(d) => match d.verdict(name, g, bytes, &dir.join(name)) {
+            Verdict::Edited(_) if missing => Verdict::Edited(format!(
+                "{} is missing: it records the run's checkpoints and is written with each",
+                dir.join(DIGESTS).display()
+            )),
+            v => v,
+        },
+    };
     let read = |name: &str| -> Result<(Checkpoint, Verdict), String> {
-        let path = dir.join(name);
-        let (c, bytes) = load_checkpoint(&path, &config)?;
-        let v = match &book {
-            None => Verdict::Unsealed,
-            Some(d) => match d.verdict(name, c.generation, &bytes, &path) {
-                Verdict::Edited(_) if missing => Verdict::Edited(format!(
-                    "{} is missing: it records the run's checkpoints and is written with \
-                     each",
-                    dir.join(DIGESTS).display()
-                )),
-                v => v,
-            },
-        };
+        let (c, bytes) = load_checkpoint(&dir.join(name), &config)?;
+        let v = verdict(name, c.generation, &bytes);
         Ok((c, v))
+    };
+    // A checkpoint that cannot be continued from but is whole JSON of a generation the
+    // record knows was edited, not cut (modevo writes checkpoints atomically).
+    let unusable_edit = |name: &str| -> Option<String> {
+        let bytes = std::fs::read(dir.join(name)).ok()?;
+        let v: serde_json::Value = serde_json::from_slice(&bytes).ok()?;
+        let g = usize::try_from(v.get("generation")?.as_u64()?).ok()?;
+        match verdict(name, g, &bytes) {
+            Verdict::Edited(e) => Some(e),
+            _ => None,
+        }
     };
     let mut repair = None;
     let prev_note = |first: &str, c: &Checkpoint| {
@@ -1267,6 +1298,9 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
         Ok(cv) => Ok(cv),
         Err(e) => Err((e, usize::MAX)),
     };
+    if first.is_err() {
+        edits.extend(unusable_edit(CHECKPOINT));
+    }
     let (mut checkpoint, mut from_prev) = match first {
         Ok(cv) => (cv, false),
         Err((first, unrecorded)) => match read(CHECKPOINT_PREV) {
@@ -1280,6 +1314,25 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
         },
     };
     let g = checkpoint.0.generation;
+    if let Verdict::Verified(want) = &checkpoint.1 {
+        // Before the files are cut to what they hold whole: an edited row may be what
+        // makes another file look short (a front_size).
+        chain_edits(&h, g, want, &mut edits).map_err(io_err(dir))?;
+    }
+    if book.is_some() {
+        // A kill leaves at most a cut last line (no newline): a whole line modevo cannot
+        // read, or one out of sequence, was edited.
+        for scan in h.files() {
+            if let Some(stop) = scan.stop.as_ref().filter(|s| !s.torn) {
+                edits.push(format!(
+                    "{}, line {}: {} (a whole line that modevo did not write)",
+                    scan.path.display(),
+                    stop.line,
+                    stop.reason
+                ));
+            }
+        }
+    }
     let whole = h.whole();
     if whole <= g {
         // The history lacks generations the checkpoint has.
@@ -1299,6 +1352,13 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
             ));
         } else if g == 0 {
             return fresh(short, edits);
+        } else if !edits.is_empty() {
+            return Err(bad(format!(
+                "was changed since modevo wrote it: {}; so its history lacks generations \
+                 the checkpoint holds and it cannot be continued. Nothing was changed: \
+                 restore what was edited",
+                edits.join("; ")
+            )));
         } else {
             return Err(bad(format!(
                 "its history lacks what the checkpoint holds: {short}. Every history file \
@@ -1312,8 +1372,10 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
     }
     if !from_prev && dir.join(CHECKPOINT_PREV).exists() {
         // The previous checkpoint is part of the record too: what resume falls back on.
-        if let Ok((_, Verdict::Edited(e))) = read(CHECKPOINT_PREV) {
-            edits.push(e);
+        match read(CHECKPOINT_PREV) {
+            Ok((_, Verdict::Edited(e))) => edits.push(e),
+            Ok(_) => {}
+            Err(_) => edits.extend(unusable_edit(CHECKPOINT_PREV)),
         }
     }
     let (checkpoint, verdict) = checkpoint;
@@ -1345,17 +1407,7 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
         )));
     }
     if let Some(want) = &verified {
-        let got = h.digests(g + 1).map_err(io_err(dir))?;
-        let pairs = got.as_array().into_iter().zip(want.as_array());
-        for (scan, (got, want)) in h.files().into_iter().zip(pairs) {
-            if got != want {
-                edits.push(format!(
-                    "{}: its lines of generations 0 to {g} are not the ones {DIGESTS} records \
-                     (their digest differs): the file was edited after they were written",
-                    scan.path.display(),
-                ));
-            }
-        }
+        chain_edits(&h, g, want, &mut edits).map_err(io_err(dir))?;
     }
     if config.experiment.generations < g {
         return Err(RunError::Config(ConfigError::BadValue {

@@ -73,7 +73,7 @@ struct Header {
 
 /// Whether the TOML file at `path` is a study file (has a `[study]` table).
 pub fn is_study_file(path: &Path) -> bool {
-    std::fs::read_to_string(path)
+    crate::config::read_user_text(path, crate::config::MAX_CONFIG_BYTES, "a config file")
         .ok()
         .and_then(|t| t.parse::<toml::Table>().ok())
         .is_some_and(|t| t.contains_key("study"))
@@ -115,10 +115,12 @@ fn anchor_paths(t: &mut toml::Table, dir: &Path) {
 impl Study {
     /// Reads a study file; errors name the file, the key and the reason.
     pub fn load(path: &Path) -> Result<Study, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text =
+            crate::config::read_user_text(path, crate::config::MAX_CONFIG_BYTES, "a study file")
+                .map_err(|source| ConfigError::Read {
+                    path: path.to_owned(),
+                    source,
+                })?;
         let parse = |text: &str, p: &Path| -> Result<toml::Table, ConfigError> {
             text.parse::<toml::Table>().map_err(|e| ConfigError::Parse {
                 path: p.display().to_string(),
@@ -174,7 +176,12 @@ impl Study {
             None => toml::Table::new(),
             Some(b) => {
                 let p = dir.join(b);
-                let text = std::fs::read_to_string(&p).map_err(|source| ConfigError::Read {
+                let text = crate::config::read_user_text(
+                    &p,
+                    crate::config::MAX_CONFIG_BYTES,
+                    "a config file",
+                )
+                .map_err(|source| ConfigError::Read {
                     path: p.clone(),
                     source,
                 })?;

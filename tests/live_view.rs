@@ -136,27 +136,42 @@ fn the_live_viewer_drives_a_failed_robot_under_xvfb() {
     let mut first = String::new();
     out.read_line(&mut first).unwrap();
     assert_eq!(first.trim(), "t = 0.00 s: failed joints: 1", "{first}");
-    // Well into the run, the screen shows the viewer with the robot.
-    std::thread::sleep(Duration::from_secs(3));
-    let shot = Command::new("xwd")
-        .args(["-root", "-silent", "-display", &display])
-        .output()
-        .unwrap();
-    assert!(shot.status.success(), "xwd failed");
-    let (w, h, px) = xwd_pixels(&shot.stdout);
+    // Well into the run, the screen shows the viewer with the robot. Screenshots every
+    // half second from 1 s on, while the viewer runs (a loaded machine draws its first
+    // frames late); the richest one is kept and judged.
+    std::thread::sleep(Duration::from_secs(1));
+    let start = Instant::now();
+    let mut best: Option<(usize, (usize, usize, Vec<[u8; 3]>))> = None;
+    loop {
+        let shot = Command::new("xwd")
+            .args(["-root", "-silent", "-display", &display])
+            .output()
+            .unwrap();
+        assert!(shot.status.success(), "xwd failed");
+        let (w, h, px) = xwd_pixels(&shot.stdout);
+        let colours: std::collections::HashSet<[u8; 3]> =
+            px.iter().map(|p| p.map(|c| c >> 4)).collect();
+        let n = colours.len();
+        if best.as_ref().is_none_or(|(m, _)| n > *m) {
+            best = Some((n, (w, h, px)));
+        }
+        let running = viewer.0.try_wait().unwrap().is_none();
+        if n >= 40 && start.elapsed() >= Duration::from_secs(2)
+            || !running
+            || start.elapsed() > Duration::from_secs(20)
+        {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let (colours, (w, h, px)) = best.unwrap();
     let art = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .parent()
         .unwrap()
         .join("browser-artifacts");
     std::fs::create_dir_all(&art).unwrap();
     save_png(&art.join("live_view.png"), w, h, &px);
-    let colours: std::collections::HashSet<[u8; 3]> =
-        px.iter().map(|p| p.map(|c| c >> 4)).collect();
-    assert!(
-        colours.len() >= 40,
-        "the screen looks blank: {} colours",
-        colours.len()
-    );
+    assert!(colours >= 40, "the screen looks blank: {colours} colours");
     // The viewer closes itself after 5 simulated seconds and says where the robot is.
     let t = Instant::now();
     let status = loop {

@@ -767,3 +767,63 @@ fn a_replaced_terrain_file_is_refused() {
         "the file that `environment.path` names has other contents than when the run started",
     );
 }
+
+/// `status` used to call these finished (exit 0): each is now a problem (exit 2), saying
+/// what `resume` would do.
+#[test]
+fn status_sees_what_resume_would_refuse_or_repair() {
+    let t = tempfile::tempdir().unwrap();
+    let base = finished_run(t.path(), "base");
+    let cases: [(&str, fn(&Path), &str); 3] = [
+        (
+            "empty_config",
+            |d| std::fs::write(d.join("config.toml"), "").unwrap(),
+            "config.toml: is empty",
+        ),
+        (
+            "garbage_checkpoints",
+            |d| {
+                std::fs::write(d.join("checkpoint.json"), "{\"gar").unwrap();
+                std::fs::write(d.join("checkpoint.prev.json"), "bage").unwrap();
+            },
+            "no usable checkpoint",
+        ),
+        (
+            "checkpoint_deleted",
+            |d| std::fs::remove_file(d.join("checkpoint.json")).unwrap(),
+            "continuing from",
+        ),
+    ];
+    for (name, damage, needle) in cases {
+        let dir = t.path().join(name);
+        copy_dir(&base, &dir);
+        damage(&dir);
+        let o = modevo(&["status", dir.to_str().unwrap()]);
+        let (out, _) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {out}");
+        assert!(
+            out.contains(needle) && !out.contains(" finished "),
+            "{name}: {out}"
+        );
+    }
+}
+
+#[test]
+fn an_external_task_from_the_command_line_names_the_config() {
+    let t = tempfile::tempdir().unwrap();
+    let config = t.path().join("external.toml");
+    std::fs::write(
+        &config,
+        format!("{TINY_TOML}\n[task]\nkind = \"external\"\n"),
+    )
+    .unwrap();
+    let c = config.to_str().unwrap();
+    let o = modevo(&[
+        "run",
+        "--config",
+        c,
+        "--out",
+        t.path().join("o").to_str().unwrap(),
+    ]);
+    common::cli::assert_clean_failure(&o, &format!("{c}: `task.kind` is \"external\""));
+}

@@ -141,7 +141,8 @@ fn the_live_viewer_drives_a_failed_robot_under_xvfb() {
     // frames late); the richest one is kept and judged.
     std::thread::sleep(Duration::from_secs(1));
     let start = Instant::now();
-    let mut best: Option<(usize, (usize, usize, Vec<[u8; 3]>))> = None;
+    type Shot = (usize, usize, Vec<[u8; 3]>);
+    let mut best: Option<(usize, Shot)> = None;
     loop {
         let shot = Command::new("xwd")
             .args(["-root", "-silent", "-display", &display])

@@ -774,7 +774,8 @@ fn a_replaced_terrain_file_is_refused() {
 fn status_sees_what_resume_would_refuse_or_repair() {
     let t = tempfile::tempdir().unwrap();
     let base = finished_run(t.path(), "base");
-    let cases: [(&str, fn(&Path), &str); 3] = [
+    type Case = (&'static str, fn(&Path), &'static str);
+    let cases: [Case; 3] = [
         (
             "empty_config",
             |d| std::fs::write(d.join("config.toml"), "").unwrap(),

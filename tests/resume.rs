@@ -490,6 +490,14 @@ fn change_digit(dir: &Path, name: &str, after: &str) {
     std::fs::write(&p, text).unwrap();
 }
 
+/// Replaces the line of `config.toml` that sets `key` by `line`.
+fn set_line(dir: &Path, key: &str, line: &str) {
+    edit_lines(dir, "config.toml", |l| {
+        let k = l.iter().position(|x| x.starts_with(key)).unwrap();
+        l[k] = line.into();
+    })
+}
+
 /// The tiny run finished, through the CLI, in `dir`.
 fn finished_run(root: &Path, name: &str) -> PathBuf {
     let config = root.join("tiny.toml");
@@ -513,22 +521,12 @@ fn edits_of_valid_values_are_refused_naming_the_file_and_nothing_changes() {
     let edits: [Edit; 9] = [
         (
             "duration",
-            |d| {
-                edit_lines(d, "config.toml", |l| {
-                    let k = l.iter().position(|x| x.starts_with("duration")).unwrap();
-                    l[k] = "duration = 0.9".into();
-                })
-            },
+            |d| set_line(d, "duration", "duration = 0.9"),
             "`evaluation.duration` is 0.9, the run was started with 1.0",
         ),
         (
             "timestep",
-            |d| {
-                edit_lines(d, "config.toml", |l| {
-                    let k = l.iter().position(|x| x.starts_with("timestep")).unwrap();
-                    l[k] = "timestep = 0.001".into();
-                })
-            },
+            |d| set_line(d, "timestep", "timestep = 0.001"),
             "`physics.timestep` is 0.001",
         ),
         (
@@ -604,10 +602,7 @@ fn edits_of_valid_values_are_refused_naming_the_file_and_nothing_changes() {
 fn accepted_edits_continue_and_are_recorded_for_status_and_the_report() {
     let t = tempfile::tempdir().unwrap();
     let dir = finished_run(t.path(), "run");
-    edit_lines(&dir, "config.toml", |l| {
-        let k = l.iter().position(|x| x.starts_with("duration")).unwrap();
-        l[k] = "duration = 0.9".into();
-    });
+    set_line(&dir, "duration", "duration = 0.9");
     let d = dir.to_str().unwrap();
     let o = modevo(&[
         "resume",

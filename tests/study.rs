@@ -42,6 +42,13 @@ fn study_file(dir: &Path, study: &str) -> PathBuf {
     p
 }
 
+/// Replaces `from` by `to` in the file at `p`.
+fn replace_in(p: &Path, from: &str, to: &str) {
+    let text = std::fs::read_to_string(p).unwrap();
+    assert!(text.contains(from), "{from:?} in {}", p.display());
+    std::fs::write(p, text.replace(from, to)).unwrap();
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -356,14 +363,7 @@ fn edited_study_records_are_refused_unless_accepted() {
     };
     // `runs` in study.toml.
     let out = fresh("runs");
-    let p = out.join("study.toml");
-    std::fs::write(
-        &p,
-        std::fs::read_to_string(&p)
-            .unwrap()
-            .replace("runs = 2", "runs = 3"),
-    )
-    .unwrap();
+    replace_in(&out.join("study.toml"), "runs = 2", "runs = 3");
     assert_clean_failure(
         &modevo(&["resume", s(&out), "-q"]),
         "`runs` is 3, the study was started with 2",
@@ -377,14 +377,11 @@ fn edited_study_records_are_refused_unless_accepted() {
     );
     // A value in a condition's config.toml.
     let out = fresh("value");
-    let p = out.join("blind/config.toml");
-    std::fs::write(
-        &p,
-        std::fs::read_to_string(&p)
-            .unwrap()
-            .replace("duration = 1.0", "duration = 0.7"),
-    )
-    .unwrap();
+    replace_in(
+        &out.join("blind/config.toml"),
+        "duration = 1.0",
+        "duration = 0.7",
+    );
     assert_clean_failure(
         &modevo(&["resume", s(&out), "-q"]),
         "`evaluation.duration` is 0.7",
@@ -405,14 +402,7 @@ fn edited_study_records_are_refused_unless_accepted() {
     assert_eq!(st.status.code(), Some(2), "{:?}", common::cli::text(&st));
     // Accepted: recorded in study.json and shown by status.
     let out = fresh("accepted");
-    let p = out.join("study.toml");
-    std::fs::write(
-        &p,
-        std::fs::read_to_string(&p)
-            .unwrap()
-            .replace("runs = 2", "runs = 1"),
-    )
-    .unwrap();
+    replace_in(&out.join("study.toml"), "runs = 2", "runs = 1");
     ok(&modevo(&["resume", s(&out), "--accept-edits", "-q"]));
     let st = ok(&modevo(&["status", s(&out)]));
     assert!(

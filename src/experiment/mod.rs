@@ -1321,8 +1321,14 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
     }
     if book.is_some() {
         // A kill leaves at most a cut last line (no newline): a whole line modevo cannot
-        // read, or one out of sequence, was edited.
-        for scan in h.files() {
+        // read, or one out of sequence, was edited. fronts.jsonl is read with the front
+        // sizes of generations.csv, so a stop of it is its own only where the CSV has the
+        // rows.
+        let own = |scan: &history::Scan| {
+            !std::ptr::eq(scan, &h.fronts)
+                || (h.generations.exists && h.generations.whole() > h.fronts.whole())
+        };
+        for scan in h.files().into_iter().filter(|s| own(s)) {
             if let Some(stop) = scan.stop.as_ref().filter(|s| !s.torn) {
                 edits.push(format!(
                     "{}, line {}: {} (a whole line that modevo did not write)",
@@ -1355,8 +1361,8 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
         } else if !edits.is_empty() {
             return Err(bad(format!(
                 "was changed since modevo wrote it: {}; so its history lacks generations \
-                 the checkpoint holds and it cannot be continued. Nothing was changed: \
-                 restore what was edited",
+                 the checkpoint holds and it cannot be continued: restore what was edited \
+                 or deleted; nothing was changed",
                 edits.join("; ")
             )));
         } else {

@@ -158,7 +158,7 @@ fn fill(s: &mut RunState, dir: &Path, now: SystemTime) -> Result<(), String> {
         return Err(format!(
             "edited since modevo wrote it: {} (`modevo resume` refuses it; `--accept-edits` \
              continues with the edits and records them)",
-            ins.edits.join("; ")
+            crate::experiment::record::summary(&ins.edits)
         ));
     }
     // A run in its first generation has no checkpoint yet: that is no problem.
@@ -185,7 +185,7 @@ fn experiment_state(dir: &Path) -> Result<ExperimentState> {
                     study_problem = Some(format!(
                         "edited since modevo wrote it: {} (`modevo resume` refuses it; \
                          `--accept-edits` continues with the edits and records them)",
-                        c.edits.join("; ")
+                        crate::experiment::record::summary(&c.edits)
                     ));
                 }
             }

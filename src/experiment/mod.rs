@@ -180,14 +180,13 @@ impl Digests {
         };
         if record::check_digest(&bytes) != record::SelfDigest::Matches {
             return Err(format!(
-                "{}: its contents do not match its digest: the file was edited after modevo \
-                 wrote it",
-                p.display()
+                "{DIGESTS}: its contents do not match its digest: the file was edited after \
+                 modevo wrote it"
             ));
         }
         serde_json::from_slice(&bytes)
             .map(Some)
-            .map_err(|e| format!("{} is not modevo's: {e}", p.display()))
+            .map_err(|e| format!("{DIGESTS} is not modevo's: {e}"))
     }
 
     fn write(&self, dir: &Path) -> Result<(), RunError> {
@@ -1073,7 +1072,7 @@ fn chain_edits(
             let e = format!(
                 "{}: its lines of generations 0 to {g} differ from their digest in {DIGESTS}: \
                  edited after they were written",
-                scan.path.display(),
+                file_name(&scan.path),
             );
             if !edits.contains(&e) {
                 edits.push(e);
@@ -1083,6 +1082,14 @@ fn chain_edits(
     Ok(())
 }
 
+/// A file's name, for the sentences of an edit (the refusal names the folder).
+fn file_name(p: &Path) -> String {
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
 /// The refusal of an edited folder.
 fn edited(dir: &Path, edits: &[String]) -> RunError {
     RunError::BadRunFolder {
@@ -1090,7 +1097,7 @@ fn edited(dir: &Path, edits: &[String]) -> RunError {
         reason: format!(
             "was changed since modevo wrote it: {}. Nothing was changed: restore it, or \
              continue with `modevo resume --accept-edits` (recorded in run.json)",
-            edits.join("; ")
+            record::summary(edits)
         ),
     }
 }
@@ -1184,7 +1191,7 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
     })?;
     let sealed = info.record.is_some();
     let mut edits = match &info.record {
-        Some(seal) => seal.changes(&config, &dir.join("config.toml").display().to_string()),
+        Some(seal) => seal.changes(&config, "config.toml"),
         None => Vec::new(),
     };
     let digests = match Digests::read(dir) {
@@ -1253,10 +1260,10 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
     // A checkpoint with its verdict; Err: why it cannot be continued from.
     let verdict = |name: &str, g: usize, bytes: &[u8]| match &book {
         None => Verdict::Unsealed,
-        Some(d) => match d.verdict(name, g, bytes, &dir.join(name)) {
+        Some(d) => match d.verdict(name, g, bytes, Path::new(name)) {
             Verdict::Edited(_) if missing => Verdict::Edited(format!(
-                "{} is missing: it records the run's checkpoints and is written with each",
-                dir.join(DIGESTS).display()
+                "{DIGESTS} is missing: it records the run's checkpoints and is written with \
+                 each"
             )),
             v => v,
         },
@@ -1332,7 +1339,7 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
             if let Some(stop) = scan.stop.as_ref().filter(|s| !s.torn) {
                 edits.push(format!(
                     "{}, line {}: {} (a whole line that modevo did not write)",
-                    scan.path.display(),
+                    file_name(&scan.path),
                     stop.line,
                     stop.reason
                 ));
@@ -1363,7 +1370,7 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
                 "was changed since modevo wrote it: {}; so its history lacks generations \
                  the checkpoint holds and it cannot be continued: restore what was edited \
                  or deleted; nothing was changed",
-                edits.join("; ")
+                record::summary(&edits)
             )));
         } else {
             return Err(bad(format!(
@@ -1393,8 +1400,7 @@ pub fn inspect(dir: &Path) -> Result<Inspection, RunError> {
         }
         Verdict::Unrecorded => {
             edits.push(format!(
-                "{}: holds generation {}, which {DIGESTS} does not record",
-                dir.join(CHECKPOINT_PREV).display(),
+                "{CHECKPOINT_PREV}: holds generation {}, which {DIGESTS} does not record",
                 checkpoint.generation
             ));
             None

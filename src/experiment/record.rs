@@ -17,6 +17,16 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 
+/// The edits found, as one clause: the first three, then how many more.
+pub fn summary(edits: &[String]) -> String {
+    const SHOWN: usize = 3;
+    let mut s = edits[..edits.len().min(SHOWN)].join("; ");
+    if edits.len() > SHOWN {
+        s.push_str(&format!("; and {} more", edits.len() - SHOWN));
+    }
+    s
+}
+
 /// SHA-256 of `bytes`, lower-case hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     hex(&Sha256::digest(bytes))

@@ -403,7 +403,7 @@ pub fn build_repertoire_with(
                 "was changed since modevo wrote it: {}. Nothing was changed. Restore what was \
                  edited, or continue with the edits with `--accept-edits` (they are then \
                  recorded in {STATE})",
-                found.join("; ")
+                crate::experiment::record::summary(&found)
             ),
         });
     }

@@ -146,11 +146,9 @@ pub fn load_run(dir: &Path) -> Result<RunData, ReportError> {
         return Err(ReportError::BadFile {
             path: dir.to_owned(),
             reason: format!(
-                "was changed since modevo wrote it: {}. Restore what was edited, or accept \
-                 the edits with `modevo resume {} --accept-edits` (they are then recorded \
-                 and shown in the report)",
-                ins.edits.join("; "),
-                dir.display()
+                "was changed since modevo wrote it: {}. Restore it, or accept the edits with \
+                 `modevo resume --accept-edits`",
+                crate::experiment::record::summary(&ins.edits)
             ),
         });
     }

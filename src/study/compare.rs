@@ -247,7 +247,7 @@ fn load_study(dir: &Path) -> Result<(Vec<String>, Vec<Vec<RunData>>), CompareErr
             reason: format!(
                 "was changed since modevo wrote it: {}. Restore what was edited, or accept \
                  the edits with `modevo resume {} --accept-edits`",
-                check.edits.join("; "),
+                crate::experiment::record::summary(&check.edits),
                 dir.display()
             ),
         });

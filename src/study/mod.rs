@@ -571,7 +571,7 @@ fn open_claimed(
                      was edited, or continue with the edits with `modevo resume {} \
                      --accept-edits` (they are then recorded in {SEAL_FILE} and shown by \
                      `modevo status`)",
-                    found.edits.join("; "),
+                    crate::experiment::record::summary(&found.edits),
                     dir.display()
                 ),
             ));
@@ -644,7 +644,7 @@ fn check(dir: &Path, seal: &StudySeal) -> Result<StudyCheck, RunError> {
         }
         let config = Config::load(&p)?;
         match seal.conditions.get(name) {
-            Some(s) => edits.extend(s.changes(&config, &p.display().to_string())),
+            Some(s) => edits.extend(s.changes(&config, &format!("{name}/config.toml"))),
             None => edits.push(format!(
                 "{}: condition {name} is not one the study was started with",
                 file.display()

@@ -1,4 +1,8 @@
-//! The `modevo` command-line tool; all logic lives in the library (`modevo::cli`).
+//! The `modevo` command-line tool: each subcommand parses its arguments, calls the library
+//! (the `modevo` crate and the layers it re-exports) and prints.
+
+mod cli;
+
 fn main() -> std::process::ExitCode {
-    modevo::cli::main()
+    cli::main()
 }

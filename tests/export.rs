@@ -292,7 +292,7 @@ fn exported_numbers_read_back_exactly() {
             checked += got.len();
         };
         let v3 = |v: &Vector3<f64>| vec![v.x, v.y, v.z];
-        let lift = modevo::mjcf::lift_height(&body, physics.drop_height);
+        let lift = modevo::phenotype::lift_height(&body, physics.drop_height);
         for (i, m) in body.modules.iter().enumerate() {
             check(
                 format!("m{i} size"),

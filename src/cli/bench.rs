@@ -11,9 +11,9 @@
 //! physics, configs/robust.toml); `--no-stick` skips both.
 
 use super::{flags, Outcome};
-use crate::mujoco::{Data, Model};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use modevo::mujoco::{Data, Model};
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -204,7 +204,7 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
     flags::at_most(
         "--seconds",
         a.seconds,
-        crate::config::MAX_SIMULATED_SECONDS,
+        modevo::config::MAX_SIMULATED_SECONDS,
         "s",
         " of simulated time (evaluation.duration's bound)",
     )?;

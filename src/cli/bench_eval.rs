@@ -1,15 +1,15 @@
 //! Evaluation benchmarks of `modevo bench`: the protocol's overhead over bare physics, the
 //! thread speed-up, and the cost of a paper-config generation.
 
-use crate::config::Config;
-use crate::control::Controller;
-use crate::eval::{drive, evaluate, Protocol, Robot};
-use crate::genome::{Genome, GenomeParams};
-use crate::mujoco::Data;
-use crate::phenotype::{develop, DevelopConfig};
-use crate::sim::mujoco::{MujocoBackend, MujocoWorld};
-use crate::sim::{Backend, World};
 use anyhow::{Context, Result};
+use modevo::config::Config;
+use modevo::control::Controller;
+use modevo::eval::{drive, evaluate, Protocol, Robot};
+use modevo::genome::{Genome, GenomeParams};
+use modevo::mujoco::Data;
+use modevo::phenotype::{develop, DevelopConfig};
+use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
+use modevo::sim::{Backend, World};
 use rand::SeedableRng;
 use serde::Serialize;
 use std::time::Instant;
@@ -94,8 +94,8 @@ pub(crate) fn eval_bench(repeats: u32) -> Result<EvalBench> {
         let mut ctrl = Controller::new(&robot.genome, &robot.body, p.limits(), &p.control);
         let mut seq = Vec::new();
         let damage = match run.checked_sub(1) {
-            Some(j) => crate::eval::Damage::passive(robot.body.joints.len(), j),
-            None => crate::eval::Damage::none(robot.body.joints.len()),
+            Some(j) => modevo::eval::Damage::passive(robot.body.joints.len(), j),
+            None => modevo::eval::Damage::none(robot.body.joints.len()),
         };
         drive(
             &mut w,
@@ -183,14 +183,14 @@ pub(crate) struct StickBench {
 /// stiff contacts, on one thread, interleaved (soft, stick, stick + stiff, soft, …),
 /// best of `repeats` each.
 pub(crate) fn stick_bench(repeats: u32) -> Result<StickBench> {
-    use crate::physics::FrictionModel;
+    use modevo::physics::FrictionModel;
     let mut soft = Protocol::default();
     soft.eval.settle_time = 0.5;
     soft.eval.duration = 2.0;
     let mut stick = soft.clone();
     stick.physics.friction_model = FrictionModel::Stick;
     let mut stiff = stick.clone();
-    stiff.physics.contacts = crate::physics::ContactModel::Stiff;
+    stiff.physics.contacts = modevo::physics::ContactModel::Stiff;
     let batch = robots(4, None);
     let one = pool(1)?;
     let (mut soft_s, mut stick_s, mut stick_stiff_s) =
@@ -234,7 +234,7 @@ pub(crate) struct RapierBench {
 /// Evaluates a few robots in both engines on one thread, best of `repeats` each.
 #[cfg(feature = "rapier")]
 pub(crate) fn rapier_bench(repeats: u32) -> Result<RapierBench> {
-    use crate::sim::rapier::RapierBackend;
+    use modevo::sim::rapier::RapierBackend;
     let mut p = Protocol::default();
     p.eval.settle_time = 0.5;
     p.eval.duration = 1.0;
@@ -312,7 +312,7 @@ pub(crate) fn config_bench(
     generations: usize,
     seed: u64,
 ) -> Result<ConfigBench> {
-    use crate::experiment::Run;
+    use modevo::experiment::Run;
     use std::sync::atomic::AtomicBool;
     let tmp = TempFolder::new()?;
     let mut runs = Vec::new();
@@ -416,8 +416,8 @@ pub(crate) struct TerrainBench {
 
 /// The terrains `bench --terrains` compares, flat first: a 10° slope, the default rugged
 /// field at its default resolution (0.05 m) and at 0.02 m, and the default staircase.
-pub(crate) fn bench_terrains() -> Vec<(&'static str, crate::terrain::Terrain)> {
-    use crate::terrain::Terrain;
+pub(crate) fn bench_terrains() -> Vec<(&'static str, modevo::terrain::Terrain)> {
+    use modevo::terrain::Terrain;
     let rugged = |resolution: f64| {
         let Ok(Terrain::Rugged {
             amplitude,
@@ -471,7 +471,7 @@ fn timed_run<B: Backend>(
         world.step()?;
     }
     let mut ctrl = Controller::new(&robot.genome, &robot.body, p.limits(), &p.control);
-    let damage = crate::eval::Damage::none(robot.body.joints.len());
+    let damage = modevo::eval::Damage::none(robot.body.joints.len());
     let mut steps = 0u64;
     let cpu = thread_cpu_seconds()?;
     let t = Instant::now();
@@ -516,8 +516,8 @@ pub(crate) fn terrain_bench(
 ) -> Result<TerrainBench> {
     let c = Config::load(config)?;
     let g = match Genome::load_file(genome)? {
-        crate::genome::GenomeFile::One(g) => g,
-        crate::genome::GenomeFile::List(l) => l
+        modevo::genome::GenomeFile::One(g) => g,
+        modevo::genome::GenomeFile::List(l) => l
             .into_iter()
             .next()
             .with_context(|| format!("{} holds no genome", genome.display()))?,
@@ -564,7 +564,7 @@ pub(crate) fn terrain_bench(
             let (cpu, wall, steps, stable) = match cost.engine {
                 #[cfg(feature = "rapier")]
                 "rapier" => timed_run(
-                    &crate::sim::rapier::RapierBackend::default(),
+                    &modevo::sim::rapier::RapierBackend::default(),
                     &robot,
                     p,
                     seconds,

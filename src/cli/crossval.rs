@@ -2,13 +2,13 @@
 //! and compares the engines (src/crossval, docs/notes/crossval.md).
 
 use super::Outcome;
-use crate::config::Config;
-use crate::crossval::{self, plot};
-use crate::eval::Robot;
-use crate::genome::{Genome, GenomeFile};
-use crate::phenotype::develop;
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use modevo::config::Config;
+use modevo::crossval::{self, plot};
+use modevo::eval::Robot;
+use modevo::genome::{Genome, GenomeFile};
+use modevo::phenotype::develop;
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
@@ -99,7 +99,7 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
     };
     // A damage-blind run's robots are compared under the damage they never saw.
     let protocol = config.protocol().for_damage();
-    if let Some(why) = protocol.unsupported_by(&crate::sim::rapier::RapierBackend::default()) {
+    if let Some(why) = protocol.unsupported_by(&modevo::sim::rapier::RapierBackend::default()) {
         bail!(
             "{}: {why}",
             config_path.map_or("the config".into(), |p| p.display().to_string())

@@ -2,14 +2,14 @@
 //! damage.
 
 use super::Outcome;
-use crate::config::Config;
-use crate::eval::damage::{profile, Profile};
-use crate::eval::{evaluate, FailureMode, Robot};
-use crate::genome::Genome;
-use crate::phenotype::develop;
-use crate::sim::mujoco::MujocoBackend;
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use modevo::config::Config;
+use modevo::eval::damage::{profile, Profile};
+use modevo::eval::{evaluate, FailureMode, Robot};
+use modevo::genome::Genome;
+use modevo::phenotype::develop;
+use modevo::sim::mujoco::MujocoBackend;
 use std::io::Write;
 use std::path::PathBuf;
 

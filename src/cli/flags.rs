@@ -2,8 +2,8 @@
 //! `--kappa must be a finite number ≥ 0, got NaN`. Each command checks its flags before it
 //! reads a file or starts a thread, so a bad flag costs nothing and is what is reported.
 
-use crate::mjcf::num;
 use anyhow::{bail, Result};
+use modevo::base::num;
 
 /// `of metres` after "number" where a unit is given.
 fn unit(of: &str) -> String {
@@ -131,7 +131,7 @@ mod tests {
                         .unwrap_or_else(|e| panic!("{args:?} does not parse: {e}"));
                     let e = match dispatch(cli.command) {
                         Ok(_) => panic!("{args:?} was accepted"),
-                        Err(e) => super::super::error_message(&e),
+                        Err(e) => modevo::base::error_message(&e),
                     };
                     assert!(
                         e.starts_with(&format!("{flag} must be")) && !e.contains('\n'),

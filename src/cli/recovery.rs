@@ -4,16 +4,16 @@
 use super::robot::{load_genome, ConfigArg};
 use super::run::{pool, stop_flag};
 use super::{flags, Outcome};
-use crate::config::MAX_TRAVEL_DISTANCE;
-use crate::eval::FailureMode;
-use crate::experiment::Edits;
-use crate::moo::map_elites::MapElitesParams;
-use crate::recovery::{
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use modevo::config::MAX_TRAVEL_DISTANCE;
+use modevo::eval::FailureMode;
+use modevo::experiment::Edits;
+use modevo::moo::map_elites::MapElitesParams;
+use modevo::recovery::{
     build_repertoire_with, draw_recovery, recover as itae, RecoverSettings, Recovery,
     RepertoireSettings, RepertoireState, RepertoireStatus,
 };
-use anyhow::{bail, Context, Result};
-use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -191,7 +191,7 @@ pub(crate) fn recover(a: RecoverArgs) -> Result<Outcome> {
     }
     let state = RepertoireState::load(&a.dir)?;
     let config = state.config()?;
-    let joints = crate::phenotype::develop(&state.genome, &config.develop())
+    let joints = modevo::phenotype::develop(&state.genome, &config.develop())
         .joints
         .len();
     let list: Vec<usize> = if a.fail == "all" {

@@ -67,9 +67,9 @@ fn robot_kind(path: &Path) -> Result<RobotFile> {
         _ => {}
     }
     // Through the bounded read: `render /dev/zero` read without end.
-    let text = crate::config::read_user_file(
+    let text = modevo::base::read_user_file(
         path,
-        crate::mujoco::guard::MAX_FILE_BYTES,
+        modevo::mujoco::guard::MAX_FILE_BYTES,
         "a robot file (a genome or an MJCF model)",
     )
     .with_context(|| format!("cannot read {}", path.display()))?;
@@ -109,7 +109,7 @@ fn draw(_a: RenderArgs) -> Result<Outcome> {
 
 #[cfg(feature = "render")]
 fn draw(a: RenderArgs) -> Result<Outcome> {
-    use crate::render::{self as r, RenderOptions};
+    use modevo::render::{self as r, RenderOptions};
 
     let kind = robot_kind(&a.robot)?;
     let opts = RenderOptions {

@@ -1,12 +1,12 @@
 //! `modevo report` (figures and tables over run folders) and `modevo replay` (one robot's
-//! centre-of-mass paths); the work is done by `crate::report` (docs/report.md).
+//! centre-of-mass paths); the work is done by `modevo::report` (docs/report.md).
 
 use super::Outcome;
-use crate::config::Config;
-use crate::genome::Genome;
-use crate::report::{replay, write_report_with, ReportOptions};
 use anyhow::Result;
 use clap::Args;
+use modevo::config::Config;
+use modevo::genome::Genome;
+use modevo::report::{replay, write_report_with, ReportOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -65,7 +65,7 @@ pub(crate) fn report(a: ReportArgs) -> Result<Outcome> {
         let shown = f.strip_prefix(&out).unwrap_or(f);
         writeln!(o, "  {}", shown.display())?;
     }
-    writeln!(o, "{}", crate::report::summary::paper_reading(&r.pooled))?;
+    writeln!(o, "{}", modevo::report::summary::paper_reading(&r.pooled))?;
     if !r.luck.is_empty() {
         let flagged = r.luck.iter().filter(|c| !c.flags.is_empty()).count();
         writeln!(

@@ -1,16 +1,16 @@
 //! Robot-level commands: `random`, `export`, `eval`.
 
 use super::Outcome;
-use crate::config::Config;
-use crate::eval::json::{evaluation_json, spread, Placeholders, Size};
-use crate::eval::{damage::joints_label, evaluate_with_runs, Robot};
-use crate::export::export_robot_with_protocol;
-use crate::genome::Genome;
-use crate::mjcf;
-use crate::phenotype::develop;
-use crate::sim::mujoco::MujocoBackend;
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use modevo::config::Config;
+use modevo::eval::json::{evaluation_json, spread, Placeholders, Size};
+use modevo::eval::{damage::joints_label, evaluate_with_runs, Robot};
+use modevo::export::export_robot_with_protocol;
+use modevo::genome::Genome;
+use modevo::mjcf;
+use modevo::phenotype::develop;
+use modevo::sim::mujoco::MujocoBackend;
 use rand::SeedableRng;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -170,10 +170,10 @@ const MAX_RANDOM_COUNT: usize = 100_000;
 pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     let mut config = a.config.load()?;
     if let Some(k) = a.replicates {
-        if k == 0 || k > crate::config::MAX_REPLICATES {
+        if k == 0 || k > modevo::config::MAX_REPLICATES {
             bail!(
                 "--replicates must be between 1 and {}, got {k}",
-                crate::config::MAX_REPLICATES
+                modevo::config::MAX_REPLICATES
             );
         }
         config.evaluation.replicates = k;
@@ -192,7 +192,7 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         Engine::Mujoco => pool.install(|| evaluate_with_runs(&MujocoBackend, robots, &p, record)),
         #[cfg(feature = "rapier")]
         Engine::Rapier => {
-            let rapier = crate::sim::rapier::RapierBackend::default();
+            let rapier = modevo::sim::rapier::RapierBackend::default();
             if let Some(why) = p.unsupported_by(&rapier) {
                 bail!("{}: {why}", a.config.label());
             }
@@ -224,7 +224,7 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
     }
     // Relative spread of dis, rem and worst progress over the replicates, if any.
     let spreads = (!e.replicates.is_empty()).then(|| {
-        let col = |f: fn(&crate::eval::Replicate) -> f64| -> Vec<f64> {
+        let col = |f: fn(&modevo::eval::Replicate) -> f64| -> Vec<f64> {
             e.replicates.iter().map(f).collect()
         };
         [
@@ -323,8 +323,8 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
                 out,
                 "dis and rem above: the {} over the replicates",
                 match config.evaluation.aggregate {
-                    crate::eval::Aggregate::Median => "median",
-                    crate::eval::Aggregate::Worst => "worst",
+                    modevo::eval::Aggregate::Median => "median",
+                    modevo::eval::Aggregate::Worst => "worst",
                 }
             )?;
         }

@@ -1,11 +1,11 @@
 //! `modevo run` and `modevo resume`: experiments with progress, checkpoints and Ctrl-C.
 
 use super::Outcome;
-use crate::config::Config;
-use crate::experiment::{run_folder_name, Edits, GenerationSummary, Run, RunStatus};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use modevo::config::Config;
+use modevo::experiment::{run_folder_name, Edits, GenerationSummary, Run, RunStatus};
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -143,9 +143,9 @@ impl Progress {
 }
 
 /// A pool of `threads` workers (0 = one per core), refused above
-/// [`crate::config::max_threads`] so a typo cannot start 100 000 threads.
+/// [`modevo::config::max_threads`] so a typo cannot start 100 000 threads.
 pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool> {
-    if let Err(reason) = crate::config::check_threads(threads) {
+    if let Err(reason) = modevo::config::check_threads(threads) {
         bail!("worker threads (--threads or experiment.threads) {reason}");
     }
     rayon::ThreadPoolBuilder::new()
@@ -204,7 +204,7 @@ pub(crate) fn report(statuses: &[(PathBuf, RunStatus)], quiet: bool) -> Outcome 
 }
 
 pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
-    if crate::study::is_study_file(&a.config) {
+    if modevo::study::is_study_file(&a.config) {
         // A study given where a config goes (Slurm's experiment.sbatch): its runs, or
         // one array task of them.
         if a.seed.is_some() || a.runs.is_some() || a.generations.is_some() {
@@ -339,7 +339,7 @@ pub(crate) fn resume(a: ResumeArgs) -> Result<Outcome> {
     } else {
         Edits::Refuse
     };
-    if crate::study::is_study_folder(&a.dir) {
+    if modevo::study::is_study_folder(&a.dir) {
         if a.generations.is_some() {
             bail!(
                 "{} is a study folder: --generations applies to run folders (resume each condition's folder)",

@@ -3,11 +3,11 @@
 
 use super::flags;
 use super::Outcome;
-use crate::mjcf::num;
-use crate::mujoco::{Data, Model};
-use crate::physics::{MAX_TIMESTEP, MIN_TIMESTEP};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use modevo::base::num;
+use modevo::mujoco::{Data, Model};
+use modevo::physics::{MAX_TIMESTEP, MIN_TIMESTEP};
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;

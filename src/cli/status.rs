@@ -6,9 +6,9 @@
 //! that sees the shared file system.
 
 use super::Outcome;
-use crate::experiment::{self, files, Start};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use modevo::experiment::{self, files, Start};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
@@ -74,16 +74,16 @@ fn run_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     if !dir.is_dir() {
         bail!("{} is not a folder", dir.display());
     }
-    if crate::study::is_study_folder(dir) {
+    if modevo::study::is_study_folder(dir) {
         // A study: every condition's run folders, condition by condition.
-        let Ok(record) = crate::study::read_record(dir) else {
+        let Ok(record) = modevo::study::read_record(dir) else {
             return Ok(Vec::new()); // reported as the study's problem
         };
         let mut v = Vec::new();
         for c in &record.conditions {
             let cdir = dir.join(c);
             for r in 0..record.runs {
-                v.push(cdir.join(crate::experiment::run_folder_name(r)));
+                v.push(cdir.join(modevo::experiment::run_folder_name(r)));
             }
         }
         return Ok(v);
@@ -121,7 +121,7 @@ fn read_run(dir: &Path, now: SystemTime) -> RunState {
         && dir
             .parent()
             .and_then(Path::parent)
-            .is_some_and(crate::study::is_study_folder)
+            .is_some_and(modevo::study::is_study_folder)
     {
         s.not_started = true;
         return s;
@@ -158,7 +158,7 @@ fn fill(s: &mut RunState, dir: &Path, now: SystemTime) -> Result<(), String> {
         return Err(format!(
             "edited since modevo wrote it: {} (`modevo resume` refuses it; `--accept-edits` \
              continues with the edits and records them)",
-            crate::experiment::record::summary(&ins.edits)
+            modevo::experiment::record::summary(&ins.edits)
         ));
     }
     // A run in its first generation has no checkpoint yet: that is no problem.
@@ -177,15 +177,15 @@ fn experiment_state(dir: &Path) -> Result<ExperimentState> {
     let now = SystemTime::now();
     let run_states: Vec<RunState> = run_dirs(dir)?.iter().map(|d| read_run(d, now)).collect();
     let (mut study_problem, mut study_amendments) = (None, Vec::new());
-    if crate::study::is_study_folder(dir) {
-        match crate::study::inspect(dir) {
+    if modevo::study::is_study_folder(dir) {
+        match modevo::study::inspect(dir) {
             Ok(c) => {
                 study_amendments = c.amendments;
                 if !c.edits.is_empty() {
                     study_problem = Some(format!(
                         "edited since modevo wrote it: {} (`modevo resume` refuses it; \
                          `--accept-edits` continues with the edits and records them)",
-                        crate::experiment::record::summary(&c.edits)
+                        modevo::experiment::record::summary(&c.edits)
                     ));
                 }
             }

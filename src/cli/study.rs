@@ -3,11 +3,11 @@
 
 use super::run::{drive_run, pool, report, stop_flag};
 use super::Outcome;
-use crate::config::Config;
-use crate::experiment::{run_folder_name, Edits, Run, RunStatus};
-use crate::study::{self, Study, StudyRecord, STUDY_FILE};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use modevo::config::Config;
+use modevo::experiment::{run_folder_name, Edits, Run, RunStatus};
+use modevo::study::{self, Study, StudyRecord, STUDY_FILE};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -78,7 +78,7 @@ pub(crate) fn compare(a: CompareArgs) -> Result<Outcome> {
         );
     }
     let out = a.out.clone().unwrap_or_else(|| a.dir.join("compare"));
-    let opts = study::compare::CompareOptions {
+    let opts = modevo::report::compare::CompareOptions {
         held_out: !a.no_held_out,
         rapier: !a.no_rapier && cfg!(feature = "rapier"),
         min_dis: a.min_dis,
@@ -86,7 +86,7 @@ pub(crate) fn compare(a: CompareArgs) -> Result<Outcome> {
         ..Default::default()
     };
     let pool = pool(a.threads)?;
-    let c = pool.install(|| study::compare::compare(&a.dir, &out, &opts))?;
+    let c = pool.install(|| modevo::report::compare::compare(&a.dir, &out, &opts))?;
     println!(
         "{} conditions, {} runs, {} robots re-measured, {} comparisons: {}",
         c.conditions.len(),

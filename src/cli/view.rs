@@ -3,11 +3,11 @@
 //! (docs/report.md, "modevo view").
 
 use super::Outcome;
-use crate::eval::Robot;
-use crate::genome::Genome;
-use crate::report::view::{self, escape, Page, PageRobot};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use modevo::eval::Robot;
+use modevo::genome::Genome;
+use modevo::report::view::{self, escape, Page, PageRobot};
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]

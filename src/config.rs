@@ -228,7 +228,7 @@ impl Default for ExperimentConfig {
     }
 }
 
-/// The `[development]` section (DESIGN §3).
+/// The `[development]` section (docs/config.md; the rules: docs/genome.md §2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DevelopmentSection {

@@ -1,5 +1,6 @@
-//! The `[physics]` config section: the paper's physical constants (§2.2, DESIGN §2).
-//! Both the MJCF writer and the Rapier backend read these; defaults are the paper's.
+//! The `[physics]` config section: the paper's physical constants (§2.2; docs/config.md,
+//! "[physics]"). Both the MJCF writer and the Rapier backend read these; defaults are the
+//! paper's.
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,5 @@
-//! The evaluation protocol on hand-made robots in MuJoCo (paper §3.2, DESIGN §5).
+//! The evaluation protocol on hand-made robots in MuJoCo (paper §3.2; docs/export.md,
+//! "The protocol").
 
 mod common;
 

@@ -1,6 +1,6 @@
-//! Controllers (paper §2, §2.1; DESIGN §4): one local MLP per module, the global MLP in
-//! the root, communication with a one-tick delay, and the sinusoidal torque with the
-//! speed–torque curve and the torque clamp.
+//! Controllers (paper §2, §2.1; docs/export.md, "The controller"): one local MLP per
+//! module, the global MLP in the root, communication with a one-tick delay, and the
+//! sinusoidal torque with the speed–torque curve and the torque clamp.
 //!
 //! The controller is engine-neutral: a backend fills one [`ModuleReading`] per module, the
 //! controller turns readings into joint torques. Nothing here allocates after
@@ -59,8 +59,8 @@ pub struct MotorLimits {
     pub max_joint_speed: f64,
 }
 
-/// Speed–torque curve then clamp (paper §2.2, DESIGN §2): torque pushing along the motion
-/// is scaled by max(0, 1 − |ω|/ω_max), then clamped to ±τ_max.
+/// Speed–torque curve then clamp (paper §2.2; docs/export.md, "The torque law"): torque
+/// pushing along the motion is scaled by max(0, 1 − |ω|/ω_max), then clamped to ±τ_max.
 #[inline]
 pub fn motor_torque(tau: f64, omega: f64, limits: &MotorLimits) -> f64 {
     let t = if tau * omega > 0.0 {

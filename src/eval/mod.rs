@@ -1,5 +1,6 @@
-//! The evaluation protocol (paper §3.2, DESIGN §5): drop, passive settle, snapshot, then
-//! the intact run and one run per single-joint failure, all from the same snapshot.
+//! The evaluation protocol (paper §3.2; docs/export.md, "The protocol"): drop, passive
+//! settle, snapshot, then the intact run and one run per single-joint failure, all from the
+//! same snapshot.
 //!
 //! Every (robot, run) pair is an independent task scheduled on the current rayon pool;
 //! results are gathered in a fixed order, so they do not depend on the thread count.
@@ -179,7 +180,7 @@ impl Protocol {
     }
 
     /// The damaged runs of a robot with `joints` joints, in the task's order (none
-    /// without joints: it cannot move, DESIGN §5.6).
+    /// without joints: it cannot move: docs/export.md, "The protocol").
     pub fn failures(&self, joints: usize) -> Vec<Failure> {
         if joints == 0 {
             return vec![];
@@ -481,7 +482,7 @@ struct Settled<W: World> {
     joints: usize,
 }
 
-/// Drop and passive settle of `body` (DESIGN §5.1–2).
+/// Drop and passive settle of `body` (docs/export.md, "The protocol", steps 1–2).
 fn settle<B: Backend>(
     backend: &B,
     body: &Phenotype,
@@ -718,7 +719,7 @@ fn evaluate_runs<B: Backend>(
         .map(|r| settle(backend, &r.body, p))
         .collect();
     // Phase 2: every (robot, replicate, run) triple. Jointless robots need no run
-    // (DESIGN §5.6).
+    // (docs/export.md, "The protocol").
     let reps = p.eval.replicates.max(1);
     let tasks: Vec<(usize, usize, RunKind)> = settled
         .iter()
@@ -848,7 +849,7 @@ fn finish<W: World>(
     let params = p.eval.objective_params();
     let i = [s.start[0], s.start[1]];
     if runs.is_empty() {
-        // No joint: the robot cannot move (DESIGN §5.6).
+        // No joint: the robot cannot move (docs/export.md, "The protocol").
         let m = Measured {
             start: i,
             intact: i,

@@ -1,6 +1,7 @@
-//! The experiment runner (paper §3.3, DESIGN §6): a run is a seed and a config; each
-//! generation selects, crosses, mutates, evaluates and keeps the best μ of parents and
-//! offspring (NSGA-II), and leaves its results and a checkpoint in the run folder.
+//! The experiment runner (paper §3.3; docs/decisions.md, "Optimisation"): a run is a seed
+//! and a config; each generation selects, crosses, mutates, evaluates and keeps the best μ
+//! of parents and offspring (NSGA-II), and leaves its results and a checkpoint in the run
+//! folder.
 //!
 //! Run folder (docs/runs.md):
 //! `config.toml` (resolved), `run.json`, `generations.csv`, `fronts.jsonl`,

@@ -1,5 +1,5 @@
-//! Sims crossover and grafting (Sims 1994 §6; DESIGN §3). Rates (paper §3.3: 35% of
-//! offspring pairs) are the caller's business.
+//! Sims crossover and grafting (Sims 1994 §6; docs/genome.md §4.2–4.3). Rates (paper
+//! §3.3: 35% of offspring pairs) are the caller's business.
 
 use rand::Rng;
 

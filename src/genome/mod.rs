@@ -1,4 +1,4 @@
-//! The Sims-style directed-graph genome (paper §2, Sims 1994; DESIGN §3).
+//! The Sims-style directed-graph genome (paper §2, Sims 1994; docs/genome.md §1).
 //!
 //! A node is one module type (size, recursion limit, the joint to its parent, sensor
 //! selection, local MLP); an edge says "grow a child of node `to` on face `face` of node
@@ -29,7 +29,8 @@ use serde::{Deserialize, Serialize};
 /// Format version written in every genome file; bumped on incompatible changes.
 pub const GENOME_FORMAT_VERSION: u32 = 1;
 
-/// Number of sensor slots of a local controller (DESIGN §4); plus 3 communication inputs = 10.
+/// Number of sensor slots of a local controller; plus 3 communication inputs = 10
+/// (docs/export.md, "The controller").
 pub const SENSOR_SLOTS: usize = 7;
 /// MLP input width (paper §2).
 pub const MLP_INPUTS: usize = 10;
@@ -71,7 +72,8 @@ pub enum JointAxis {
     Normal,
 }
 
-/// One channel a sensor slot can read (DESIGN §4). Values are normalised to about [-1, 1].
+/// One channel a sensor slot can read (docs/export.md, "Sensors"). Values are normalised to
+/// about [-1, 1].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SensorChannel {

@@ -1,4 +1,4 @@
-//! Sims-style mutation (Sims 1994 §6; DESIGN §3).
+//! Sims-style mutation (Sims 1994 §6; docs/genome.md §4.1).
 //!
 //! In Sims' order: (1) node parameters, (2) a new random node, (3) edge parameters,
 //! including redirection, (4) new and removed edges, then the global controller, and (5)

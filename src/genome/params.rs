@@ -77,7 +77,7 @@ impl Default for GenomeParams {
     }
 }
 
-/// Rates of Sims-style mutation (Sims 1994 §6; DESIGN §3). See docs/genome.md.
+/// Rates of Sims-style mutation (Sims 1994 §6). See docs/genome.md §4.1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MutationParams {

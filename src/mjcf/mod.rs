@@ -1,5 +1,5 @@
 //! MJCF emission: phenotype → MuJoCo XML, written with quick-xml into the scene template
-//! of `mjcf_templates/scene.xml` (DESIGN §2).
+//! of `mjcf_templates/scene.xml` (docs/export.md, "robot.xml": the scene and its names).
 //!
 //! Naming (stable: controllers, tests and users find things by these names). For module
 //! `m<i>` (root `m0`):

@@ -1,5 +1,5 @@
 //! Headless rendering: MuJoCo's OpenGL renderer drawing into an OSMesa (software GL)
-//! context, so images need no display and no GPU (DESIGN §7).
+//! context, so images need no display and no GPU (docs/render.md, "How headless rendering works").
 //!
 //! Order of calls (MuJoCo's `record` sample): create an OSMesa context and make it current,
 //! `mjr_makeContext`, `mjr_setBuffer(mjFB_OFFSCREEN)`; per image `mjv_updateScene`,

@@ -1,4 +1,4 @@
-//! Development: genome → phenotype (DESIGN §3; Sims 1994 §2). docs/genome.md states the
+//! Development: genome → phenotype (Sims 1994 §2). docs/genome.md, §2, states the
 //! rules and frame conventions in full; the summary:
 //!
 //! - Breadth-first from node 0 at the origin, unrotated. Each module follows its node's

@@ -1,4 +1,4 @@
-//! Development: genome → engine-neutral robot (DESIGN §3).
+//! Development: genome → engine-neutral robot (docs/genome.md, §2 "Development").
 //!
 //! The phenotype is a tree of cuboid modules with world poses in the "design" posture (root
 //! at the origin, unrotated, before it is dropped on the floor), the hinge joints between

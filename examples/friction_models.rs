@@ -3,13 +3,14 @@
 //! hinge above it (steady speed (τ − τ_f)/c), a spinning hinge braking under dry friction
 //! and damping (stopping time), a box on a 20° slope (μ = 0.5 > tan 20°: should stay) and
 //! on a 30° slope (should slide at g(sin θ − μ cos θ)); then the cost per step of each
-//! candidate on robots, interleaved (docs/decisions.md, "Dry friction that sticks").
+//! candidate on robots, interleaved (docs/notes/physics_models.md, "Dry friction that
+//! sticks").
 //!
 //! cargo run --release --example friction_models -- [ROBOT_GENOME.json ...] [--rounds N]
 //! cargo run --release --example friction_models -- --crossval ROBOTS.json [CONFIG.toml]
 //! cargo run --release --example friction_models -- --sink   (the floor's compliance, both engines)
 //!
-//! The 20-module robots of docs/decisions.md are `modevo random --seed 3 --count 40`'s
+//! The 20-module robots of docs/notes/physics_models.md are `modevo random --seed 3 --count 40`'s
 //! genome_009 and genome_015. Costs: the 5-module snake of benches/models stepped 20 000
 //! times with no control, and 5 s intact runs of each robot (settle included), soft and
 //! candidate alternating; the machine may be shared, so only ratios of neighbours count.

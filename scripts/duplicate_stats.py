@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The duplicate-elimination table of docs/decisions.md from a folder of runs.
+"""The duplicate-elimination table of docs/notes/duplicate_elimination.md from a folder of runs.
 
 Usage: scripts/duplicate_stats.py DIR
 DIR holds off-S/run_000 (duplicates kept) and on-S/run_000 (eliminated) for seeds S = 1..3,

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where one evaluation's time goes, counted by callgrind (instructions, not seconds, so
-the figures do not drift with the machine's load; docs/decisions.md, "Where the time
-goes").
+the figures do not drift with the machine's load; docs/notes/evaluation_cost.md, "Where
+the time goes").
 
     python3 scripts/profile_eval.py --out DIR ROBOT.json... [--configs soft,stick,stiff]
 

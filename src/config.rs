@@ -198,8 +198,8 @@ pub struct ExperimentConfig {
     /// Run the runs side by side on the thread pool instead of one after another.
     pub parallel_runs: bool,
     /// Exact racing of offspring (docs/decisions.md, "Racing"): stop simulating an
-    /// offspring as soon as μ complete individuals dominate the best point it can still
-    /// reach, and reuse the evaluation of an identical robot (same body, same expressed
+    /// offspring while the best point it can still reach lies in a front after the one
+    /// that fills the μ survivors, and reuse the evaluation of an identical robot (same body, same expressed
     /// controllers). The run's files are bit-identical with it off; only the count of
     /// simulated runs differs.
     pub racing: bool,

@@ -702,7 +702,7 @@ fn rapier_joint_above_the_threshold_turns_at_tau_minus_friction_over_damping() {
 /// MuJoCo's known pitfall: friction solved as a (nearly) hard constraint together with
 /// damping can brake unphysically slowly (its noslip solver with frictionloss leaves an
 /// exponential tail: the spinning hinge below still turns at 0.01 rad/s after twice the
-/// analytic stopping time, docs/decisions.md). A hinge spun at ω0 = 5 rad/s with no
+/// analytic stopping time, docs/notes/physics_models.md). A hinge spun at ω0 = 5 rad/s with no
 /// torque obeys I ω' = −c ω − τ_f and stops at t = (I/c) ln(1 + c ω0/τ_f) (32 ms here):
 /// the engine must stop it within 3 steps of that, and keep it stopped.
 fn stopping_time_error<W: World>(mut w: W, set_speed: impl FnOnce(&mut W)) -> f64 {

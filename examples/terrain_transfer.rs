@@ -11,7 +11,7 @@
 //! `aggregate = "worst"`, as crossval reports it) and the fraction of the home values kept.
 //! Home and every rugged field are also evaluated in Rapier: Spearman ρ of dis over the
 //! robots, heading agreement (fraction within 45°) and the median Rapier/MuJoCo dis ratio,
-//! per ground (src/crossval).
+//! per ground (crates/evolve/src/crossval).
 //!
 //! Writes OUT/transfer.csv (one row per robot, terrain and engine), OUT/engines.csv (the
 //! cross-engine summary per ground) and OUT/transfer.md (both tables), and prints the
@@ -364,7 +364,7 @@ fn main() {
     if with_rapier {
         let _ = writeln!(
             md,
-            "\nMuJoCo against Rapier (src/crossval; statistics over the robots stable in both).\n"
+            "\nMuJoCo against Rapier (crates/evolve/src/crossval; statistics over the robots stable in both).\n"
         );
         let _ = writeln!(
             md,

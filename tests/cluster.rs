@@ -189,8 +189,8 @@ fn status_reads_run_folders_as_text_and_json() {
 fn status_of_a_folder_without_runs_is_a_clear_error() {
     let t = tempfile::tempdir().unwrap();
     for (dir, needle) in [
-        (t.path().to_owned(), "holds no run folders"),
-        (t.path().join("missing"), "is not a folder"),
+        (t.path().to_owned(), "nor an experiment folder"),
+        (t.path().join("missing"), "does not exist"),
     ] {
         let o = modevo().arg("status").arg(&dir).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);

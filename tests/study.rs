@@ -1,4 +1,4 @@
-//! Studies (`modevo study`, `modevo compare`, src/study): a tiny study of 2 conditions × 2
+//! Studies (`modevo study`, `modevo compare`, crates/evolve/src/study): a tiny study of 2 conditions × 2
 //! runs × 2 generations end to end — run, kill -9 and resume, status, compare, Slurm — and
 //! clear errors for bad study files.
 

@@ -1,4 +1,4 @@
-//! Tasks (`[task]`, src/task): the built-ins end to end — racing on and off identical, any
+//! Tasks (`[task]`, crates/evolve/src/task): the built-ins end to end — racing on and off identical, any
 //! thread count, kill -9 and resume — the explicit choice of failing joints, and a task
 //! registered from code. The paper task's bit-identity with the code before tasks is
 //! tests/golden_runs.rs.

@@ -7,7 +7,7 @@
 //!
 //! With the `render` feature (on by default) it also links `libOSMesa` (Debian's
 //! `libosmesa6-dev`, looked for in `$OSMESA_LIB_DIR` or the usual library folders), the
-//! software OpenGL that `src/mujoco/render.rs` renders into without a display.
+//! software OpenGL that `crates/mujoco22/src/render.rs` renders into without a display.
 
 use std::env;
 use std::path::PathBuf;

@@ -255,7 +255,7 @@ pub fn float_keys(vocab: &[(String, String, toml::Value)]) -> Result<Vec<FloatKe
     if kinds.is_empty() {
         return Err("no terrain kinds in modevo::terrain::TERRAIN_KEYS".into());
     }
-    // A file terrain's required keys (src/terrain/mod.rs): a small map beside the config.
+    // A file terrain's required keys (crates/model/src/terrain/mod.rs): a small map beside the config.
     let file_keys = "path = \"terrain.csv\"\nsize = [2.0, 2.0]\n";
     for kind in kinds {
         let alone = format!("terrain = \"{kind}\"\n");

@@ -1,7 +1,7 @@
 """modevo.Env: one run of a robot — intact, or under one failure — as a Gymnasium environment.
 
 The run is the evaluation protocol's (drop, passive settle, snapshot, the damage), stepped
-one control period at a time by the compiled core (src/eval/episode.rs); docs/python.md,
+one control period at a time by the compiled core (crates/evolve/src/eval/episode.rs); docs/python.md,
 "The Gymnasium environment", documents the observation, the action, the reward and the
 bit-identity with ``modevo.evaluate``. Gymnasium is an optional dependency:
 ``pip install "modevo[gym]"``.

@@ -1,4 +1,4 @@
-"""modevo's statistics (src/stats.rs, docs/statistics.md) against SciPy and direct NumPy
+"""modevo's statistics (crates/stats/src/lib.rs, docs/statistics.md) against SciPy and direct NumPy
 computations: the Mann–Whitney U test against scipy.stats.mannwhitneyu (U and p within
 1e-9, on the exact and the asymptotic paths, with and without ties), A12, Holm and the
 bootstrap of the median."""

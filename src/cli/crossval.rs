@@ -1,5 +1,5 @@
 //! `modevo crossval`: re-evaluates a final front (or any genomes) in MuJoCo and in Rapier
-//! and compares the engines (src/crossval, docs/notes/crossval.md).
+//! and compares the engines (crates/evolve/src/crossval, docs/notes/crossval.md).
 
 use super::Outcome;
 use anyhow::{bail, Context, Result};

@@ -9,6 +9,8 @@ mod bench_eval;
 mod crossval;
 mod damage;
 mod flags;
+#[cfg(test)]
+mod reference;
 mod recovery;
 mod render;
 mod report;

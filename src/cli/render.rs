@@ -84,7 +84,7 @@ fn robot_kind(path: &Path) -> Result<RobotFile> {
 }
 
 pub(crate) fn run(a: RenderArgs) -> Result<Outcome> {
-    // The flags first, named as the user wrote them (src/render.rs checks the same
+    // The flags first, named as the user wrote them (crates/report/src/render.rs checks the same
     // options again for callers from code).
     flags::non_negative("--time", a.time, "seconds")?;
     flags::at_most("--time", a.time, MAX_TIME, "s", " of simulated time")?;

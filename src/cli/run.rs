@@ -309,28 +309,22 @@ pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
     Ok(report(&statuses, quiet))
 }
 
-/// Run folders under `dir`: itself if it is one, else its `run_*` children.
+/// The run folders `modevo resume` continues under `dir` (the library's one rule,
+/// `experiment::folders`); a `run_*` folder that never wrote `run.json` cannot be
+/// continued, and is named.
 pub(crate) fn run_folders(dir: &Path) -> Result<Vec<PathBuf>> {
-    if dir.join("run.json").exists() {
-        return Ok(vec![dir.to_owned()]);
-    }
-    if !dir.is_dir() {
-        bail!("{} is not a folder", dir.display());
-    }
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot list {}", dir.display()))?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.join("run.json").exists())
-        .collect();
-    v.sort();
-    if v.is_empty() {
-        bail!(
-            "{} is not a modevo run folder (no run.json) and holds none",
-            dir.display()
+    let found = modevo::experiment::folders::discover(dir)?;
+    for d in &found.unstarted {
+        eprintln!(
+            "warning: {} has no run.json (its run stopped before writing anything): start it \
+             again with `modevo run`",
+            d.display()
         );
     }
-    Ok(v)
+    if found.runs.is_empty() {
+        bail!("{} holds no run folder that can be continued", dir.display());
+    }
+    Ok(found.runs)
 }
 
 pub(crate) fn resume(a: ResumeArgs) -> Result<Outcome> {

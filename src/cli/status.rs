@@ -6,7 +6,7 @@
 //! that sees the shared file system.
 
 use super::Outcome;
-use anyhow::{bail, Context, Result};
+use anyhow::Result;
 use clap::Args;
 use modevo::experiment::{self, files, Start};
 use serde::Serialize;
@@ -71,9 +71,6 @@ struct ExperimentState {
 /// The run folders under `dir`: itself if it holds run.json, else its children that hold
 /// run.json or are named run_* (a run_* folder without run.json is reported as a problem).
 fn run_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
-    if !dir.is_dir() {
-        bail!("{} is not a folder", dir.display());
-    }
     if modevo::study::is_study_folder(dir) {
         // A study: every condition's run folders, condition by condition.
         let Ok(record) = modevo::study::read_record(dir) else {
@@ -88,28 +85,7 @@ fn run_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
         }
         return Ok(v);
     }
-    if dir.join("run.json").exists() {
-        return Ok(vec![dir.to_owned()]);
-    }
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot list {}", dir.display()))?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            p.is_dir()
-                && (p.join("run.json").exists()
-                    || p.file_name()
-                        .is_some_and(|n| n.to_string_lossy().starts_with("run_")))
-        })
-        .collect();
-    if v.is_empty() {
-        bail!(
-            "{} holds no run folders (run_*/ with run.json): is it the --out of `modevo run`?",
-            dir.display()
-        );
-    }
-    v.sort();
-    Ok(v)
+    Ok(modevo::experiment::folders::discover(dir)?.all())
 }
 
 fn read_run(dir: &Path, now: SystemTime) -> RunState {

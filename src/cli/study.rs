@@ -1,5 +1,5 @@
 //! `modevo study STUDY.toml --out DIR`: every run of every condition of a study
-//! (src/study, docs/study.md), resumable like an experiment.
+//! (crates/evolve/src/study, docs/study.md), resumable like an experiment.
 
 use super::run::{drive_run, pool, report, stop_flag};
 use super::Outcome;

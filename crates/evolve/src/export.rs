@@ -174,7 +174,7 @@ pub fn controller_json(
             }
         })
         .collect();
-    // The same step counts as the protocol (src/eval): the timestep MuJoCo compiles from
+    // The same step counts as the protocol (crates/evolve/src/eval): the timestep MuJoCo compiles from
     // robot.xml is exactly `physics.timestep`, since the number is written in full.
     let dt = physics.timestep;
     let steps = |t: f64| (t / dt).round() as usize;

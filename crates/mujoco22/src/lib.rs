@@ -9,7 +9,7 @@
 //! * MuJoCo's error handler never returns (its default prints, waits for Enter, writes
 //!   `MUJOCO_LOG.TXT` and exits). [`init`] installs handlers so that an error inside MuJoCo
 //!   unwinds back into Rust as [`MujocoError::Runtime`] and warnings are recorded, never
-//!   written to a log file (docs/architecture.md, "src/mujoco — the FFI layer").
+//!   written to a log file (docs/architecture.md, "crates/mujoco22 — the FFI layer").
 //! * Before MuJoCo compiles a model from a user's file or text, [`guard`] scans it and
 //!   refuses what MuJoCo 2.2 cannot survive (sizes that overflow its buffers and crash the
 //!   process, counts that make its compiler run for minutes), naming the element, the

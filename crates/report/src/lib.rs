@@ -55,6 +55,8 @@ pub enum ReportError {
     #[error("{path}: {reason}")]
     BadFile { path: PathBuf, reason: String },
     #[error(transparent)]
+    Folders(#[from] modevo_evolve::experiment::folders::FoldersError),
+    #[error(transparent)]
     Config(#[from] ConfigError),
     #[error(transparent)]
     Run(#[from] modevo_evolve::experiment::RunError),

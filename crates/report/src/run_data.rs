@@ -60,38 +60,10 @@ impl RunData {
 }
 
 /// The run folders named by `inputs`: each is a run folder (holding `run.json`) or an
-/// experiment folder whose `run_*` subfolders are runs.
+/// experiment folder whose `run_*` subfolders are runs (the one rule of
+/// [`modevo_evolve::experiment::folders`]).
 pub fn run_folders(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, ReportError> {
-    let mut out = Vec::new();
-    for dir in inputs {
-        if !dir.exists() {
-            return Err(ReportError::NotFound { path: dir.clone() });
-        }
-        if dir.join("run.json").is_file() {
-            out.push(dir.clone());
-            continue;
-        }
-        let entries = std::fs::read_dir(dir).map_err(|source| ReportError::Read {
-            path: dir.clone(),
-            source,
-        })?;
-        let mut runs: Vec<PathBuf> = entries
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .filter(|p| {
-                p.is_dir()
-                    && p.file_name()
-                        .and_then(|n| n.to_str())
-                        .is_some_and(|n| n.starts_with("run_"))
-            })
-            .collect();
-        if runs.is_empty() {
-            return Err(ReportError::NotARun { path: dir.clone() });
-        }
-        runs.sort();
-        out.extend(runs);
-    }
-    Ok(out)
+    Ok(modevo_evolve::experiment::folders::discover_all(inputs)?)
 }
 
 /// Loads runs and gives them unique labels.

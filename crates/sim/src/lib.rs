@@ -1,6 +1,7 @@
 //! Simulation backends behind one small trait, so the controller and the evaluation
 //! protocol are written once for MuJoCo and Rapier.
 
+pub mod engine;
 pub mod mujoco;
 #[cfg(feature = "rapier")]
 pub mod rapier;
@@ -9,6 +10,8 @@ use modevo_model::control::ModuleReading;
 use modevo_model::phenotype::Phenotype;
 use modevo_model::physics::PhysicsConfig;
 use modevo_model::terrain::Ground;
+
+pub use engine::{Engine, EngineBackend, UnknownEngine};
 
 /// Errors building or stepping a world. An instability is not an error: see
 /// [`World::unstable`].
@@ -20,6 +23,8 @@ pub enum SimError {
     Mjcf(#[from] modevo_model::mjcf::MjcfError),
     #[error("Rapier: {0}")]
     Rapier(String),
+    #[error("this modevo was built without the {engine} engine (cargo feature `{engine}`)")]
+    NotBuilt { engine: &'static str },
     #[error("the {engine} backend does not support {what}")]
     Unsupported {
         engine: &'static str,

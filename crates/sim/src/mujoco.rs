@@ -1,4 +1,4 @@
-//! The MuJoCo backend: the phenotype is emitted as MJCF (src/mjcf), compiled, and read
+//! The MuJoCo backend: the phenotype is emitted as MJCF (crates/model/src/mjcf), compiled, and read
 //! through the sensors the writer names.
 
 use super::{gravity_in_frame, Backend, SimError, World, SANE_EXTENT};

@@ -2,7 +2,7 @@
 //! multibody, so the controller and the evaluation protocol can be re-run in a second engine
 //! (docs/notes/crossval.md).
 //!
-//! Modelling choices, each mirroring the MJCF writer (src/mjcf) where Rapier allows:
+//! Modelling choices, each mirroring the MJCF writer (crates/model/src/mjcf) where Rapier allows:
 //! * every module is a cuboid collider of the module's mass (density = mass / volume) on
 //!   its own dynamic body, friction `physics.friction` combined with the floor's by `Max`
 //!   (MuJoCo's rule), restitution 0; the floor is a fixed half-space z ≤ 0; contacts

@@ -58,7 +58,7 @@ pub fn evaluation_json(
     let pos = |ok: bool, p: [f64; 2]| if ok || keep { json!(p) } else { Value::Null };
     let valid = e.stable;
     let reps = cfg.replicates.max(1);
-    // The replicate whose invalidity decided the evaluation (`aggregate` in src/eval).
+    // The replicate whose invalidity decided the evaluation (`aggregate` in crates/evolve/src/eval).
     let invalid = e.replicates.iter().position(|r| !r.stable);
     let aggregate = (reps > 1).then(|| {
         json!({

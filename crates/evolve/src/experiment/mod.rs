@@ -9,6 +9,7 @@
 //! `final_front.json` and `robots/front_NN/{robot.xml,controller.json,genome.json}`.
 
 pub mod files;
+pub mod folders;
 pub mod history;
 pub(crate) mod lock;
 mod racing;

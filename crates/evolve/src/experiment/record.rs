@@ -7,7 +7,7 @@
 //! with the folder: an edit is refused, naming the file and what changed, unless the user
 //! accepts it (`modevo resume --accept-edits`), which is itself recorded (`amendments` in
 //! `run.json`) and shown by `status` and the report. Study and repertoire folders use the
-//! same pieces (src/study, src/recovery).
+//! same pieces (crates/evolve/src/study, crates/evolve/src/recovery).
 //!
 //! These are digests against accidents and forgotten edits, not signatures: whoever edits
 //! a file and recomputes its digest on purpose is not silent.

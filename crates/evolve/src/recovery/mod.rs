@@ -201,7 +201,7 @@ pub struct RepertoireState {
     pub config: String,
     pub settings: RepertoireSettings,
     pub search: MapElites<TrialInfo>,
-    /// Chained digests (src/experiment/record.rs) of `progress.csv`'s rows, less their
+    /// Chained digests (crates/evolve/src/experiment/record.rs) of `progress.csv`'s rows, less their
     /// wall times: through the row before the checkpoint's, and through the checkpoint's
     /// own. `None` in format 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]

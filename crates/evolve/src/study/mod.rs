@@ -405,7 +405,7 @@ impl StudySeal {
 
 /// A blocking claim on a study folder while it is prepared or checked, so that two
 /// processes (Slurm array tasks starting together) do not write its files at once; the
-/// runs themselves are claimed one by one (src/experiment/lock.rs).
+/// runs themselves are claimed one by one (crates/evolve/src/experiment/lock.rs).
 fn claim(dir: &Path) -> Result<std::fs::File, RunError> {
     let p = dir.join("lock");
     let f = std::fs::OpenOptions::new()

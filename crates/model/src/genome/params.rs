@@ -40,7 +40,7 @@ pub struct GenomeParams {
     pub hidden_neurons: [usize; 2],
     /// Standard deviation of random MLP weights and biases (default 1).
     pub mlp_init_sigma: f64,
-    /// Fixed-body mode (docs/config.md, `src/genome/fixed_body.rs`): the genome file whose
+    /// Fixed-body mode (docs/config.md, `crates/model/src/genome/fixed_body.rs`): the genome file whose
     /// body every individual of a run has; only the controller genes evolve. A relative
     /// path is taken from the config file's folder. Absent (the default): bodies evolve.
     #[serde(skip_serializing_if = "Option::is_none")]

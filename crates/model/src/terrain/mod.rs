@@ -3,7 +3,7 @@
 //! from a file.
 //!
 //! One engine-neutral description, [`Ground`], is built once per config and given to both
-//! engines, so MuJoCo (src/mjcf) and Rapier (src/sim/rapier.rs) see the same surface:
+//! engines, so MuJoCo (crates/model/src/mjcf) and Rapier (crates/sim/src/rapier.rs) see the same surface:
 //! * flat: the scene template's plane, untouched (bit-identical to before terrain existed);
 //! * slope: the plane tilted (exact in both engines: a MuJoCo plane with `zaxis`, a Rapier
 //!   half-space with that normal);
@@ -29,7 +29,7 @@ pub const FIELD_SKIRT: f64 = 0.05;
 /// Depth of a MuJoCo height field's solid base below its lowest point (m).
 pub const FIELD_BASE: f64 = 0.1;
 /// Most points a height field may have (2²², e.g. 2048 × 2048), far below MuJoCo 2.2's
-/// buffer limit (src/mujoco/guard.rs).
+/// buffer limit (crates/mujoco22/src/guard.rs).
 pub const MAX_FIELD_POINTS: usize = 1 << 22;
 /// Largest height-map file (`terrain = "file"`) modevo reads (bytes): 256 MiB, room for
 /// [`MAX_FIELD_POINTS`] values of a CSV at 64 characters each, and 8× a 16-bit RGBA PNG of

@@ -1,0 +1,285 @@
+//! The engine a simulation runs in, as a value chosen at run time: the `--engine` flag of
+//! the CLI, `engine=` in Python, and the code above this crate, which names no concrete
+//! backend. [`Engine::backend`] gives an [`EngineBackend`], itself a [`Backend`] whose
+//! worlds dispatch each call to the chosen engine's world (one `match` per call, next to
+//! a physics step of tens of microseconds), so the protocol is written once, generic over
+//! [`Backend`], and runs unchanged in every engine.
+
+use crate::mujoco::{MujocoBackend, MujocoSnapshot, MujocoWorld};
+#[cfg(feature = "rapier")]
+use crate::rapier::{RapierBackend, RapierSnapshot, RapierWorld};
+use crate::{Backend, SimError, World};
+use modevo_model::control::ModuleReading;
+use modevo_model::phenotype::Phenotype;
+use modevo_model::physics::PhysicsConfig;
+use modevo_model::terrain::Ground;
+
+/// A physics engine modevo can simulate in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Engine {
+    /// MuJoCo 2.2 (Debian's libmujoco-dev): the paper's engine and modevo's default.
+    #[default]
+    Mujoco,
+    /// Rapier (rapier3d-f64), the independent engine results are cross-checked in.
+    Rapier,
+}
+
+impl Engine {
+    /// Every engine, in the order they are listed to users.
+    pub const ALL: [Engine; 2] = [Engine::Mujoco, Engine::Rapier];
+
+    /// The name configs, flags, run folders and reports use ("mujoco", "rapier").
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Mujoco => "mujoco",
+            Engine::Rapier => "rapier",
+        }
+    }
+
+    /// Whether this build of modevo includes the engine (Rapier is the `rapier` feature).
+    pub fn available(self) -> bool {
+        match self {
+            Engine::Mujoco => true,
+            Engine::Rapier => cfg!(feature = "rapier"),
+        }
+    }
+
+    /// The engine's version, as run folders record it ("2.2.2", "0.36").
+    pub fn version(self) -> String {
+        match self {
+            Engine::Mujoco => crate::mujoco::version_string(),
+            Engine::Rapier => "0.36".into(),
+        }
+    }
+
+    /// The engine's backend with modevo's default settings; an error naming the missing
+    /// feature when this build lacks the engine.
+    pub fn backend(self) -> Result<EngineBackend, SimError> {
+        match self {
+            Engine::Mujoco => Ok(EngineBackend::Mujoco(MujocoBackend)),
+            #[cfg(feature = "rapier")]
+            Engine::Rapier => Ok(EngineBackend::Rapier(RapierBackend::default())),
+            #[cfg(not(feature = "rapier"))]
+            Engine::Rapier => Err(SimError::NotBuilt { engine: "rapier" }),
+        }
+    }
+}
+
+impl std::fmt::Display for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A name that is not an engine's.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown engine {0:?}: choose \"mujoco\" or \"rapier\"")]
+pub struct UnknownEngine(pub String);
+
+impl std::str::FromStr for Engine {
+    type Err = UnknownEngine;
+    fn from_str(s: &str) -> Result<Engine, UnknownEngine> {
+        Engine::ALL
+            .into_iter()
+            .find(|e| e.name() == s)
+            .ok_or_else(|| UnknownEngine(s.to_owned()))
+    }
+}
+
+/// The backend of an engine chosen at run time ([`Engine::backend`]).
+#[derive(Clone, Debug)]
+pub enum EngineBackend {
+    Mujoco(MujocoBackend),
+    #[cfg(feature = "rapier")]
+    Rapier(RapierBackend),
+}
+
+impl EngineBackend {
+    /// Which engine this is.
+    pub fn engine(&self) -> Engine {
+        match self {
+            EngineBackend::Mujoco(_) => Engine::Mujoco,
+            #[cfg(feature = "rapier")]
+            EngineBackend::Rapier(_) => Engine::Rapier,
+        }
+    }
+}
+
+/// A world of an [`EngineBackend`].
+pub enum EngineWorld {
+    Mujoco(MujocoWorld),
+    #[cfg(feature = "rapier")]
+    Rapier(RapierWorld),
+}
+
+/// A snapshot of an [`EngineWorld`].
+pub enum EngineSnapshot {
+    Mujoco(MujocoSnapshot),
+    #[cfg(feature = "rapier")]
+    Rapier(RapierSnapshot),
+}
+
+/// `$body` with `$w` bound to the world of whichever engine `$world` holds.
+macro_rules! each {
+    ($world:expr, $w:ident => $body:expr) => {
+        match $world {
+            EngineWorld::Mujoco($w) => $body,
+            #[cfg(feature = "rapier")]
+            EngineWorld::Rapier($w) => $body,
+        }
+    };
+}
+
+fn other_engine() -> SimError {
+    SimError::Unsupported {
+        engine: "this",
+        what: "a snapshot of another engine",
+    }
+}
+
+impl World for EngineWorld {
+    type Snapshot = EngineSnapshot;
+
+    fn timestep(&self) -> f64 {
+        each!(self, w => w.timestep())
+    }
+    fn time(&self) -> f64 {
+        each!(self, w => w.time())
+    }
+    fn modules(&self) -> usize {
+        each!(self, w => w.modules())
+    }
+    fn joints(&self) -> usize {
+        each!(self, w => w.joints())
+    }
+    fn reset(&mut self) {
+        each!(self, w => w.reset())
+    }
+    fn snapshot(&self) -> Result<EngineSnapshot, SimError> {
+        Ok(match self {
+            EngineWorld::Mujoco(w) => EngineSnapshot::Mujoco(w.snapshot()?),
+            #[cfg(feature = "rapier")]
+            EngineWorld::Rapier(w) => EngineSnapshot::Rapier(w.snapshot()?),
+        })
+    }
+    fn fork(snap: &EngineSnapshot) -> Result<Self, SimError> {
+        Ok(match snap {
+            EngineSnapshot::Mujoco(s) => EngineWorld::Mujoco(MujocoWorld::fork(s)?),
+            #[cfg(feature = "rapier")]
+            EngineSnapshot::Rapier(s) => EngineWorld::Rapier(RapierWorld::fork(s)?),
+        })
+    }
+    fn restore(&mut self, snap: &EngineSnapshot) {
+        match (self, snap) {
+            (EngineWorld::Mujoco(w), EngineSnapshot::Mujoco(s)) => w.restore(s),
+            #[cfg(feature = "rapier")]
+            (EngineWorld::Rapier(w), EngineSnapshot::Rapier(s)) => w.restore(s),
+            #[cfg(feature = "rapier")]
+            _ => panic!("a world was restored from a snapshot of another engine"),
+        }
+    }
+    fn read_sensors(&self, out: &mut [ModuleReading]) {
+        each!(self, w => w.read_sensors(out))
+    }
+    fn joint_speeds(&self, out: &mut [f64]) {
+        each!(self, w => w.joint_speeds(out))
+    }
+    fn add_joint_speeds(&mut self, dv: &[f64]) {
+        each!(self, w => w.add_joint_speeds(dv))
+    }
+    fn joint_inverse_inertias(&mut self, out: &mut [f64]) {
+        each!(self, w => w.joint_inverse_inertias(out))
+    }
+    fn set_torques(&mut self, torques: &[f64]) {
+        each!(self, w => w.set_torques(torques))
+    }
+    fn step(&mut self) -> Result<(), SimError> {
+        each!(self, w => w.step())
+    }
+    fn com(&self) -> [f64; 3] {
+        each!(self, w => w.com())
+    }
+    fn unstable(&self) -> bool {
+        each!(self, w => w.unstable())
+    }
+    fn transfer_from(&mut self, snap: &EngineSnapshot) -> Result<(), SimError> {
+        match (self, snap) {
+            (EngineWorld::Mujoco(w), EngineSnapshot::Mujoco(s)) => w.transfer_from(s),
+            #[cfg(feature = "rapier")]
+            (EngineWorld::Rapier(w), EngineSnapshot::Rapier(s)) => w.transfer_from(s),
+            #[cfg(feature = "rapier")]
+            _ => Err(other_engine()),
+        }
+    }
+}
+
+impl Backend for EngineBackend {
+    type World = EngineWorld;
+
+    fn name(&self) -> &'static str {
+        self.engine().name()
+    }
+    fn build_on(
+        &self,
+        body: &Phenotype,
+        physics: &PhysicsConfig,
+        ground: &Ground,
+    ) -> Result<EngineWorld, SimError> {
+        Ok(match self {
+            EngineBackend::Mujoco(b) => EngineWorld::Mujoco(b.build_on(body, physics, ground)?),
+            #[cfg(feature = "rapier")]
+            EngineBackend::Rapier(b) => EngineWorld::Rapier(b.build_on(body, physics, ground)?),
+        })
+    }
+    fn locks_joints(&self) -> bool {
+        match self {
+            EngineBackend::Mujoco(b) => b.locks_joints(),
+            #[cfg(feature = "rapier")]
+            EngineBackend::Rapier(b) => b.locks_joints(),
+        }
+    }
+    fn build_locked_on(
+        &self,
+        body: &Phenotype,
+        physics: &PhysicsConfig,
+        ground: &Ground,
+        locks: &[(usize, f64)],
+    ) -> Result<EngineWorld, SimError> {
+        Ok(match self {
+            EngineBackend::Mujoco(b) => {
+                EngineWorld::Mujoco(b.build_locked_on(body, physics, ground, locks)?)
+            }
+            #[cfg(feature = "rapier")]
+            EngineBackend::Rapier(b) => {
+                EngineWorld::Rapier(b.build_locked_on(body, physics, ground, locks)?)
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse_back_and_unknown_names_list_the_choices() {
+        for e in Engine::ALL {
+            assert_eq!(e.name().parse::<Engine>().unwrap(), e);
+            assert_eq!(e.to_string(), e.name());
+        }
+        assert_eq!(
+            "bullet".parse::<Engine>().unwrap_err().to_string(),
+            "unknown engine \"bullet\": choose \"mujoco\" or \"rapier\""
+        );
+        assert_eq!(Engine::default(), Engine::Mujoco);
+    }
+
+    #[test]
+    fn the_chosen_backend_is_that_engine() {
+        for e in Engine::ALL.into_iter().filter(|e| e.available()) {
+            let b = e.backend().unwrap();
+            assert_eq!(b.engine(), e);
+            assert_eq!(b.name(), e.name());
+        }
+    }
+}

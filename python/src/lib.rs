@@ -5,6 +5,17 @@
 //! exceptions carrying the CLI's one-line message (`error: …` without the prefix).
 //! Long work (evaluation, generations) runs with the GIL released, on a rayon pool.
 
+mod body;
+mod common;
+mod config;
+mod errors;
+mod genome;
+
+use body::PyBody;
+use common::{f64_array, json_to_py, module_function, np_array, pool};
+use config::{config_or_default, PyConfig};
+use errors::{message, run_error, ConfigError, GenomeError, ModevoError, RunError};
+use genome::PyGenome;
 use modevo::config::Config;
 use modevo::control::ModuleReading;
 use modevo::eval::episode::{
@@ -17,478 +28,22 @@ use modevo::eval::{
     Protocol, Replicate, Robot, RunKind, RunPath, TaskRef, Trajectory, UNSTABLE_REM,
 };
 use modevo::experiment::{ExternalObjectives, GenerationSummary, Individual, Run, Simulated};
+use modevo::genome::Genome;
 use modevo::genome::SENSOR_SLOTS;
-use modevo::genome::{crossover, graft, Genome};
 use modevo::moo::Sense;
-use modevo::phenotype::{develop, Phenotype};
+use modevo::phenotype::develop;
 use modevo::sim::mujoco::MujocoBackend;
 use modevo::sim::World;
 use modevo::task::Task;
-use pyo3::create_exception;
-use pyo3::exceptions::{PyException, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
-
-create_exception!(
-    modevo,
-    ModevoError,
-    PyException,
-    "Base class of modevo's errors; the message is the CLI's, without its `error: ` prefix."
-);
-create_exception!(
-    modevo,
-    ConfigError,
-    ModevoError,
-    "A config file or dict that cannot be read or is invalid (names the file, key and reason)."
-);
-create_exception!(
-    modevo,
-    GenomeError,
-    ModevoError,
-    "A genome that cannot be read or is invalid."
-);
-create_exception!(
-    modevo,
-    RunError,
-    ModevoError,
-    "A run or experiment folder that cannot be created, read or continued."
-);
-
-/// The CLI's message for an error: the whole cause chain on one line, each cause once,
-/// long echoes of the input cut.
-fn message(e: impl Into<anyhow::Error>) -> String {
-    modevo::cli::error_message(&e.into())
-}
-
-fn config_error(e: impl Into<anyhow::Error>) -> PyErr {
-    ConfigError::new_err(message(e))
-}
-
-fn genome_error(e: impl Into<anyhow::Error>) -> PyErr {
-    GenomeError::new_err(message(e))
-}
-
-fn run_error(e: impl Into<anyhow::Error>) -> PyErr {
-    RunError::new_err(message(e))
-}
-
-/// A rayon pool of `threads` workers (0 or None = one per core).
-fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| ModevoError::new_err(format!("cannot start worker threads: {e}")))
-}
-
-/// A JSON text as Python objects (dicts, lists, floats: floats round-trip exactly).
-fn json_to_py<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
-    py.import("json")?.call_method1("loads", (text,))
-}
-
-/// Python objects (dicts, lists, numbers, strings; numpy scalars and arrays too) as JSON
-/// text; NaN and infinities are refused (ValueError), as JSON has none.
-fn py_to_json(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<String> {
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("default", wrap_pyfunction!(_json_default, py)?)?;
-    kwargs.set_item("allow_nan", false)?;
-    py.import("json")?
-        .call_method("dumps", (value,), Some(&kwargs))?
-        .extract::<String>()
-}
-
-/// `json.dumps`'s fallback: a numpy scalar as its Python value (`np.int64(3)` → 3,
-/// `np.float32(0.5)` → 0.5, `np.bool_(True)` → True), a numpy array as a list.
-#[pyfunction]
-fn _json_default<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-    let py = obj.py();
-    if let Ok(np) = py.import("numpy") {
-        if obj.is_instance(&np.getattr("generic")?)? {
-            return obj.call_method0("item");
-        }
-        if obj.is_instance(&np.getattr("ndarray")?)? {
-            return obj.call_method0("tolist");
-        }
-    }
-    Err(PyTypeError::new_err(format!(
-        "{} is not a number, string, bool, list or dict",
-        obj.get_type().name()?
-    )))
-}
-
-/// `config` with `overrides` applied: each key a dotted path into the config's sections
-/// (`"evaluation.duration"`; `evaluation__duration` as a keyword), each value what that
-/// key takes in the file (numbers, numpy scalars, strings, lists). The result is checked
-/// as a file is: unknown keys and bad values raise ConfigError naming `label`, the
-/// overrides and the key.
-fn with_overrides(
-    py: Python<'_>,
-    config: Config,
-    overrides: Option<&Bound<'_, PyDict>>,
-    label: &str,
-) -> PyResult<Config> {
-    let Some(overrides) = overrides.filter(|o| !o.is_empty()) else {
-        return Ok(config);
-    };
-    let mut tree = serde_json::to_value(&config).expect("a Config always serialises");
-    let mut names = Vec::new();
-    for (key, value) in overrides.iter() {
-        let key: String = key.extract()?;
-        let path: Vec<&str> = if key.contains('.') {
-            key.split('.').collect()
-        } else {
-            key.split("__").collect()
-        };
-        if path.len() < 2 || path.iter().any(|p| p.is_empty()) {
-            return Err(ConfigError::new_err(format!(
-                "{label}: override {key:?}: name a key by its section, as \"evaluation.duration\" (or evaluation__duration)"
-            )));
-        }
-        let value: Value = serde_json::from_str(&py_to_json(py, &value)?)
-            .map_err(|e| ConfigError::new_err(format!("{label}: override {key:?}: {e}")))?;
-        let (last, sections) = path.split_last().expect("two parts at least");
-        let mut node = &mut tree;
-        for (depth, part) in sections.iter().enumerate() {
-            node = match node.get_mut(*part) {
-                Some(n) if n.is_object() => n,
-                _ => {
-                    return Err(ConfigError::new_err(format!(
-                        "{label}: override {key:?}: there is no section [{}]",
-                        path[..=depth].join(".")
-                    )))
-                }
-            };
-        }
-        node.as_object_mut()
-            .expect("checked above")
-            .insert((*last).to_string(), value);
-        names.push(key);
-    }
-    let label = format!("{label} with overrides {}", names.join(", "));
-    let config: Config =
-        serde_json::from_value(tree).map_err(|e| ConfigError::new_err(format!("{label}: {e}")))?;
-    config.validate(&label).map_err(config_error)?;
-    Ok(config)
-}
-
-/// A function of this module (the constructors `__reduce__` hands to pickle).
-fn module_function<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
-    py.import("modevo._modevo")?.getattr(name)
-}
-
-// ----------------------------------------------------------------------------- Config
-
-/// An experiment configuration: the TOML file of `configs/`, validated as the CLI does.
-#[pyclass(name = "Config", module = "modevo", frozen)]
-#[derive(Clone)]
-struct PyConfig {
-    inner: Config,
-}
-
-#[pymethods]
-impl PyConfig {
-    /// The paper's settings (every key's default; docs/config.md), with keyword overrides
-    /// (`Config(**{"evaluation.duration": 2.0})`, `Config(evaluation__duration=2.0)`).
-    #[new]
-    #[pyo3(signature = (**overrides))]
-    fn new(py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        let inner = with_overrides(py, Config::default(), overrides, "the default config")?;
-        Ok(PyConfig { inner })
-    }
-
-    /// The paper's settings (every key's default; docs/config.md).
-    #[staticmethod]
-    fn default() -> Self {
-        PyConfig {
-            inner: Config::default(),
-        }
-    }
-
-    /// Reads and validates a config file, then applies keyword overrides
-    /// (`Config.load(path, **{"evaluation.duration": 2.0})`, see `replace`); raises
-    /// ConfigError naming the file, key and reason.
-    #[staticmethod]
-    #[pyo3(signature = (path, **overrides))]
-    fn load(
-        py: Python<'_>,
-        path: PathBuf,
-        overrides: Option<&Bound<'_, PyDict>>,
-    ) -> PyResult<Self> {
-        let inner = Config::load(&path).map_err(config_error)?;
-        let inner = with_overrides(py, inner, overrides, &path.display().to_string())?;
-        Ok(PyConfig { inner })
-    }
-
-    /// A copy with some keys changed, each named by its section: `c.replace(**{
-    /// "evaluation.duration": 2.0, "experiment.seed": np.int64(3)})` or
-    /// `c.replace(evaluation__duration=2.0)`. Values are what the key takes in the file
-    /// (numpy scalars accepted); the result is validated as a file is (ConfigError).
-    #[pyo3(signature = (**overrides))]
-    fn replace(&self, py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        let inner = with_overrides(py, self.inner.clone(), overrides, "the config")?;
-        Ok(PyConfig { inner })
-    }
-
-    /// Pickle and copy: the exact JSON form (every key, floats bit for bit).
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
-        let text = serde_json::to_string(&self.inner).expect("a Config always serialises");
-        Ok((module_function(py, "_config_from_json")?, (text,)))
-    }
-
-    /// Parses and validates TOML text; `label` names it in errors.
-    #[staticmethod]
-    #[pyo3(signature = (text, label = "<string>"))]
-    fn from_toml(text: &str, label: &str) -> PyResult<Self> {
-        Config::from_toml(text, label)
-            .map(|inner| PyConfig { inner })
-            .map_err(config_error)
-    }
-
-    /// The resolved configuration as TOML (every key, defaults included).
-    fn to_toml(&self) -> String {
-        self.inner.to_toml()
-    }
-
-    /// The configuration as nested dicts, one per section.
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let text = serde_json::to_string(&self.inner).expect("a Config always serialises");
-        json_to_py(py, &text)
-    }
-
-    /// A configuration from nested dicts (sections → keys; missing keys take defaults),
-    /// validated like a file; `label` names it in errors.
-    #[staticmethod]
-    #[pyo3(signature = (sections, label = "<dict>"))]
-    fn from_dict(py: Python<'_>, sections: &Bound<'_, PyAny>, label: &str) -> PyResult<Self> {
-        // Config's serde rules (unknown keys refused, defaults filled) and its validation.
-        let text = py_to_json(py, sections)?;
-        let config: Config = serde_json::from_str(&text)
-            .map_err(|e| ConfigError::new_err(format!("{label}: {e}")))?;
-        config.validate(label).map_err(config_error)?;
-        Ok(PyConfig { inner: config })
-    }
-
-    fn __eq__(&self, other: &Self) -> bool {
-        self.inner == other.inner
-    }
-
-    fn __repr__(&self) -> String {
-        let e = &self.inner.experiment;
-        format!(
-            "Config(name={:?}, population={}, generations={}, runs={}, seed={})",
-            e.name, e.population, e.generations, e.runs, e.seed
-        )
-    }
-}
-
-/// The given config, or the paper's.
-fn config_or_default(config: Option<&PyConfig>) -> Config {
-    config.map(|c| c.inner.clone()).unwrap_or_default()
-}
-
-// ----------------------------------------------------------------------------- Genome
-
-/// A Sims-style directed-graph genome: the body and the controllers of one robot.
-#[pyclass(name = "Genome", module = "modevo", frozen)]
-#[derive(Clone)]
-struct PyGenome {
-    inner: Genome,
-}
-
-#[pymethods]
-impl PyGenome {
-    /// A random genome (the config's `[genome]` bounds; default: the paper's). The same
-    /// seed gives `modevo random --seed SEED`'s first genome.
-    #[staticmethod]
-    #[pyo3(signature = (seed, config = None))]
-    fn random(seed: u64, config: Option<&PyConfig>) -> Self {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        PyGenome {
-            inner: Genome::random(&mut rng, &config_or_default(config).genome),
-        }
-    }
-
-    /// `count` random genomes: the same as `modevo random --seed SEED --count COUNT`.
-    #[staticmethod]
-    #[pyo3(signature = (count, seed, config = None))]
-    fn random_many(count: usize, seed: u64, config: Option<&PyConfig>) -> Vec<Self> {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let params = config_or_default(config).genome;
-        (0..count)
-            .map(|_| PyGenome {
-                inner: Genome::random(&mut rng, &params),
-            })
-            .collect()
-    }
-
-    /// Parses and validates a genome from JSON text (the format of `genome.json`).
-    #[staticmethod]
-    fn from_json(text: &str) -> PyResult<Self> {
-        Genome::from_json_str(text)
-            .map(|inner| PyGenome { inner })
-            .map_err(genome_error)
-    }
-
-    /// Reads and validates a genome file.
-    #[staticmethod]
-    fn load(path: PathBuf) -> PyResult<Self> {
-        Genome::load(&path)
-            .map(|inner| PyGenome { inner })
-            .map_err(genome_error)
-    }
-
-    /// The genome as JSON text (the format of `genome.json`; floats round-trip exactly).
-    fn to_json(&self) -> String {
-        self.inner.to_json_pretty()
-    }
-
-    /// Writes the genome to a file.
-    fn save(&self, path: PathBuf) -> PyResult<()> {
-        self.inner.save(&path).map_err(genome_error)
-    }
-
-    /// A mutated copy (the config's `[genome]` mutation settings), seeded.
-    #[pyo3(signature = (seed, config = None))]
-    fn mutate(&self, seed: u64, config: Option<&PyConfig>) -> Self {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        PyGenome {
-            inner: self
-                .inner
-                .mutated(&mut rng, &config_or_default(config).genome),
-        }
-    }
-
-    /// Sims crossover with `other`, seeded: two children.
-    fn crossover(&self, other: &PyGenome, seed: u64) -> (Self, Self) {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (a, b) = crossover(&self.inner, &other.inner, &mut rng);
-        (PyGenome { inner: a }, PyGenome { inner: b })
-    }
-
-    /// Grafting: a copy of this genome with a part of `other` grafted on, seeded.
-    #[pyo3(signature = (other, seed, config = None))]
-    fn graft(&self, other: &PyGenome, seed: u64, config: Option<&PyConfig>) -> Self {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        PyGenome {
-            inner: graft(
-                &self.inner,
-                &other.inner,
-                &mut rng,
-                &config_or_default(config).genome,
-            ),
-        }
-    }
-
-    /// The developed robot's body (the config's `[development]`; default: the paper's).
-    #[pyo3(signature = (config = None))]
-    fn develop(&self, config: Option<&PyConfig>) -> PyBody {
-        PyBody {
-            inner: develop(&self.inner, &config_or_default(config).develop()),
-        }
-    }
-
-    /// The robot as MJCF text, the `robot.xml` of `modevo export`.
-    #[pyo3(signature = (config = None, name = "robot"))]
-    fn to_mjcf(&self, config: Option<&PyConfig>, name: &str) -> PyResult<String> {
-        let config = config_or_default(config);
-        let body = develop(&self.inner, &config.develop());
-        modevo::mjcf::to_mjcf(&body, &config.physics, name).map_err(genome_error)
-    }
-
-    /// Pickle and copy: the exact `genome.json` form (floats bit for bit).
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
-        Ok((module_function(py, "_genome_from_json")?, (self.to_json(),)))
-    }
-
-    /// Number of nodes of the graph.
-    #[getter]
-    fn nodes(&self) -> usize {
-        self.inner.nodes.len()
-    }
-
-    /// Number of edges of the graph.
-    #[getter]
-    fn edges(&self) -> usize {
-        self.inner.edges.len()
-    }
-
-    fn __eq__(&self, other: &Self) -> bool {
-        self.inner == other.inner
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "Genome(nodes={}, edges={})",
-            self.inner.nodes.len(),
-            self.inner.edges.len()
-        )
-    }
-}
-
-/// A developed robot: cuboid modules joined by hinges.
-#[pyclass(name = "Body", module = "modevo", frozen)]
-struct PyBody {
-    inner: Phenotype,
-}
-
-#[pymethods]
-impl PyBody {
-    /// Number of modules (cuboids).
-    #[getter]
-    fn modules(&self) -> usize {
-        self.inner.modules.len()
-    }
-
-    /// Number of hinge joints (modules − 1).
-    #[getter]
-    fn joints(&self) -> usize {
-        self.inner.joints.len()
-    }
-
-    /// Total mass (kg).
-    #[getter]
-    fn mass(&self) -> f64 {
-        self.inner.total_mass()
-    }
-
-    /// Children not grown because they would have overlapped a module.
-    #[getter]
-    fn pruned_overlap(&self) -> usize {
-        self.inner.pruned_overlap
-    }
-
-    /// Children not grown because `development.max_modules` was reached.
-    #[getter]
-    fn pruned_max_modules(&self) -> usize {
-        self.inner.pruned_max_modules
-    }
-
-    /// Half sizes (m) of the modules, root first.
-    #[getter]
-    fn half_sizes(&self) -> Vec<[f64; 3]> {
-        self.inner
-            .modules
-            .iter()
-            .map(|m| [m.half_size.x, m.half_size.y, m.half_size.z])
-            .collect()
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "Body(modules={}, joints={}, mass={:.4})",
-            self.inner.modules.len(),
-            self.inner.joints.len(),
-            self.inner.total_mass()
-        )
-    }
-}
 
 // ------------------------------------------------------------------------- Evaluation
 
@@ -714,21 +269,6 @@ fn _evaluation_from_state(
         joints: s.joints,
         trajectories,
     })
-}
-
-/// A Genome from its pickled form (`Genome.__reduce__`: its JSON).
-#[pyfunction]
-fn _genome_from_json(text: &str) -> PyResult<PyGenome> {
-    PyGenome::from_json(text)
-}
-
-/// A Config from its pickled form (`Config.__reduce__`: its JSON).
-#[pyfunction]
-fn _config_from_json(text: &str) -> PyResult<PyConfig> {
-    let config: Config = serde_json::from_str(text)
-        .map_err(|e| ConfigError::new_err(format!("a pickled Config: {e}")))?;
-    config.validate("a pickled Config").map_err(config_error)?;
-    Ok(PyConfig { inner: config })
 }
 
 #[pymethods]
@@ -1303,29 +843,6 @@ impl Task for Chosen {
     fn bound(&self, m: &Measured, p: &ObjectiveParams) -> Option<[f64; 2]> {
         self.inner.bound(m, p)
     }
-}
-
-/// A numpy array of `values` (float64, or the dtype named) in `shape`.
-fn np_array<'py>(
-    py: Python<'py>,
-    values: impl IntoPyObject<'py>,
-    dtype: &str,
-) -> PyResult<Bound<'py, PyAny>> {
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", dtype)?;
-    py.import("numpy")?
-        .call_method("array", (values,), Some(&kwargs))
-}
-
-/// A float64 numpy array (writable, owning its data) of `values` in `shape`.
-fn f64_array<'py>(py: Python<'py>, values: &[f64], shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
-    let bytes: Vec<u8> = values.iter().flat_map(|x| x.to_ne_bytes()).collect();
-    py.import("numpy")?
-        .call_method1(
-            "frombuffer",
-            (pyo3::types::PyByteArray::new(py, &bytes), "float64"),
-        )?
-        .call_method1("reshape", (shape.to_vec(),))
 }
 
 /// Numbers of many evaluations as numpy arrays, one row per evaluation (a dict): `dis`,
@@ -2208,9 +1725,9 @@ fn _modevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("MUJOCO_VERSION", modevo::mujoco::version_string())?;
     m.add("UNSTABLE_REM", UNSTABLE_REM)?;
-    m.add_class::<PyConfig>()?;
-    m.add_class::<PyGenome>()?;
-    m.add_class::<PyBody>()?;
+    m.add_class::<config::PyConfig>()?;
+    m.add_class::<genome::PyGenome>()?;
+    m.add_class::<body::PyBody>()?;
     m.add_class::<PyFailure>()?;
     m.add_class::<PyEvaluation>()?;
     m.add_class::<PyIndividual>()?;
@@ -2223,10 +1740,10 @@ fn _modevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(read_run, m)?)?;
     m.add_function(wrap_pyfunction!(run_folders, m)?)?;
-    m.add_function(wrap_pyfunction!(_genome_from_json, m)?)?;
-    m.add_function(wrap_pyfunction!(_config_from_json, m)?)?;
+    m.add_function(wrap_pyfunction!(genome::_genome_from_json, m)?)?;
+    m.add_function(wrap_pyfunction!(config::_config_from_json, m)?)?;
     m.add_function(wrap_pyfunction!(_evaluation_from_state, m)?)?;
-    m.add_function(wrap_pyfunction!(_json_default, m)?)?;
+    m.add_function(wrap_pyfunction!(common::_json_default, m)?)?;
     m.add_function(wrap_pyfunction!(stats_mannwhitneyu, m)?)?;
     m.add_function(wrap_pyfunction!(stats_a12, m)?)?;
     m.add_function(wrap_pyfunction!(stats_a12_magnitude, m)?)?;

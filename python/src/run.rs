@@ -1,0 +1,398 @@
+//! `Run` and `Individual`: an evolutionary run driven generation by generation, its
+//! population, and objectives computed by a Python callable.
+
+use crate::common::pool;
+use crate::config::PyConfig;
+use crate::errors::{message, run_error, ConfigError};
+use crate::evaluation::PyEvaluation;
+use crate::genome::PyGenome;
+use modevo::config::Config;
+use modevo::eval::{EvalConfig, Robot};
+use modevo::experiment::{ExternalObjectives, GenerationSummary, Individual, Run, Simulated};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+
+/// One member of a run's population.
+#[pyclass(name = "Individual", module = "modevo", frozen)]
+pub(crate) struct PyIndividual {
+    inner: Individual,
+    /// The run's configuration (the evaluation's protocol and body).
+    config: Arc<Config>,
+}
+
+#[pymethods]
+impl PyIndividual {
+    /// The individual's genome.
+    #[getter]
+    fn genome(&self) -> PyGenome {
+        PyGenome {
+            inner: self.inner.genome.clone(),
+        }
+    }
+
+    /// Its evaluation (the one selection used).
+    #[getter]
+    fn evaluation(&self) -> PyEvaluation {
+        let robot = Robot::develop(&self.inner.genome, &self.config.develop());
+        PyEvaluation::new(
+            self.inner.evaluation.clone(),
+            &self.config.evaluation,
+            "mujoco",
+            &robot,
+            None,
+        )
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Individual(dis={}, rem={})",
+            self.inner.evaluation.dis, self.inner.evaluation.rem
+        )
+    }
+}
+
+pub(crate) fn summary_dict<'py>(
+    py: Python<'py>,
+    s: &GenerationSummary,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("generation", s.generation)?;
+    d.set_item("evaluations", s.evaluations)?;
+    d.set_item("hypervolume", s.hypervolume)?;
+    d.set_item("front_size", s.front_size)?;
+    d.set_item("best_dis", s.best_dis)?;
+    d.set_item("best_dis_worst_progress", s.best_dis_worst_progress)?;
+    d.set_item("best_dis_rem", s.best_dis_rem)?;
+    d.set_item("best_rem", s.best_rem)?;
+    d.set_item("best_rem_dis", s.best_rem_dis)?;
+    d.set_item("best_rem_worst_progress", s.best_rem_worst_progress)?;
+    d.set_item("median_dis", s.median_dis)?;
+    d.set_item("median_rem", s.median_rem)?;
+    d.set_item("wall_time_s", s.wall_time_s)?;
+    d.set_item("runs_simulated", s.runs_simulated)?;
+    d.set_item("runs_skipped", s.runs_skipped)?;
+    Ok(d)
+}
+
+/// An evolutionary run bound to its folder, driven generation by generation. Its files
+/// are those of `modevo run` / `modevo resume`: checkpointed after every generation,
+/// bit-identical to a CLI run with the same config and seed.
+#[pyclass(name = "Run", module = "modevo")]
+pub(crate) struct PyRun {
+    run: Run,
+    threads: Option<usize>,
+    /// The Python exception the objectives callable raised, if it did (re-raised as is).
+    raised: Arc<std::sync::Mutex<Option<PyErr>>>,
+}
+
+/// The `[task]` section of objectives computed by a Python callable.
+fn external_task(
+    senses: Option<(String, String)>,
+    names: Option<(String, String)>,
+    invalid: Option<(f64, f64)>,
+) -> modevo::task::TaskConfig {
+    let mut params = toml::Table::new();
+    if let Some((a, b)) = senses {
+        params.insert(
+            "senses".into(),
+            toml::Value::Array(vec![a.into(), b.into()]),
+        );
+    }
+    if let Some((a, b)) = names {
+        params.insert("names".into(), toml::Value::Array(vec![a.into(), b.into()]));
+    }
+    if let Some((a, b)) = invalid {
+        params.insert(
+            "invalid".into(),
+            toml::Value::Array(vec![a.into(), b.into()]),
+        );
+    }
+    modevo::task::TaskConfig {
+        kind: "external".into(),
+        heading: None,
+        params,
+    }
+}
+
+/// A Python callable as a run's objectives: called with the generation's list of
+/// Evaluations (trajectories included), returning one pair per robot (a list of pairs or
+/// an (n, 2) array). Its exception is kept in `raised`.
+fn external_objectives(
+    f: Py<PyAny>,
+    eval: EvalConfig,
+    raised: Arc<std::sync::Mutex<Option<PyErr>>>,
+) -> ExternalObjectives {
+    Box::new(move |batch: &[Simulated]| {
+        Python::with_gil(|py| -> PyResult<Vec<[f64; 2]>> {
+            let evals: Vec<PyEvaluation> = batch
+                .iter()
+                .map(|s| {
+                    PyEvaluation::new(
+                        s.evaluation.clone(),
+                        &eval,
+                        "mujoco",
+                        s.robot,
+                        Some(s.runs.to_vec()),
+                    )
+                })
+                .collect();
+            let list = PyList::new(py, evals)?;
+            let mut out = f.call1(py, (list,))?.into_bound(py);
+            if out.hasattr("tolist")? {
+                out = out.call_method0("tolist")?;
+            }
+            let rows: Vec<Vec<f64>> = out.extract().map_err(|_| {
+                PyTypeError::new_err(
+                    "objectives must return one pair of numbers per evaluation (a list of pairs or an (n, 2) array)",
+                )
+            })?;
+            rows.into_iter()
+                .enumerate()
+                .map(|(k, r)| match r.as_slice() {
+                    [a, b] => Ok([*a, *b]),
+                    _ => Err(PyValueError::new_err(format!(
+                        "objectives returned {} values for evaluation {k}; expected 2",
+                        r.len()
+                    ))),
+                })
+                .collect()
+        })
+        .map_err(|e| {
+            let msg = Python::with_gil(|py| e.value(py).to_string());
+            *raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+            msg
+        })
+    })
+}
+
+impl PyRun {
+    /// The callable's own exception if it raised one, else the run's error.
+    fn error(&self, e: modevo::experiment::RunError) -> PyErr {
+        self.raised
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+            .unwrap_or_else(|| run_error(e))
+    }
+}
+
+#[pymethods]
+impl PyRun {
+    /// Creates run `index` of `config` in `dir` (which must not hold a run) and evaluates
+    /// its random initial population (generation 0). `threads` overrides
+    /// `experiment.threads`. With `objectives`, a callable, the run optimises what it
+    /// returns instead of the config's task: once per generation it gets the list of
+    /// Evaluations of the robots simulated (trajectories included) and returns one pair
+    /// per robot; `senses` ("max"/"min" each; default ("max", "min")), `names` and
+    /// `invalid` (the pair an invalid robot gets; default 0 for "max", 1e9 for "min")
+    /// declare them. The run folder records `[task] kind = "external"`: `Run.open` needs
+    /// the callable again.
+    #[staticmethod]
+    #[pyo3(signature = (config, dir, index = 0, threads = None, objectives = None, senses = None, names = None, invalid = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn create(
+        py: Python<'_>,
+        config: &PyConfig,
+        dir: PathBuf,
+        index: usize,
+        threads: Option<usize>,
+        objectives: Option<Py<PyAny>>,
+        senses: Option<(String, String)>,
+        names: Option<(String, String)>,
+        invalid: Option<(f64, f64)>,
+    ) -> PyResult<Self> {
+        let mut config = config.inner.clone();
+        let raised = Arc::new(std::sync::Mutex::new(None));
+        let external = match objectives {
+            None => {
+                if senses.is_some() || names.is_some() || invalid.is_some() {
+                    return Err(PyValueError::new_err(
+                        "senses, names and invalid describe objectives=: give the callable too",
+                    ));
+                }
+                None
+            }
+            Some(f) => {
+                if !config.task.is_paper() {
+                    return Err(ConfigError::new_err(format!(
+                        "objectives= replaces the config's task, but it names kind = {:?}: \
+                         remove its [task] section",
+                        config.task.kind
+                    )));
+                }
+                config.task = external_task(senses, names, invalid);
+                config
+                    .validate("objectives=")
+                    .map_err(|e| ConfigError::new_err(message(e)))?;
+                Some(external_objectives(
+                    f,
+                    config.evaluation.clone(),
+                    Arc::clone(&raised),
+                ))
+            }
+        };
+        let threads = threads.or(Some(config.experiment.threads));
+        let pool = pool(threads)?;
+        let result =
+            py.allow_threads(|| pool.install(|| Run::create_with(&config, index, &dir, external)));
+        match result {
+            Ok(run) => Ok(PyRun {
+                run,
+                threads,
+                raised,
+            }),
+            Err(e) => Err(raised
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .take()
+                .unwrap_or_else(|| run_error(e))),
+        }
+    }
+
+    /// Opens a run folder to continue it from its last checkpoint (`modevo resume`).
+    #[staticmethod]
+    #[pyo3(signature = (dir, threads = None, objectives = None))]
+    fn open(dir: PathBuf, threads: Option<usize>, objectives: Option<Py<PyAny>>) -> PyResult<Self> {
+        let raised = Arc::new(std::sync::Mutex::new(None));
+        let external = match objectives {
+            None => None,
+            Some(f) => {
+                let p = dir.join("config.toml");
+                let c = Config::load(&p).map_err(|e| ConfigError::new_err(message(e)))?;
+                Some(external_objectives(f, c.evaluation, Arc::clone(&raised)))
+            }
+        };
+        let (run, warning) = Run::open_with(&dir, external).map_err(|e| {
+            raised
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .take()
+                .unwrap_or_else(|| run_error(e))
+        })?;
+        if let Some(w) = warning {
+            Python::with_gil(|py| {
+                let msg = std::ffi::CString::new(w).unwrap_or_default();
+                PyErr::warn(
+                    py,
+                    &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+                    &msg,
+                    1,
+                )
+            })?;
+        }
+        let threads = threads.or(Some(run.config.experiment.threads));
+        Ok(PyRun {
+            run,
+            threads,
+            raised,
+        })
+    }
+
+    /// Runs `generations` more generations (fewer if the run ends first; None = to the
+    /// end), checkpointing after each, with the GIL released. Returns the new rows of
+    /// `generations.csv` as dicts. The final files are written when the run ends.
+    #[pyo3(signature = (generations = Some(1)))]
+    fn advance<'py>(
+        &mut self,
+        py: Python<'py>,
+        generations: Option<usize>,
+    ) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        if generations == Some(0) {
+            return Ok(vec![]);
+        }
+        let pool = pool(self.threads)?;
+        let stop = AtomicBool::new(false);
+        let done = AtomicUsize::new(0);
+        let mut rows = Vec::new();
+        let run = &mut self.run;
+        let status = py.allow_threads(|| {
+            pool.install(|| {
+                run.advance(&stop, |s| {
+                    rows.push(s.clone());
+                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                    if generations.is_some_and(|g| n >= g) {
+                        stop.store(true, Ordering::SeqCst);
+                    }
+                })
+            })
+        });
+        status.map_err(|e| self.error(e))?;
+        rows.iter().map(|s| summary_dict(py, s)).collect()
+    }
+
+    /// Runs to the last generation (`modevo resume`); returns the new rows.
+    fn resume<'py>(&mut self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.advance(py, None)
+    }
+
+    /// Sets the run's last generation (extends a finished run), as `resume --generations`.
+    fn set_generations(&mut self, generations: usize) -> PyResult<()> {
+        self.run.set_generations(generations).map_err(run_error)
+    }
+
+    /// The run folder.
+    #[getter]
+    fn dir(&self) -> PathBuf {
+        self.run.dir.clone()
+    }
+
+    /// The run's configuration.
+    #[getter]
+    fn config(&self) -> PyConfig {
+        PyConfig {
+            inner: self.run.config.clone(),
+        }
+    }
+
+    /// The run's seed (derived from the master seed and the run index).
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.run.info.seed
+    }
+
+    /// Last completed generation (0 = the random initial population).
+    #[getter]
+    fn generation(&self) -> usize {
+        self.run.checkpoint.generation
+    }
+
+    /// The generation the run stops after.
+    #[getter]
+    fn generations(&self) -> usize {
+        self.run.config.experiment.generations
+    }
+
+    /// True once every generation is done.
+    #[getter]
+    fn finished(&self) -> bool {
+        self.run.is_finished()
+    }
+
+    /// The current population (μ individuals), in the checkpoint's order.
+    #[getter]
+    fn population(&self) -> Vec<PyIndividual> {
+        let config = Arc::new(self.run.config.clone());
+        self.run
+            .checkpoint
+            .population
+            .iter()
+            .map(|i| PyIndividual {
+                inner: i.clone(),
+                config: Arc::clone(&config),
+            })
+            .collect()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Run(dir={:?}, generation={}/{})",
+            self.run.dir.display().to_string(),
+            self.run.checkpoint.generation,
+            self.run.config.experiment.generations
+        )
+    }
+}

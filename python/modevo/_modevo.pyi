@@ -1,4 +1,4 @@
-"""Type stubs of modevo's compiled core (python/src/lib.rs)."""
+"""Type stubs of modevo's compiled core (python/src/; lib.rs registers its names)."""
 
 import os
 import pathlib

@@ -1,6 +1,6 @@
 //! `Body`: a developed robot.
 
-use modevo::phenotype::Phenotype;
+use modevo_model::phenotype::Phenotype;
 use pyo3::prelude::*;
 
 /// A developed robot: cuboid modules joined by hinges.

@@ -2,7 +2,7 @@
 
 use crate::common::{json_to_py, module_function, py_to_json};
 use crate::errors::{config_error, ConfigError};
-use modevo::config::Config;
+use modevo_evolve::config::Config;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;

@@ -5,12 +5,12 @@ use crate::config::{config_or_default, PyConfig};
 use crate::errors::{message, ModevoError};
 use crate::failures::{failure_mode, joint_list};
 use crate::genome::PyGenome;
-use modevo::control::ModuleReading;
-use modevo::eval::episode::{reading_from, GLOBAL_OBSERVATION, MODULE_OBSERVATION, RAW_READINGS};
-use modevo::eval::{Actuation, ControllerPolicy, Episode, EpisodeError, Failure, Robot};
-use modevo::genome::SENSOR_SLOTS;
-use modevo::sim::mujoco::MujocoBackend;
-use modevo::sim::World;
+use modevo_model::control::ModuleReading;
+use modevo_evolve::eval::episode::{reading_from, GLOBAL_OBSERVATION, MODULE_OBSERVATION, RAW_READINGS};
+use modevo_evolve::eval::{Actuation, ControllerPolicy, Episode, EpisodeError, Failure, Robot};
+use modevo_model::genome::SENSOR_SLOTS;
+use modevo_sim::mujoco::MujocoBackend;
+use modevo_sim::World;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
@@ -22,7 +22,7 @@ use pyo3::types::{PyBytes, PyDict};
 pub(crate) struct PyEnvCore {
     ep: Episode<MujocoBackend>,
     actuation: Actuation,
-    renderer: Option<(u32, u32, modevo::mujoco::Renderer)>,
+    renderer: Option<(u32, u32, modevo_mujoco22::Renderer)>,
     camera_distance: f64,
     obs: Vec<f64>,
 }
@@ -177,12 +177,12 @@ impl PyEnvCore {
         };
         let data = world.data();
         if !matches!(&self.renderer, Some((w, h, _)) if *w == width && *h == height) {
-            let r = modevo::mujoco::Renderer::new(data.model(), width, height)
+            let r = modevo_mujoco22::Renderer::new(data.model(), width, height)
                 .map_err(|e| ModevoError::new_err(message(e)))?;
             self.renderer = Some((width, height, r));
         }
         let (_, _, renderer) = self.renderer.as_mut().expect("made above");
-        let camera = modevo::mujoco::CameraSpec {
+        let camera = modevo_mujoco22::CameraSpec {
             lookat: world.com(),
             distance: self.camera_distance,
             azimuth: 120.0,

@@ -33,7 +33,7 @@ create_exception!(
 /// The CLI's message for an error: the whole cause chain on one line, each cause once,
 /// long echoes of the input cut.
 pub(crate) fn message(e: impl Into<anyhow::Error>) -> String {
-    modevo::cli::error_message(&e.into())
+    modevo_base::error_message(&e.into())
 }
 
 pub(crate) fn config_error(e: impl Into<anyhow::Error>) -> PyErr {

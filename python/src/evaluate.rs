@@ -7,9 +7,9 @@ use crate::errors::{ConfigError, ModevoError};
 use crate::evaluation::{evaluation_arrays, PyEvaluation};
 use crate::failures::{chosen_failures, is_all, Chosen};
 use crate::genome::PyGenome;
-use modevo::eval::{evaluate_with_runs, Evaluation, Robot, RunPath, TaskRef};
-use modevo::genome::Genome;
-use modevo::sim::mujoco::MujocoBackend;
+use modevo_evolve::eval::{evaluate_with_runs, Evaluation, Robot, RunPath, TaskRef};
+use modevo_model::genome::Genome;
+use modevo_sim::mujoco::MujocoBackend;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -82,7 +82,7 @@ pub(crate) fn evaluate<'py>(
         }
     };
     if rapier {
-        if let Some(why) = protocol.unsupported_by(&modevo::sim::rapier::RapierBackend::default()) {
+        if let Some(why) = protocol.unsupported_by(&modevo_sim::rapier::RapierBackend::default()) {
             return Err(ConfigError::new_err(why));
         }
     }
@@ -113,7 +113,7 @@ pub(crate) fn evaluate<'py>(
                         .collect();
                     let results = if rapier {
                         evaluate_with_runs(
-                            &modevo::sim::rapier::RapierBackend::default(),
+                            &modevo_sim::rapier::RapierBackend::default(),
                             &robots,
                             &protocol,
                             trajectory,

@@ -3,8 +3,8 @@
 
 use crate::common::{f64_array, json_to_py, module_function, np_array};
 use crate::errors::ModevoError;
-use modevo::eval::json::{evaluation_json, Placeholders, Size};
-use modevo::eval::{
+use modevo_evolve::eval::json::{evaluation_json, Placeholders, Size};
+use modevo_evolve::eval::{
     EvalConfig, Evaluation, Failure, FailureMode, FailureOutcome, Replicate, Robot, RunKind,
     RunPath, Trajectory,
 };

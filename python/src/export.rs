@@ -18,7 +18,7 @@ pub(crate) fn export(
     name: &str,
 ) -> PyResult<PyBody> {
     let config = config_or_default(config);
-    modevo::export::export_robot_with_protocol(
+    modevo_evolve::export::export_robot_with_protocol(
         &genome.inner,
         &config.develop(),
         &config.protocol(),
@@ -43,14 +43,14 @@ pub(crate) fn render(
     height: u32,
 ) -> PyResult<()> {
     let config = config_or_default(config);
-    let opts = modevo::render::RenderOptions {
+    let opts = modevo_report::render::RenderOptions {
         width,
         height,
         time,
         ..Default::default()
     };
     let genome = genome.inner.clone();
-    py.allow_threads(|| modevo::render::render_genome_png(&genome, &config, &path, &opts))
+    py.allow_threads(|| modevo_report::render::render_genome_png(&genome, &config, &path, &opts))
         .map(|_| ())
         .map_err(|e| ModevoError::new_err(message(e)))
 }

@@ -1,15 +1,15 @@
 //! The damaged runs chosen by `evaluate`'s `failures` (and `Env`'s `failure`): joints and
 //! modes from Python, checked against each robot, as a task.
 
-use modevo::eval::episode::failure_problem;
-use modevo::eval::{
+use modevo_evolve::eval::episode::failure_problem;
+use modevo_evolve::eval::{
     Failure, FailureMode, FailureSet, Measured, ObjectiveParams, Objectives, Protocol, TaskRef,
 };
-use modevo::genome::Genome;
-use modevo::moo::Sense;
-use modevo::phenotype::develop;
-use modevo::sim::mujoco::MujocoBackend;
-use modevo::task::Task;
+use modevo_model::genome::Genome;
+use modevo_moo::Sense;
+use modevo_model::phenotype::develop;
+use modevo_sim::mujoco::MujocoBackend;
+use modevo_evolve::task::Task;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use std::collections::HashMap;
@@ -118,7 +118,7 @@ fn failure_items(spec: &Bound<'_, PyAny>, modes: &[FailureMode]) -> PyResult<Vec
 pub(crate) fn chosen_failures(
     spec: &Bound<'_, PyAny>,
     genomes: &[Genome],
-    dev: &modevo::phenotype::DevelopConfig,
+    dev: &modevo_model::phenotype::DevelopConfig,
     protocol: &Protocol,
     rapier: bool,
 ) -> PyResult<HashMap<usize, Vec<Failure>>> {
@@ -140,7 +140,7 @@ pub(crate) fn chosen_failures(
         };
         for f in &list {
             let why = if rapier {
-                failure_problem(&modevo::sim::rapier::RapierBackend::default(), f, joints)
+                failure_problem(&modevo_sim::rapier::RapierBackend::default(), f, joints)
             } else {
                 failure_problem(&MujocoBackend, f, joints)
             };

@@ -4,8 +4,8 @@ use crate::body::PyBody;
 use crate::common::module_function;
 use crate::config::{config_or_default, PyConfig};
 use crate::errors::genome_error;
-use modevo::genome::{crossover, graft, Genome};
-use modevo::phenotype::develop;
+use modevo_model::genome::{crossover, graft, Genome};
+use modevo_model::phenotype::develop;
 use pyo3::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -115,7 +115,7 @@ impl PyGenome {
     fn to_mjcf(&self, config: Option<&PyConfig>, name: &str) -> PyResult<String> {
         let config = config_or_default(config);
         let body = develop(&self.inner, &config.develop());
-        modevo::mjcf::to_mjcf(&body, &config.physics, name).map_err(genome_error)
+        modevo_model::mjcf::to_mjcf(&body, &config.physics, name).map_err(genome_error)
     }
 
     /// Pickle and copy: the exact `genome.json` form (floats bit for bit).

@@ -26,7 +26,7 @@ mod run_data;
 mod stats;
 
 use errors::{ConfigError, GenomeError, ModevoError, RunError};
-use modevo::eval::UNSTABLE_REM;
+use modevo_evolve::eval::UNSTABLE_REM;
 use pyo3::prelude::*;
 
 #[pymodule]
@@ -37,7 +37,7 @@ fn _modevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("GenomeError", py.get_type::<GenomeError>())?;
     m.add("RunError", py.get_type::<RunError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add("MUJOCO_VERSION", modevo::mujoco::version_string())?;
+    m.add("MUJOCO_VERSION", modevo_mujoco22::version_string())?;
     m.add("UNSTABLE_REM", UNSTABLE_REM)?;
     m.add_class::<config::PyConfig>()?;
     m.add_class::<genome::PyGenome>()?;

@@ -6,9 +6,9 @@ use crate::config::PyConfig;
 use crate::errors::{message, run_error, ConfigError};
 use crate::evaluation::PyEvaluation;
 use crate::genome::PyGenome;
-use modevo::config::Config;
-use modevo::eval::{EvalConfig, Robot};
-use modevo::experiment::{ExternalObjectives, GenerationSummary, Individual, Run, Simulated};
+use modevo_evolve::config::Config;
+use modevo_evolve::eval::{EvalConfig, Robot};
+use modevo_evolve::experiment::{ExternalObjectives, GenerationSummary, Individual, Run, Simulated};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -94,7 +94,7 @@ fn external_task(
     senses: Option<(String, String)>,
     names: Option<(String, String)>,
     invalid: Option<(f64, f64)>,
-) -> modevo::task::TaskConfig {
+) -> modevo_evolve::task::TaskConfig {
     let mut params = toml::Table::new();
     if let Some((a, b)) = senses {
         params.insert(
@@ -111,7 +111,7 @@ fn external_task(
             toml::Value::Array(vec![a.into(), b.into()]),
         );
     }
-    modevo::task::TaskConfig {
+    modevo_evolve::task::TaskConfig {
         kind: "external".into(),
         heading: None,
         params,
@@ -171,7 +171,7 @@ fn external_objectives(
 
 impl PyRun {
     /// The callable's own exception if it raised one, else the run's error.
-    fn error(&self, e: modevo::experiment::RunError) -> PyErr {
+    fn error(&self, e: modevo_evolve::experiment::RunError) -> PyErr {
         self.raised
             .lock()
             .unwrap_or_else(|p| p.into_inner())

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 /// `fronts` (every line of fronts.jsonl as columns, genomes as Genome objects).
 #[pyfunction]
 pub(crate) fn read_run<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict>> {
-    let data = modevo::report::run_data::load_runs(std::slice::from_ref(&dir))
+    let data = modevo_report::run_data::load_runs(std::slice::from_ref(&dir))
         .map_err(run_error)?
         .pop()
         .expect("one folder in, one run out");
@@ -41,7 +41,7 @@ pub(crate) fn read_run<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py
 /// The lines of `dir/fronts.jsonl` as dicts (genome as a Genome), read by the report's
 /// reader.
 fn read_fronts<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let lines = modevo::report::run_data::read_fronts(dir).map_err(run_error)?;
+    let lines = modevo_report::run_data::read_fronts(dir).map_err(run_error)?;
     lines
         .into_iter()
         .map(|(generation, r)| {
@@ -61,5 +61,5 @@ fn read_fronts<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Vec<Boun
 /// The run folders of an experiment folder (or the folder itself if it is a run), sorted.
 #[pyfunction]
 pub(crate) fn run_folders(dir: PathBuf) -> PyResult<Vec<PathBuf>> {
-    modevo::report::run_data::run_folders(&[dir]).map_err(run_error)
+    modevo_report::run_data::run_folders(&[dir]).map_err(run_error)
 }

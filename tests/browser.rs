@@ -5,8 +5,8 @@
 //! path, and on a click on a front point that does not load its robot. Screenshots are
 //! kept in `target/browser-artifacts/`.
 //!
-//! Skipped (saying why) only where no Chromium is installed; `scripts/install-deps.sh`
-//! installs Debian's `chromium`, so under `make test` these tests run.
+//! Without Chromium each test fails and says so (never skips); `scripts/install-deps.sh`
+//! (run by `make test`) installs Debian's `chromium`.
 
 use modevo::config::Config;
 use modevo::experiment::CSV_HEADER;
@@ -24,38 +24,37 @@ use tungstenite::{Message, WebSocket};
 mod common;
 
 use common::cli::{modevo, ok};
+use common::tools;
 use common::synthetic::{front_line, front_robot, start_run, write_costs};
 
 /// The Chromium binary: `$MODEVO_CHROMIUM`, else `chromium` / `chromium-browser` /
-/// `google-chrome` on PATH.
-fn chromium() -> Option<PathBuf> {
+/// `google-chrome` on PATH; without one the test fails saying so.
+#[track_caller]
+fn chromium() -> PathBuf {
     if let Some(p) = std::env::var_os("MODEVO_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    let path = std::env::var_os("PATH")?;
-    for dir in std::env::split_paths(&path) {
-        for name in ["chromium", "chromium-browser", "google-chrome"] {
-            let p = dir.join(name);
-            if p.is_file() {
-                return Some(p);
-            }
+        let p = PathBuf::from(p);
+        if !p.is_file() {
+            tools::missing(
+                "chromium",
+                &format!("$MODEVO_CHROMIUM is {}, not a file", p.display()),
+            );
         }
+        return p;
     }
-    None
+    match tools::on_path(&["chromium", "chromium-browser", "google-chrome"]) {
+        Some(p) => p,
+        None => tools::missing(
+            "chromium",
+            "Debian's chromium; no chromium, chromium-browser or google-chrome on PATH, nor \
+             $MODEVO_CHROMIUM",
+        ),
+    }
 }
 
-/// Chromium, or None after saying why the test is skipped.
-fn browser() -> Option<Chrome> {
-    match chromium() {
-        Some(bin) => Some(Chrome::start(&bin)),
-        None => {
-            eprintln!(
-                "SKIPPED: no chromium on PATH (nor $MODEVO_CHROMIUM); scripts/install-deps.sh \
-                 installs Debian's chromium"
-            );
-            None
-        }
-    }
+/// Headless Chromium with one page.
+#[track_caller]
+fn browser() -> Chrome {
+    Chrome::start(&chromium())
 }
 
 /// Where the screenshots go.
@@ -370,7 +369,7 @@ fn walker() -> PathBuf {
 
 #[test]
 fn a_robot_page_plays_its_runs_in_chromium() {
-    let Some(mut c) = browser() else { return };
+    let mut c = browser();
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("short.toml");
     std::fs::write(&cfg, SHORT).unwrap();
@@ -437,7 +436,7 @@ fn a_robot_page_plays_its_runs_in_chromium() {
 /// the floor, and the robot plays on it.
 #[test]
 fn a_robot_on_rugged_ground_is_drawn_on_its_ground() {
-    let Some(mut c) = browser() else { return };
+    let mut c = browser();
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("rugged.toml");
     std::fs::write(
@@ -516,7 +515,7 @@ fn run_folder(dir: &Path) {
 
 #[test]
 fn the_report_page_explores_the_front_and_plays_its_robots() {
-    let Some(mut c) = browser() else { return };
+    let mut c = browser();
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run_000");
     run_folder(&run);
@@ -625,7 +624,7 @@ fn a_20_module_robot_with_every_failure_run_makes_a_small_page_that_opens_fast()
         t.elapsed().as_secs_f64()
     );
     assert!(bytes < 5_000_000, "the page is {bytes} bytes");
-    let Some(mut c) = browser() else { return };
+    let mut c = browser();
     let secs = c.open(&page);
     let own = c.eval("window.modevoView.state.openedMs").as_f64().unwrap();
     eprintln!(

@@ -27,7 +27,8 @@ use std::process::Command;
 
 mod common;
 
-use common::cli::{eval_json, modevo, mujoco_222_python};
+use common::cli::{eval_json, modevo};
+use common::tools::{mujoco_222_python, python_with_mujoco};
 
 const DRIVER: &str = "python/modevo_drive.py";
 
@@ -73,7 +74,7 @@ fn short_protocol() -> Protocol {
 }
 
 fn python(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new("python3")
+    let out = Command::new(python_with_mujoco())
         .args(args)
         .output()
         .expect("python3 runs");
@@ -765,15 +766,13 @@ fn shared_fields(v: &Value) -> BTreeMap<String, String> {
 }
 
 /// The reference driver implements the robust evaluation from docs/export.md and
-/// controller.json alone: on MuJoCo 2.2.2 (Python 3.10's `mujoco==2.2.2`,
+/// controller.json alone: on MuJoCo 2.2.2 (its Python package `mujoco==2.2.2`,
 /// scripts/mujoco222-env.sh) its output is `modevo eval --json`'s under configs/robust.toml's
 /// defaults (worst of 3 replicates, the toppling guard) bit for bit — every shared field:
 /// the aggregate dis and rem, the nominal run's positions and failures, each replicate —
 /// for a walker whose replicates differ, a hand-set snake and a robot that topples
-/// (invalid in replicate 0), and under the median of 3 too. Where no Python can load
-/// MuJoCo 2.2.2 it runs on current MuJoCo, where only the engine differs, and checks what
-/// holds there: the same shape and validity, the aggregation of its own replicates, and
-/// distances within 20 %.
+/// (invalid in replicate 0), and under the median of 3 too. Without a Python that loads
+/// MuJoCo 2.2.2 the test fails and says so (scripts/install-deps.sh makes one).
 #[test]
 fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
     let dir = tempfile::tempdir().unwrap();
@@ -790,16 +789,7 @@ fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
         ("quick_front worst", golden("quick_front_genome"), &worst),
         ("walker median", golden("walker_genome"), &median),
     ];
-    let engine222 = mujoco_222_python();
-    let py = engine222
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("python3"));
-    if engine222.is_none() {
-        println!(
-            "no Python with MuJoCo 2.2.2 (scripts/mujoco222-env.sh): the driver runs on current \
-             MuJoCo, bit-identity is not checked"
-        );
-    }
+    let py = mujoco_222_python();
     let mut identical = 0;
     let (mut perturbed, mut invalid) = (0, 0);
     for (label, genome, config) in &cases {
@@ -836,41 +826,10 @@ fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
         } else {
             invalid += 1;
         }
-        if engine222.is_some() {
-            for (k, v) in &mine {
-                assert_eq!(v, &theirs[k], "{label}: `{k}` differs");
-            }
-            identical += 1;
-        } else {
-            for k in ["stable", "aggregate", "joints", "modules"] {
-                assert_eq!(m[k], dv[k], "{label}: `{k}`");
-            }
-            // The driver's aggregate is that of its own replicates.
-            let own: Vec<f64> = dv["replicates"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|r| r["dis"].as_f64().unwrap())
-                .collect();
-            let mut sorted = own.clone();
-            sorted.sort_by(f64::total_cmp);
-            let want = if m["aggregate"]["how"] == "worst" {
-                sorted[0]
-            } else {
-                sorted[1]
-            };
-            assert_eq!(dv["dis"].as_f64(), Some(want), "{label}");
-            // Close, as on current MuJoCo without replicates (docs/export.md, engine
-            // versions): the replicates' ±1e-3 rad/s move a gait by a few %.
-            for key in ["/dis", "/nominal/dis"] {
-                let a = m.pointer(key).and_then(Value::as_f64).unwrap();
-                let b = dv.pointer(key).and_then(Value::as_f64).unwrap();
-                assert!(
-                    a == b || (b / a - 1.0).abs() < 0.2,
-                    "{label} {key}: {a} vs {b}"
-                );
-            }
+        for (k, v) in &mine {
+            assert_eq!(v, &theirs[k], "{label}: `{k}` differs");
         }
+        identical += 1;
     }
     println!(
         "driver vs modevo eval --json (robust.toml, 0.5 s settle, 1 s runs): {identical} of {} \

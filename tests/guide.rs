@@ -164,18 +164,6 @@ fn link(from: &Path, to: &Path) {
         .unwrap_or_else(|e| panic!("link {} -> {}: {e}", to.display(), from.display()));
 }
 
-/// The `python3` on PATH imports mujoco and numpy, or the reason it does not.
-fn python_with_mujoco() -> Result<(), String> {
-    match Command::new("python3")
-        .args(["-c", "import mujoco, numpy"])
-        .output()
-    {
-        Ok(o) if o.status.success() => Ok(()),
-        Ok(o) => Err(String::from_utf8_lossy(&o.stderr).into_owned()),
-        Err(e) => Err(format!("python3 does not run: {e}")),
-    }
-}
-
 #[test]
 fn the_guide_has_its_steps_and_the_rewrite_is_what_the_module_says() {
     let guide = std::fs::read_to_string(root().join(GUIDE)).unwrap();
@@ -247,12 +235,8 @@ fn every_sh_block_of_the_guide_runs() {
     let makefile = std::fs::read_to_string(root().join(MAKEFILE)).unwrap();
     let blocks = sh_blocks(&guide);
     if guide.contains("python3 ") {
-        if let Err(why) = python_with_mujoco() {
-            panic!(
-                "{GUIDE} drives an exported robot in Python: the python3 on PATH must import \
-                 mujoco and numpy (scripts/install-deps.sh installs them): {why}"
-            );
-        }
+        // The guide drives an exported robot in Python: fails unless python3 can.
+        common::tools::python_with_mujoco();
     }
 
     let t = tempfile::tempdir().unwrap();

@@ -3,35 +3,42 @@
 //! started under Xvfb and screenshotted with `xwd` (the screenshot is kept in
 //! `target/browser-artifacts/live_view.png`).
 //!
-//! Skipped (saying why) only where Xvfb, xwd or Python's `mujoco` is missing;
-//! `scripts/install-deps.sh` installs them.
+//! Without Xvfb, xwd or Python's `mujoco` (with its viewer) the test fails and says which
+//! (never skips); `scripts/install-deps.sh` (run by `make test`) installs them.
 
 use std::io::{BufRead, BufReader, Read};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
 
 use common::cli::{modevo, ok};
+use common::tools;
 
-fn on_path(name: &str) -> bool {
-    std::env::var_os("PATH")
-        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(name).is_file()))
-}
-
-/// Why the test cannot run here, if it cannot.
-fn missing() -> Option<String> {
-    for tool in ["Xvfb", "xwd", "python3"] {
-        if !on_path(tool) {
-            return Some(format!("no {tool} on PATH"));
-        }
-    }
-    let py = Command::new("python3")
+/// Xvfb, xwd and a python3 with `mujoco.viewer`; the test fails naming the first missing.
+#[track_caller]
+fn tools_needed() -> (PathBuf, PathBuf, &'static Path) {
+    let xvfb = tools::require("Xvfb", "Debian's xvfb");
+    let xwd = tools::require("xwd", "Debian's x11-apps");
+    let python = tools::python_with_mujoco();
+    if let Err(e) = Command::new(python)
         .args(["-c", "import mujoco.viewer"])
         .output()
-        .ok()?;
-    (!py.status.success()).then(|| "python3 cannot import mujoco.viewer".into())
+        .map_err(|e| e.to_string())
+        .and_then(|o| {
+            o.status
+                .success()
+                .then_some(())
+                .ok_or_else(|| String::from_utf8_lossy(&o.stderr).into_owned())
+        })
+    {
+        tools::missing(
+            "Python's `mujoco.viewer` on python3",
+            &format!("python3 -c 'import mujoco.viewer': {}", e.trim()),
+        );
+    }
+    (xvfb, xwd, python)
 }
 
 /// RGB pixels of an XWD image (ZPixmap, 24 or 32 bits a pixel, as `xwd -root` writes).
@@ -81,10 +88,7 @@ impl Drop for Reaped {
 
 #[test]
 fn the_live_viewer_drives_a_failed_robot_under_xvfb() {
-    if let Some(why) = missing() {
-        eprintln!("SKIPPED: {why}; scripts/install-deps.sh installs xvfb, x11-apps and mujoco");
-        return;
-    }
+    let (xvfb_bin, xwd, python) = tools_needed();
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("short.toml");
     std::fs::write(&cfg, "[evaluation]\nsettle_time = 0.5\nduration = 2.0\n").unwrap();
@@ -100,7 +104,7 @@ fn the_live_viewer_drives_a_failed_robot_under_xvfb() {
     ]));
     // Xvfb on a free display; it prints the display number on the descriptor given.
     let mut xvfb = Reaped(
-        Command::new("Xvfb")
+        Command::new(&xvfb_bin)
             .args([
                 "-displayfd",
                 "1",
@@ -122,7 +126,7 @@ fn the_live_viewer_drives_a_failed_robot_under_xvfb() {
     let display = format!(":{}", number.trim());
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/modevo_drive.py");
     let mut viewer = Reaped(
-        Command::new("python3")
+        Command::new(python)
             .arg(&script)
             .arg(&dir)
             .args(["--view", "--view-seconds", "5", "--fail", "1"])
@@ -144,7 +148,7 @@ fn the_live_viewer_drives_a_failed_robot_under_xvfb() {
     type Shot = (usize, usize, Vec<[u8; 3]>);
     let mut best: Option<(usize, Shot)> = None;
     loop {
-        let shot = Command::new("xwd")
+        let shot = Command::new(&xwd)
             .args(["-root", "-silent", "-display", &display])
             .output()
             .unwrap();

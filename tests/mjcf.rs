@@ -11,6 +11,10 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use std::path::Path;
 
+mod common;
+
+use common::tools;
+
 fn emit(g: &Genome, name: &str) -> (Phenotype, String) {
     let body = develop(g, &DevelopConfig::default());
     let xml = to_mjcf(&body, &PhysicsConfig::default(), name).unwrap();
@@ -102,7 +106,7 @@ fn loads_in_current_mujoco() {
         );
         std::fs::write(dir.path().join(format!("random_{k}.xml")), xml).unwrap();
     }
-    let out = std::process::Command::new("python3")
+    let out = std::process::Command::new(tools::python_with_mujoco())
         .arg("scripts/check-current-mujoco.py")
         .arg(dir.path())
         .output()

@@ -1163,7 +1163,7 @@ fn exported_robot_xml_carries_the_stick_friction_model() {
     );
     assert!(xml.contains("solreffriction=\"0.004 1\""), "{xml}");
     modevo::mujoco::Model::from_xml_file(&out.join("robot.xml")).unwrap();
-    let py = std::process::Command::new("python3")
+    let py = std::process::Command::new(common::tools::python_with_mujoco())
         .args([
             "-c",
             "import sys, mujoco; m = mujoco.MjModel.from_xml_path(sys.argv[1]); \

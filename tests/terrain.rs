@@ -5,7 +5,8 @@
 
 mod common;
 
-use common::cli::{assert_clean_failure, eval_json, modevo, mujoco_222_python, ok, text};
+use common::cli::{assert_clean_failure, eval_json, modevo, ok, text};
+use common::tools::mujoco_222_python;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -117,7 +118,8 @@ fn export_and_drive(
 /// Every kind: a run of 1 generation resumed to 2 equals a run of 2; the run folder's
 /// config records the terrain; the report is written; the front robot's export carries the
 /// ground (robot.xml and, for a field, terrain.bin) and the reference driver reproduces
-/// `modevo eval` on it — bit for bit on MuJoCo 2.2.2, within 25 % of dis on current MuJoCo;
+/// `modevo eval` on it bit for bit on MuJoCo 2.2.2 (without MuJoCo 2.2.2's Python the test
+/// fails and says so);
 /// a render shows the ground (it differs from flat ground's).
 #[test]
 fn every_terrain_runs_resumes_reports_exports_and_renders() {
@@ -189,8 +191,7 @@ fn every_terrain_runs_resumes_reports_exports_and_renders() {
         );
         // Export the walker on this ground and drive it from the files alone.
         let export = dir.join(format!("{kind}_export"));
-        let py = py222.clone().unwrap_or_else(|| PathBuf::from("python3"));
-        let theirs = export_and_drive(&genome, &cfg, &export, &py);
+        let theirs = export_and_drive(&genome, &cfg, &export, &py222);
         let xml = read(&export.join("robot.xml"));
         let field = matches!(kind, "rugged" | "file");
         assert_eq!(export.join("terrain.bin").is_file(), field, "{kind}");
@@ -206,16 +207,9 @@ fn every_terrain_runs_resumes_reports_exports_and_renders() {
             mine["dis"].as_f64().unwrap(),
             theirs["dis"].as_f64().unwrap(),
         );
-        eprintln!("{kind}: modevo dis {a}, driver dis {b} ({})", py.display());
-        if py222.is_some() {
-            for k in ["dis", "rem", "failures"] {
-                assert_eq!(mine[k], theirs[k], "{kind}: `{k}` differs on MuJoCo 2.2.2");
-            }
-        } else {
-            assert!(
-                (a - b).abs() <= 0.25 * a.abs().max(0.01),
-                "{kind}: {a} vs {b}"
-            );
+        eprintln!("{kind}: modevo dis {a}, driver dis {b} ({})", py222.display());
+        for k in ["dis", "rem", "failures"] {
+            assert_eq!(mine[k], theirs[k], "{kind}: `{k}` differs on MuJoCo 2.2.2");
         }
         // A render on this ground is not the flat one.
         let png = dir.join(format!("{kind}.png"));
@@ -303,13 +297,10 @@ fn the_toppling_guard_measures_height_above_the_ground() {
         let world_drop = z[0] - z[z.len() - 1];
         assert!(world_drop > 0.05, "{name}: world drop {world_drop}");
         let export = dir.join(format!("{name}_export"));
-        let py = py222.clone().unwrap_or_else(|| PathBuf::from("python3"));
-        let theirs = export_and_drive(genome, &cfg, &export, &py);
+        let theirs = export_and_drive(genome, &cfg, &export, &py222);
         assert_eq!(theirs["stable"], mine["stable"], "{name}: {theirs}");
-        if py222.is_some() {
-            for k in ["dis", "rem", "note", "failures"] {
-                assert_eq!(mine[k], theirs[k], "{name}: `{k}` differs on MuJoCo 2.2.2");
-            }
+        for k in ["dis", "rem", "note", "failures"] {
+            assert_eq!(mine[k], theirs[k], "{name}: `{k}` differs on MuJoCo 2.2.2");
         }
     }
 }

@@ -1,6 +1,6 @@
 //! Running the `modevo` binary from integration tests.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
@@ -114,17 +114,4 @@ pub fn eval_json(genome: &Path, config: &Path, extra: &[&str]) -> (Option<i32>, 
         panic!("{e}: {out}{err}")
     });
     (o.status.code(), v)
-}
-
-/// A Python that imports MuJoCo 2.2.2, modevo's engine (`$MODEVO_MUJOCO222_PYTHON`, else
-/// the one scripts/mujoco222-env.sh makes in .venv-mujoco222), if there is one.
-pub fn mujoco_222_python() -> Option<PathBuf> {
-    let p = std::env::var_os("MODEVO_MUJOCO222_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(".venv-mujoco222/bin/python"));
-    let out = Command::new(&p)
-        .args(["-c", "import mujoco, numpy; print(mujoco.__version__)"])
-        .output()
-        .ok()?;
-    (out.status.success() && String::from_utf8_lossy(&out.stdout).trim() == "2.2.2").then_some(p)
 }

@@ -4,6 +4,7 @@
 pub mod cli;
 pub mod run_folder;
 pub mod synthetic;
+pub mod tools;
 
 use modevo::genome::{
     Face, Genome, JointAxis, JointGene, Mlp, Node, SensorChannel, GENOME_FORMAT_VERSION,

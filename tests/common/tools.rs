@@ -1,0 +1,84 @@
+//! The tools some tests need beyond cargo, and the one way a test says one is missing: it
+//! fails, naming the tool and what installs it. No test skips for a missing tool, so a
+//! green `make test` (which runs `scripts/install-deps.sh` first) means every test ran.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// Fails the test: `tool` is missing (`why`), and `scripts/install-deps.sh` installs it.
+#[track_caller]
+pub fn missing(tool: &str, why: &str) -> ! {
+    panic!(
+        "missing tool: {tool} ({why}); `scripts/install-deps.sh` (or `make deps`) installs it"
+    )
+}
+
+/// The first of `names` that is a file in a folder of PATH.
+pub fn on_path(names: &[&str]) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .flat_map(|d| names.iter().map(move |n| d.join(n)))
+        .find(|p| p.is_file())
+}
+
+/// `name` on PATH, or the test fails naming it (`package`: what provides it).
+#[track_caller]
+pub fn require(name: &str, package: &str) -> PathBuf {
+    match on_path(&[name]) {
+        Some(p) => p,
+        None => missing(name, &format!("{package}; not on PATH")),
+    }
+}
+
+/// Runs `python -c code`: Ok(stdout) on success, else why not.
+fn python_says(python: &Path, code: &str) -> Result<String, String> {
+    match Command::new(python).args(["-c", code]).output() {
+        Ok(o) if o.status.success() => Ok(String::from_utf8_lossy(&o.stdout).trim().into()),
+        Ok(o) => Err(String::from_utf8_lossy(&o.stderr)
+            .lines()
+            .last()
+            .unwrap_or("it failed")
+            .trim()
+            .to_string()),
+        Err(e) => Err(format!("does not run: {e}")),
+    }
+}
+
+/// `python3` of PATH, which imports current MuJoCo's Python package `mujoco` (PyPI) and
+/// numpy, or the test fails saying so.
+#[track_caller]
+pub fn python_with_mujoco() -> &'static Path {
+    static PROBE: OnceLock<Result<String, String>> = OnceLock::new();
+    let python = Path::new("python3");
+    let probe = PROBE.get_or_init(|| python_says(python, "import mujoco, numpy"));
+    if let Err(why) = probe {
+        missing(
+            "Python's `mujoco` and `numpy` (PyPI) on python3",
+            &format!("python3 -c 'import mujoco, numpy': {why}"),
+        );
+    }
+    python
+}
+
+/// A Python that imports MuJoCo 2.2.2, modevo's engine: `$MODEVO_MUJOCO222_PYTHON`, else
+/// .venv-mujoco222/bin/python (scripts/mujoco222-env.sh, run by install-deps.sh), or the
+/// test fails saying so.
+#[track_caller]
+pub fn mujoco_222_python() -> PathBuf {
+    let python = match std::env::var_os("MODEVO_MUJOCO222_PYTHON") {
+        Some(p) => PathBuf::from(p),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv-mujoco222/bin/python"),
+    };
+    match python_says(&python, "import mujoco, numpy; print(mujoco.__version__)") {
+        Ok(v) if v == "2.2.2" => python,
+        Ok(v) => missing(
+            "MuJoCo 2.2.2's Python package (`mujoco==2.2.2`)",
+            &format!("{} has mujoco {v}", python.display()),
+        ),
+        Err(why) => missing(
+            "MuJoCo 2.2.2's Python package (`mujoco==2.2.2`)",
+            &format!("{}: {why}", python.display()),
+        ),
+    }
+}

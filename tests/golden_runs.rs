@@ -2,7 +2,8 @@
 //! the same result files as the commit that introduced tasks, bit for bit. A fingerprint
 //! (FNV-1a 64 of every result file, `generations.csv` without its wall-time column) is
 //! kept in tests/golden/runs/; `MODEVO_BLESS=1 cargo test --release --test golden_runs`
-//! rewrites it, which only a change that means to alter results may do (and says why).
+//! rewrites it, which only a change that means to alter results may do (and says why);
+//! under CI (`CI` set) a set `MODEVO_BLESS` fails the test instead.
 
 mod common;
 
@@ -64,12 +65,14 @@ fn fingerprint(dir: &Path) -> String {
 }
 
 fn check(name: &str, toml: &str) {
+    // Asked before the run: under CI a set MODEVO_BLESS fails at once.
+    let bless = common::tools::bless();
     let tmp = tempfile::tempdir().unwrap();
     let config = Config::from_toml(toml, name).unwrap();
     full_run(&config, tmp.path());
     let got = fingerprint(tmp.path());
     let file = Path::new("tests/golden/runs").join(format!("{name}.txt"));
-    if std::env::var_os("MODEVO_BLESS").is_some() {
+    if bless {
         std::fs::write(&file, &got).unwrap();
         return;
     }

@@ -21,10 +21,11 @@ fn emit(g: &Genome, name: &str) -> (Phenotype, String) {
     (body, xml)
 }
 
-/// Compares with tests/golden/NAME.xml; `MODEVO_BLESS=1` rewrites the file.
+/// Compares with tests/golden/NAME.xml; `MODEVO_BLESS=1` rewrites the file (refused under
+/// CI).
 fn golden(name: &str, xml: &str) {
     let path = Path::new("tests/golden").join(format!("{name}.xml"));
-    if std::env::var_os("MODEVO_BLESS").is_some() {
+    if tools::bless() {
         std::fs::write(&path, xml).unwrap();
     }
     let want =

@@ -1,6 +1,7 @@
 //! The tools some tests need beyond cargo, and the one way a test says one is missing: it
 //! fails, naming the tool and what installs it. No test skips for a missing tool, so a
 //! green `make test` (which runs `scripts/install-deps.sh` first) means every test ran.
+//! Also the one switch that rewrites golden files, refused under CI.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -81,4 +82,21 @@ pub fn mujoco_222_python() -> PathBuf {
             &format!("{}: {why}", python.display()),
         ),
     }
+}
+
+/// Whether to rewrite the golden files instead of comparing with them: `MODEVO_BLESS` is
+/// set. Under CI (`CI` set) that fails the test instead: CI compares, it never accepts.
+#[track_caller]
+pub fn bless() -> bool {
+    if std::env::var_os("MODEVO_BLESS").is_none() {
+        return false;
+    }
+    if let Some(ci) = std::env::var_os("CI") {
+        panic!(
+            "MODEVO_BLESS is set under CI (CI={}): blessing (rewriting the golden files) is \
+             not allowed under CI; bless locally and commit the files",
+            ci.to_string_lossy()
+        );
+    }
+    true
 }

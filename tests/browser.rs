@@ -265,9 +265,9 @@ impl Chrome {
         );
     }
 
-    /// The drawn frame index right after seeking to the start with the time slider, and
-    /// half a second later (the playback loops, so a check that does not seek first could
-    /// see it wrap around).
+    /// The drawn frame index right after seeking to the start with the time slider, and the
+    /// first other one drawn from half a second later on, within 10 s (the playback loops,
+    /// so a check that does not seek first could see it wrap around).
     fn frames_from_start(&mut self) -> (i64, i64) {
         // Rewind and read the frame in one evaluation: a second round trip lets animation
         // frames run in between on a loaded machine (CI once read frame 4 here).
@@ -275,7 +275,16 @@ impl Chrome {
             .eval("(() => { const s = document.getElementById('time'); s.value = '0'; s.dispatchEvent(new Event('input')); return window.modevoView.state.frame; })()")
             .as_i64()
             .unwrap();
-        (a, self.frame_after(500))
+        // Then up to 10 s for the next frame: software GL draws slowly when every core is
+        // busy (a 500 ms wait read "frame 0 then 0" on a loaded machine).
+        let mut b = self.frame_after(500);
+        for _ in 0..19 {
+            if b != a {
+                break;
+            }
+            b = self.frame_after(500);
+        }
+        (a, b)
     }
 
     /// The player's drawn frame index after `ms` milliseconds.
@@ -461,14 +470,7 @@ fn a_robot_on_rugged_ground_is_drawn_on_its_ground() {
     assert_eq!(c.eval("window.modevoView.groundVertices()"), json!(n * n));
     let px = c.shoot("#view", &artifacts().join("robot_rugged.png"));
     assert_not_blank(&px, "the rugged page's canvas");
-    // Software GL draws the mesh slowly when every core is busy: give playback 3 s.
-    let (a, mut b) = c.frames_from_start();
-    for _ in 0..5 {
-        if b > a {
-            break;
-        }
-        b = c.frame_after(500);
-    }
+    let (a, b) = c.frames_from_start();
     assert!(
         a == 0 && b > a,
         "playback did not advance: frame {a} then {b}"

@@ -42,9 +42,13 @@ python: deps
 # pytest of the Python package against the CLI of the same tree: the binary `cargo test
 # --release` builds (a no-op after `make test`'s Rust tests; `cargo build` would rebuild
 # dependencies whose features differ without the dev-dependencies).
+# A skipped test fails the target (-rs names it and why): the packages the tests import are
+# installed by scripts/python-env.sh, so a skip means one is missing.
+PYTEST_LOG = $(abspath $(or $(CARGO_TARGET_DIR),target))/pytest.log
 test-python: python
 	$(CARGO) test --release --no-run -q
-	MODEVO_BIN=$(abspath $(or $(CARGO_TARGET_DIR),target))/release/modevo .venv/bin/python -m pytest python/tests -q
+	set -o pipefail; MODEVO_BIN=$(abspath $(or $(CARGO_TARGET_DIR),target))/release/modevo .venv/bin/python -m pytest python/tests -q -rs | tee $(PYTEST_LOG)
+	@if tail -n 1 $(PYTEST_LOG) | grep -Eq '[0-9]+ skipped'; then echo "pytest skipped tests (SKIPPED above): a package they need is missing from .venv; scripts/python-env.sh (make python) installs it" >&2; exit 1; fi
 	@if [ -e MUJOCO_LOG.TXT ]; then echo "MuJoCo wrote MUJOCO_LOG.TXT during the Python tests" >&2; exit 1; fi
 
 # The Slurm scale-out end to end on a real one-host Slurm (root; installs slurmd, slurmctld,

@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Installs the Debian packages modevo needs to build, test and run.
+# Installs the Debian packages modevo needs to build, test and run, the Python packages of
+# the tests (current MuJoCo; MuJoCo 2.2.2 in .venv-mujoco222), and then checks that every
+# tool a test needs is there: it exits 1 naming any that is not (no test skips for one).
 # Idempotent: packages already present are left alone and apt is not touched.
 set -euo pipefail
 
@@ -13,6 +15,9 @@ PACKAGES=(
   chromium           # headless browser of tests/browser.rs (the index.html / modevo view pages)
   xvfb               # a display for tests/live_view.rs (modevo_drive.py --view in mujoco.viewer)
   x11-apps           # xwd: that test's screenshot
+  python3            # the reference driver and scripts (tests/export.rs, mjcf.rs, cli.rs, ...)
+  python3-pip        # to install the Python packages below
+  python3-venv       # .venv (make test-python) and .venv-mujoco222
 )
 
 if ! command -v dpkg-query >/dev/null 2>&1 || ! command -v apt-get >/dev/null 2>&1; then
@@ -56,9 +61,27 @@ if ! python3 -c "import mujoco, numpy" >/dev/null 2>&1; then
     || python3 -m pip install --quiet --break-system-packages mujoco numpy
 fi
 
-# MuJoCo 2.2.2's Python package (the engine modevo links), where an interpreter it installs
-# on exists, for the test that checks the reference driver bit for bit (tests/export.rs).
-bash "$(dirname "$0")/mujoco222-env.sh" || true
+# MuJoCo 2.2.2's Python package (the engine modevo links) in .venv-mujoco222, for the tests
+# that check the reference driver bit for bit (tests/export.rs, tests/terrain.rs): a wheel
+# on CPython 3.8-3.10, else built from source; exits 1 if it cannot.
+bash "$(dirname "$0")/mujoco222-env.sh"
+
+# Every tool a test needs, checked: a test fails (never skips) without its tool, so say now.
+absent=()
+command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 \
+  || command -v google-chrome >/dev/null 2>&1 || absent+=("chromium (tests/browser.rs)")
+command -v Xvfb >/dev/null 2>&1 || absent+=("Xvfb, Debian's xvfb (tests/live_view.rs)")
+command -v xwd >/dev/null 2>&1 || absent+=("xwd, Debian's x11-apps (tests/live_view.rs)")
+command -v mujoco-testspeed >/dev/null 2>&1 || absent+=("mujoco-testspeed, Debian's libmujoco-samples (tests/cli.rs)")
+python3 -c "import mujoco.viewer, numpy" >/dev/null 2>&1 \
+  || absent+=("Python's mujoco (with mujoco.viewer) and numpy on python3 (tests/export.rs, mjcf.rs, live_view.rs, ...)")
+(cd "$(dirname "$0")/.." && "${MODEVO_MUJOCO222_VENV:-.venv-mujoco222}/bin/python" -c \
+  "import mujoco, numpy, sys; sys.exit(mujoco.__version__ != '2.2.2')") >/dev/null 2>&1 \
+  || absent+=("MuJoCo 2.2.2's Python package in ${MODEVO_MUJOCO222_VENV:-.venv-mujoco222} (tests/export.rs, tests/terrain.rs)")
+if [ ${#absent[@]} -gt 0 ]; then
+  for a in "${absent[@]}"; do echo "install-deps: still missing: $a" >&2; done
+  exit 1
+fi
 
 if ! command -v cargo >/dev/null 2>&1; then
   echo "install-deps: cargo is not on PATH; install Rust (https://rustup.rs) and re-run." >&2

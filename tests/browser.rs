@@ -24,8 +24,8 @@ use tungstenite::{Message, WebSocket};
 mod common;
 
 use common::cli::{modevo, ok};
-use common::tools;
 use common::synthetic::{front_line, front_robot, start_run, write_costs};
+use common::tools;
 
 /// The Chromium binary: `$MODEVO_CHROMIUM`, else `chromium` / `chromium-browser` /
 /// `google-chrome` on PATH; without one the test fails saying so.

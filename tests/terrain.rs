@@ -207,7 +207,10 @@ fn every_terrain_runs_resumes_reports_exports_and_renders() {
             mine["dis"].as_f64().unwrap(),
             theirs["dis"].as_f64().unwrap(),
         );
-        eprintln!("{kind}: modevo dis {a}, driver dis {b} ({})", py222.display());
+        eprintln!(
+            "{kind}: modevo dis {a}, driver dis {b} ({})",
+            py222.display()
+        );
         for k in ["dis", "rem", "failures"] {
             assert_eq!(mine[k], theirs[k], "{kind}: `{k}` differs on MuJoCo 2.2.2");
         }

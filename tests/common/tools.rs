@@ -10,9 +10,7 @@ use std::sync::OnceLock;
 /// Fails the test: `tool` is missing (`why`), and `scripts/install-deps.sh` installs it.
 #[track_caller]
 pub fn missing(tool: &str, why: &str) -> ! {
-    panic!(
-        "missing tool: {tool} ({why}); `scripts/install-deps.sh` (or `make deps`) installs it"
-    )
+    panic!("missing tool: {tool} ({why}); `scripts/install-deps.sh` (or `make deps`) installs it")
 }
 
 /// The first of `names` that is a file in a folder of PATH.

@@ -5,8 +5,8 @@
 //! path, and on a click on a front point that does not load its robot. Screenshots are
 //! kept in `target/browser-artifacts/`.
 //!
-//! Skipped (saying why) only where no Chromium is installed; `scripts/install-deps.sh`
-//! installs Debian's `chromium`, so under `make test` these tests run.
+//! Without Chromium each test fails and says so (never skips); `scripts/install-deps.sh`
+//! (run by `make test`) installs Debian's `chromium`.
 
 use modevo::config::Config;
 use modevo::experiment::CSV_HEADER;
@@ -25,37 +25,36 @@ mod common;
 
 use common::cli::{modevo, ok};
 use common::synthetic::{front_line, front_robot, start_run, write_costs};
+use common::tools;
 
 /// The Chromium binary: `$MODEVO_CHROMIUM`, else `chromium` / `chromium-browser` /
-/// `google-chrome` on PATH.
-fn chromium() -> Option<PathBuf> {
+/// `google-chrome` on PATH; without one the test fails saying so.
+#[track_caller]
+fn chromium() -> PathBuf {
     if let Some(p) = std::env::var_os("MODEVO_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    let path = std::env::var_os("PATH")?;
-    for dir in std::env::split_paths(&path) {
-        for name in ["chromium", "chromium-browser", "google-chrome"] {
-            let p = dir.join(name);
-            if p.is_file() {
-                return Some(p);
-            }
+        let p = PathBuf::from(p);
+        if !p.is_file() {
+            tools::missing(
+                "chromium",
+                &format!("$MODEVO_CHROMIUM is {}, not a file", p.display()),
+            );
         }
+        return p;
     }
-    None
+    match tools::on_path(&["chromium", "chromium-browser", "google-chrome"]) {
+        Some(p) => p,
+        None => tools::missing(
+            "chromium",
+            "Debian's chromium; no chromium, chromium-browser or google-chrome on PATH, nor \
+             $MODEVO_CHROMIUM",
+        ),
+    }
 }
 
-/// Chromium, or None after saying why the test is skipped.
-fn browser() -> Option<Chrome> {
-    match chromium() {
-        Some(bin) => Some(Chrome::start(&bin)),
-        None => {
-            eprintln!(
-                "SKIPPED: no chromium on PATH (nor $MODEVO_CHROMIUM); scripts/install-deps.sh \
-                 installs Debian's chromium"
-            );
-            None
-        }
-    }
+/// Headless Chromium with one page.
+#[track_caller]
+fn browser() -> Chrome {
+    Chrome::start(&chromium())
 }
 
 /// Where the screenshots go.
@@ -266,9 +265,9 @@ impl Chrome {
         );
     }
 
-    /// The drawn frame index right after seeking to the start with the time slider, and
-    /// half a second later (the playback loops, so a check that does not seek first could
-    /// see it wrap around).
+    /// The drawn frame index right after seeking to the start with the time slider, and the
+    /// first other one drawn from half a second later on, within 10 s (the playback loops,
+    /// so a check that does not seek first could see it wrap around).
     fn frames_from_start(&mut self) -> (i64, i64) {
         // Rewind and read the frame in one evaluation: a second round trip lets animation
         // frames run in between on a loaded machine (CI once read frame 4 here).
@@ -276,7 +275,16 @@ impl Chrome {
             .eval("(() => { const s = document.getElementById('time'); s.value = '0'; s.dispatchEvent(new Event('input')); return window.modevoView.state.frame; })()")
             .as_i64()
             .unwrap();
-        (a, self.frame_after(500))
+        // Then up to 10 s for the next frame: software GL draws slowly when every core is
+        // busy (a 500 ms wait read "frame 0 then 0" on a loaded machine).
+        let mut b = self.frame_after(500);
+        for _ in 0..19 {
+            if b != a {
+                break;
+            }
+            b = self.frame_after(500);
+        }
+        (a, b)
     }
 
     /// The player's drawn frame index after `ms` milliseconds.
@@ -370,7 +378,7 @@ fn walker() -> PathBuf {
 
 #[test]
 fn a_robot_page_plays_its_runs_in_chromium() {
-    let Some(mut c) = browser() else { return };
+    let mut c = browser();
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("short.toml");
     std::fs::write(&cfg, SHORT).unwrap();
@@ -437,7 +445,7 @@ fn a_robot_page_plays_its_runs_in_chromium() {
 /// the floor, and the robot plays on it.
 #[test]
 fn a_robot_on_rugged_ground_is_drawn_on_its_ground() {
-    let Some(mut c) = browser() else { return };
+    let mut c = browser();
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("rugged.toml");
     std::fs::write(
@@ -462,14 +470,7 @@ fn a_robot_on_rugged_ground_is_drawn_on_its_ground() {
     assert_eq!(c.eval("window.modevoView.groundVertices()"), json!(n * n));
     let px = c.shoot("#view", &artifacts().join("robot_rugged.png"));
     assert_not_blank(&px, "the rugged page's canvas");
-    // Software GL draws the mesh slowly when every core is busy: give playback 3 s.
-    let (a, mut b) = c.frames_from_start();
-    for _ in 0..5 {
-        if b > a {
-            break;
-        }
-        b = c.frame_after(500);
-    }
+    let (a, b) = c.frames_from_start();
     assert!(
         a == 0 && b > a,
         "playback did not advance: frame {a} then {b}"
@@ -516,7 +517,7 @@ fn run_folder(dir: &Path) {
 
 #[test]
 fn the_report_page_explores_the_front_and_plays_its_robots() {
-    let Some(mut c) = browser() else { return };
+    let mut c = browser();
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run_000");
     run_folder(&run);
@@ -625,7 +626,7 @@ fn a_20_module_robot_with_every_failure_run_makes_a_small_page_that_opens_fast()
         t.elapsed().as_secs_f64()
     );
     assert!(bytes < 5_000_000, "the page is {bytes} bytes");
-    let Some(mut c) = browser() else { return };
+    let mut c = browser();
     let secs = c.open(&page);
     let own = c.eval("window.modevoView.state.openedMs").as_f64().unwrap();
     eprintln!(

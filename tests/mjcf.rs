@@ -11,16 +11,21 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use std::path::Path;
 
+mod common;
+
+use common::tools;
+
 fn emit(g: &Genome, name: &str) -> (Phenotype, String) {
     let body = develop(g, &DevelopConfig::default());
     let xml = to_mjcf(&body, &PhysicsConfig::default(), name).unwrap();
     (body, xml)
 }
 
-/// Compares with tests/golden/NAME.xml; `MODEVO_BLESS=1` rewrites the file.
+/// Compares with tests/golden/NAME.xml; `MODEVO_BLESS=1` rewrites the file (refused under
+/// CI).
 fn golden(name: &str, xml: &str) {
     let path = Path::new("tests/golden").join(format!("{name}.xml"));
-    if std::env::var_os("MODEVO_BLESS").is_some() {
+    if tools::bless() {
         std::fs::write(&path, xml).unwrap();
     }
     let want =
@@ -102,7 +107,7 @@ fn loads_in_current_mujoco() {
         );
         std::fs::write(dir.path().join(format!("random_{k}.xml")), xml).unwrap();
     }
-    let out = std::process::Command::new("python3")
+    let out = std::process::Command::new(tools::python_with_mujoco())
         .arg("scripts/check-current-mujoco.py")
         .arg(dir.path())
         .output()

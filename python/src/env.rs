@@ -5,9 +5,11 @@ use crate::config::{config_or_default, PyConfig};
 use crate::errors::{message, ModevoError};
 use crate::failures::{failure_mode, joint_list};
 use crate::genome::PyGenome;
-use modevo_model::control::ModuleReading;
-use modevo_evolve::eval::episode::{reading_from, GLOBAL_OBSERVATION, MODULE_OBSERVATION, RAW_READINGS};
+use modevo_evolve::eval::episode::{
+    reading_from, GLOBAL_OBSERVATION, MODULE_OBSERVATION, RAW_READINGS,
+};
 use modevo_evolve::eval::{Actuation, ControllerPolicy, Episode, EpisodeError, Failure, Robot};
+use modevo_model::control::ModuleReading;
 use modevo_model::genome::SENSOR_SLOTS;
 use modevo_sim::mujoco::MujocoBackend;
 use modevo_sim::World;

@@ -5,11 +5,11 @@ use modevo_evolve::eval::episode::failure_problem;
 use modevo_evolve::eval::{
     Failure, FailureMode, FailureSet, Measured, ObjectiveParams, Objectives, Protocol, TaskRef,
 };
-use modevo_model::genome::Genome;
-use modevo_moo::Sense;
-use modevo_model::phenotype::develop;
-use modevo_sim::mujoco::MujocoBackend;
 use modevo_evolve::task::Task;
+use modevo_model::genome::Genome;
+use modevo_model::phenotype::develop;
+use modevo_moo::Sense;
+use modevo_sim::mujoco::MujocoBackend;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use std::collections::HashMap;

@@ -8,7 +8,9 @@ use crate::evaluation::PyEvaluation;
 use crate::genome::PyGenome;
 use modevo_evolve::config::Config;
 use modevo_evolve::eval::{EvalConfig, Robot};
-use modevo_evolve::experiment::{ExternalObjectives, GenerationSummary, Individual, Run, Simulated};
+use modevo_evolve::experiment::{
+    ExternalObjectives, GenerationSummary, Individual, Run, Simulated,
+};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};

@@ -9,9 +9,9 @@ mod bench_eval;
 mod crossval;
 mod damage;
 mod flags;
+mod recovery;
 #[cfg(test)]
 mod reference;
-mod recovery;
 mod render;
 mod report;
 mod robot;

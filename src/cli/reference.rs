@@ -215,7 +215,11 @@ mod tests {
             assert!(page.contains(&format!("## modevo {}", sub.get_name())));
             for a in sub.get_arguments().filter(|a| !a.is_hide_set()) {
                 if let Some(l) = a.get_long() {
-                    assert!(page.contains(&format!("--{l}")), "--{l} of {}", sub.get_name());
+                    assert!(
+                        page.contains(&format!("--{l}")),
+                        "--{l} of {}",
+                        sub.get_name()
+                    );
                 }
             }
         }

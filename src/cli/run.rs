@@ -322,7 +322,10 @@ pub(crate) fn run_folders(dir: &Path) -> Result<Vec<PathBuf>> {
         );
     }
     if found.runs.is_empty() {
-        bail!("{} holds no run folder that can be continued", dir.display());
+        bail!(
+            "{} holds no run folder that can be continued",
+            dir.display()
+        );
     }
     Ok(found.runs)
 }

@@ -135,7 +135,10 @@ mod tests {
             vec![e.join("renamed"), e.join("run_000"), e.join("run_001")]
         );
         assert_eq!(f.unstarted, vec![e.join("run_002")]);
-        assert_eq!(discover(&e.join("run_000")).unwrap().runs, vec![e.join("run_000")]);
+        assert_eq!(
+            discover(&e.join("run_000")).unwrap().runs,
+            vec![e.join("run_000")]
+        );
         assert!(matches!(
             discover(&e.join("report")),
             Err(FoldersError::NoRuns { .. })

@@ -9,7 +9,7 @@ use crate::failures::{chosen_failures, is_all, Chosen};
 use crate::genome::PyGenome;
 use modevo_evolve::eval::{evaluate_with_runs, Evaluation, Robot, RunPath, TaskRef};
 use modevo_model::genome::Genome;
-use modevo_sim::mujoco::MujocoBackend;
+use modevo_sim::Engine;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -72,22 +72,15 @@ pub(crate) fn evaluate<'py>(
     let pool = pool(threads)?;
     let mut protocol = config.protocol();
     let dev = config.develop();
-    let rapier = match engine {
-        "mujoco" => false,
-        "rapier" => true,
-        other => {
-            return Err(ModevoError::new_err(format!(
-                "unknown engine {other:?}: choose \"mujoco\" or \"rapier\""
-            )))
-        }
-    };
-    if rapier {
-        if let Some(why) = protocol.unsupported_by(&modevo_sim::rapier::RapierBackend::default()) {
-            return Err(ConfigError::new_err(why));
-        }
+    let engine: Engine = engine
+        .parse()
+        .map_err(|e: modevo_sim::UnknownEngine| ModevoError::new_err(e.to_string()))?;
+    let backend = engine.backend();
+    if let Some(why) = protocol.unsupported_by(&backend) {
+        return Err(ConfigError::new_err(why));
     }
     if let Some(spec) = failures.filter(|f| !is_all(f)) {
-        let table = chosen_failures(spec, &genomes, &dev, &protocol, rapier)?;
+        let table = chosen_failures(spec, &genomes, &dev, &protocol, &backend)?;
         protocol.task = TaskRef::new(Chosen {
             inner: protocol.task.clone(),
             table,
@@ -111,16 +104,7 @@ pub(crate) fn evaluate<'py>(
                         .iter()
                         .map(|g| Robot::develop(g, &dev))
                         .collect();
-                    let results = if rapier {
-                        evaluate_with_runs(
-                            &modevo_sim::rapier::RapierBackend::default(),
-                            &robots,
-                            &protocol,
-                            trajectory,
-                        )
-                    } else {
-                        evaluate_with_runs(&MujocoBackend, &robots, &protocol, trajectory)
-                    };
+                    let results = evaluate_with_runs(&backend, &robots, &protocol, trajectory);
                     robots
                         .into_iter()
                         .zip(results)
@@ -151,7 +135,13 @@ pub(crate) fn evaluate<'py>(
         match received {
             Ok(chunk) => {
                 out.extend(chunk.into_iter().map(|(robot, e, t)| {
-                    PyEvaluation::new(e, &protocol.eval, engine, &robot, trajectory.then_some(t))
+                    PyEvaluation::new(
+                        e,
+                        &protocol.eval,
+                        engine.name(),
+                        &robot,
+                        trajectory.then_some(t),
+                    )
                 }));
                 if let Some(f) = &progress {
                     if let Err(e) = f.call1((out.len(), total)) {

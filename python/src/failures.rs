@@ -9,7 +9,6 @@ use modevo_evolve::task::Task;
 use modevo_model::genome::Genome;
 use modevo_model::phenotype::develop;
 use modevo_moo::Sense;
-use modevo_sim::mujoco::MujocoBackend;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use std::collections::HashMap;
@@ -120,7 +119,7 @@ pub(crate) fn chosen_failures(
     genomes: &[Genome],
     dev: &modevo_model::phenotype::DevelopConfig,
     protocol: &Protocol,
-    rapier: bool,
+    backend: &modevo_sim::EngineBackend,
 ) -> PyResult<HashMap<usize, Vec<Failure>>> {
     let modes = &protocol.eval.failure_modes;
     let fixed = if spec.is_callable() {
@@ -139,11 +138,7 @@ pub(crate) fn chosen_failures(
             None => failure_items(&spec.call1((joints,))?, modes)?,
         };
         for f in &list {
-            let why = if rapier {
-                failure_problem(&modevo_sim::rapier::RapierBackend::default(), f, joints)
-            } else {
-                failure_problem(&MujocoBackend, f, joints)
-            };
+            let why = failure_problem(backend, f, joints);
             if let Some(why) = why {
                 return Err(PyValueError::new_err(format!(
                     "failures: {} of joints {:?} cannot run on genome {i}: {why}",

@@ -99,7 +99,7 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
     };
     // A damage-blind run's robots are compared under the damage they never saw.
     let protocol = config.protocol().for_damage();
-    if let Some(why) = protocol.unsupported_by(&modevo::sim::rapier::RapierBackend::default()) {
+    if let Some(why) = protocol.unsupported_by(&modevo::sim::Engine::Rapier.backend()) {
         bail!(
             "{}: {why}",
             config_path.map_or("the config".into(), |p| p.display().to_string())

@@ -9,7 +9,6 @@ use modevo::eval::damage::{profile, Profile};
 use modevo::eval::{evaluate, FailureMode, Robot};
 use modevo::genome::Genome;
 use modevo::phenotype::develop;
-use modevo::sim::mujoco::MujocoBackend;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -59,12 +58,13 @@ pub(crate) fn run(a: DamageArgs) -> Result<Outcome> {
     let body = develop(&genome, &config.develop());
     let pool = super::run::pool(a.threads)?;
     let robot = Robot { genome, body };
+    let protocol = config.protocol().for_damage();
     let e = pool
         .install(|| {
             evaluate(
-                &MujocoBackend,
+                &protocol.engine.backend(),
                 std::slice::from_ref(&robot),
-                &config.protocol().for_damage(),
+                &protocol,
             )
         })
         .remove(0);

@@ -5,6 +5,12 @@
 use anyhow::{bail, Result};
 use modevo::base::num;
 
+/// `--engine`: an engine's name (`modevo::sim::Engine`), the same names as Python's
+/// `engine=` and the run folders'.
+pub(crate) fn engine(s: &str) -> Result<modevo::sim::Engine, modevo::sim::UnknownEngine> {
+    s.parse()
+}
+
 /// `of metres` after "number" where a unit is given.
 fn unit(of: &str) -> String {
     if of.is_empty() {

@@ -10,7 +10,7 @@ use modevo::export::export_robot_with_protocol;
 use modevo::genome::Genome;
 use modevo::mjcf;
 use modevo::phenotype::develop;
-use modevo::sim::mujoco::MujocoBackend;
+use modevo::sim::Engine;
 use rand::SeedableRng;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -81,7 +81,7 @@ pub(crate) struct EvalArgs {
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// Physics engine.
-    #[arg(long, value_enum, default_value_t = Engine::Mujoco)]
+    #[arg(long, default_value = "mujoco", value_parser = super::flags::engine)]
     engine: Engine,
     /// Sensitivity: evaluate K times, the nominal protocol and K − 1 replicates with
     /// seeded joint-speed perturbations (`evaluation.replicate_joint_speed`), and print the
@@ -89,22 +89,6 @@ pub(crate) struct EvalArgs {
     /// `evaluation.replicates`; dis and rem become the configured aggregate).
     #[arg(long)]
     replicates: Option<usize>,
-}
-
-/// The physics engines a robot can be evaluated in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub(crate) enum Engine {
-    Mujoco,
-    Rapier,
-}
-
-impl Engine {
-    fn name(self) -> &'static str {
-        match self {
-            Engine::Mujoco => "mujoco",
-            Engine::Rapier => "rapier",
-        }
-    }
 }
 
 pub(crate) fn load_genome(path: &Path) -> Result<Genome> {
@@ -188,19 +172,11 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         config.protocol(),
         a.trajectory.is_some(),
     );
-    let results = match a.engine {
-        Engine::Mujoco => pool.install(|| evaluate_with_runs(&MujocoBackend, robots, &p, record)),
-        #[cfg(feature = "rapier")]
-        Engine::Rapier => {
-            let rapier = modevo::sim::rapier::RapierBackend::default();
-            if let Some(why) = p.unsupported_by(&rapier) {
-                bail!("{}: {why}", a.config.label());
-            }
-            pool.install(|| evaluate_with_runs(&rapier, robots, &p, record))
-        }
-        #[cfg(not(feature = "rapier"))]
-        Engine::Rapier => bail!("this modevo was built without the `rapier` feature"),
-    };
+    let backend = a.engine.backend();
+    if let Some(why) = p.unsupported_by(&backend) {
+        bail!("{}: {why}", a.config.label());
+    }
+    let results = pool.install(|| evaluate_with_runs(&backend, robots, &p, record));
     let (e, trajectories) = results
         .into_iter()
         .next()

@@ -336,6 +336,6 @@ mod tests {
     fn an_empty_folder_is_refused_clearly() {
         let dir = tempfile::tempdir().unwrap();
         let err = experiment_state(dir.path()).unwrap_err().to_string();
-        assert!(err.contains("no run folders"), "{err}");
+        assert!(err.contains("nor an experiment folder"), "{err}");
     }
 }

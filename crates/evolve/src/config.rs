@@ -272,6 +272,7 @@ impl Config {
             control: self.control.clone(),
             eval: self.evaluation.clone(),
             task: self.task_ref(),
+            engine: modevo_sim::Engine::default(),
             ground: Arc::new(self.environment.ground().expect(
                 "a validated config's terrain builds (a file terrain is read by Config::load)",
             )),

@@ -290,11 +290,11 @@ fn measure_fronts(condition: &str, runs: &[RunData], opts: &CompareOptions) -> V
         let mut nominal = protocol.clone();
         nominal.eval.replicates = 1;
         nominal.task = TaskRef::new(Paper);
-        let in_sample = evaluate(&modevo_sim::mujoco::MujocoBackend, &robots, &nominal);
+        let in_sample = evaluate(&nominal.engine.backend(), &robots, &nominal);
         let held = opts.held_out.then(|| {
             let mut p = nominal.clone();
             p.task = TaskRef::new(HeldOut { rapier: false });
-            evaluate(&modevo_sim::mujoco::MujocoBackend, &robots, &p)
+            evaluate(&p.engine.backend(), &robots, &p)
         });
         let rapier = held_out_rapier(&robots, &nominal, opts);
         for (k, ((f, robot), e)) in front.iter().zip(&robots).zip(&in_sample).enumerate() {
@@ -331,7 +331,7 @@ fn held_out_rapier(
     (opts.held_out && opts.rapier).then(|| {
         let mut p = nominal.clone();
         p.task = TaskRef::new(HeldOut { rapier: true });
-        evaluate(&modevo_sim::rapier::RapierBackend::default(), robots, &p)
+        evaluate(&modevo_sim::Engine::Rapier.backend(), robots, &p)
     })
 }
 

@@ -145,10 +145,11 @@ pub fn damage_profiles(out: &Path, picks: &[Pick<'_>]) -> Result<Vec<PathBuf>, R
             genome: p.robot.genome.clone(),
             body,
         };
+        let protocol = c.protocol().for_damage();
         let e = evaluate(
-            &modevo_sim::mujoco::MujocoBackend,
+            &protocol.engine.backend(),
             std::slice::from_ref(&robot),
-            &c.protocol().for_damage(),
+            &protocol,
         )
         .remove(0);
         let (rows, summary) = damage::profile(&e, &FailureMode::ALL);

@@ -9,8 +9,7 @@
 use super::{summary, FrontRobot, RunData};
 use modevo_evolve::eval::{evaluate, Evaluation, Robot};
 use modevo_evolve::task::{DamageBlind, TaskRef};
-use modevo_sim::mujoco::MujocoBackend;
-use modevo_sim::rapier::RapierBackend;
+use modevo_sim::Engine;
 use serde::Serialize;
 
 /// `replicate_seed` of the held-out perturbations.
@@ -97,8 +96,8 @@ fn check_run(run: &RunData, robots: &[(&RunData, &FrontRobot)]) -> Vec<LuckCheck
     perturbed.eval.replicates = REPLICATES;
     perturbed.eval.replicate_seed = HELD_OUT_SEED;
     p.eval.replicates = 1;
-    let mujoco = evaluate(&MujocoBackend, &developed, &perturbed);
-    let rapier = evaluate(&RapierBackend::default(), &developed, &p);
+    let mujoco = evaluate(&Engine::Mujoco.backend(), &developed, &perturbed);
+    let rapier = evaluate(&Engine::Rapier.backend(), &developed, &p);
     robots
         .iter()
         .zip(mujoco.iter().zip(&rapier))

@@ -12,7 +12,6 @@ use modevo_model::genome::Genome;
 use modevo_model::phenotype::develop;
 use modevo_plot::RGBColor;
 use modevo_plot::{self as plot, Axes, Mark, PathSeries, PathsView, DAMAGED, INTACT};
-use modevo_sim::mujoco::MujocoBackend;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -62,10 +61,11 @@ pub fn replay(
         genome: genome.clone(),
         body,
     };
+    let protocol = config.protocol();
     let (evaluation, paths) = evaluate_with_runs(
-        &MujocoBackend,
+        &protocol.engine.backend(),
         std::slice::from_ref(&robot),
-        &config.protocol(),
+        &protocol,
         true,
     )
     .into_iter()

@@ -14,33 +14,35 @@ use modevo_model::phenotype::Phenotype;
 use modevo_model::physics::PhysicsConfig;
 use modevo_model::terrain::Ground;
 
-/// A physics engine modevo can simulate in.
+/// A physics engine modevo can simulate in. Only the engines this build includes exist
+/// (Rapier is the cargo feature `rapier`), so a chosen engine always has a backend.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Engine {
     /// MuJoCo 2.2 (Debian's libmujoco-dev): the paper's engine and modevo's default.
     #[default]
     Mujoco,
     /// Rapier (rapier3d-f64), the independent engine results are cross-checked in.
+    #[cfg(feature = "rapier")]
     Rapier,
 }
 
+/// The names of every engine modevo has, built into this binary or not.
+pub const ENGINE_NAMES: [&str; 2] = ["mujoco", "rapier"];
+
 impl Engine {
-    /// Every engine, in the order they are listed to users.
-    pub const ALL: [Engine; 2] = [Engine::Mujoco, Engine::Rapier];
+    /// Every engine of this build, in the order they are listed to users.
+    #[cfg(feature = "rapier")]
+    pub const ALL: &'static [Engine] = &[Engine::Mujoco, Engine::Rapier];
+    /// Every engine of this build, in the order they are listed to users.
+    #[cfg(not(feature = "rapier"))]
+    pub const ALL: &'static [Engine] = &[Engine::Mujoco];
 
     /// The name configs, flags, run folders and reports use ("mujoco", "rapier").
     pub fn name(self) -> &'static str {
         match self {
             Engine::Mujoco => "mujoco",
+            #[cfg(feature = "rapier")]
             Engine::Rapier => "rapier",
-        }
-    }
-
-    /// Whether this build of modevo includes the engine (Rapier is the `rapier` feature).
-    pub fn available(self) -> bool {
-        match self {
-            Engine::Mujoco => true,
-            Engine::Rapier => cfg!(feature = "rapier"),
         }
     }
 
@@ -48,19 +50,17 @@ impl Engine {
     pub fn version(self) -> String {
         match self {
             Engine::Mujoco => crate::mujoco::version_string(),
+            #[cfg(feature = "rapier")]
             Engine::Rapier => "0.36".into(),
         }
     }
 
-    /// The engine's backend with modevo's default settings; an error naming the missing
-    /// feature when this build lacks the engine.
-    pub fn backend(self) -> Result<EngineBackend, SimError> {
+    /// The engine's backend with modevo's default settings.
+    pub fn backend(self) -> EngineBackend {
         match self {
-            Engine::Mujoco => Ok(EngineBackend::Mujoco(MujocoBackend)),
+            Engine::Mujoco => EngineBackend::Mujoco(MujocoBackend),
             #[cfg(feature = "rapier")]
-            Engine::Rapier => Ok(EngineBackend::Rapier(RapierBackend::default())),
-            #[cfg(not(feature = "rapier"))]
-            Engine::Rapier => Err(SimError::NotBuilt { engine: "rapier" }),
+            Engine::Rapier => EngineBackend::Rapier(RapierBackend::default()),
         }
     }
 }
@@ -71,18 +71,23 @@ impl std::fmt::Display for Engine {
     }
 }
 
-/// A name that is not an engine's.
+/// A name that is not an engine of this build.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown engine {0:?}: choose \"mujoco\" or \"rapier\"")]
-pub struct UnknownEngine(pub String);
+pub enum UnknownEngine {
+    #[error("unknown engine {0:?}: choose \"mujoco\" or \"rapier\"")]
+    Unknown(String),
+    #[error("this modevo was built without the {0} engine (cargo feature `{0}`)")]
+    NotBuilt(String),
+}
 
 impl std::str::FromStr for Engine {
     type Err = UnknownEngine;
     fn from_str(s: &str) -> Result<Engine, UnknownEngine> {
-        Engine::ALL
-            .into_iter()
-            .find(|e| e.name() == s)
-            .ok_or_else(|| UnknownEngine(s.to_owned()))
+        match Engine::ALL.iter().find(|e| e.name() == s) {
+            Some(&e) => Ok(e),
+            None if ENGINE_NAMES.contains(&s) => Err(UnknownEngine::NotBuilt(s.to_owned())),
+            None => Err(UnknownEngine::Unknown(s.to_owned())),
+        }
     }
 }
 
@@ -130,6 +135,7 @@ macro_rules! each {
     };
 }
 
+#[cfg(feature = "rapier")]
 fn other_engine() -> SimError {
     SimError::Unsupported {
         engine: "this",
@@ -263,7 +269,7 @@ mod tests {
 
     #[test]
     fn names_parse_back_and_unknown_names_list_the_choices() {
-        for e in Engine::ALL {
+        for &e in Engine::ALL {
             assert_eq!(e.name().parse::<Engine>().unwrap(), e);
             assert_eq!(e.to_string(), e.name());
         }
@@ -276,8 +282,8 @@ mod tests {
 
     #[test]
     fn the_chosen_backend_is_that_engine() {
-        for e in Engine::ALL.into_iter().filter(|e| e.available()) {
-            let b = e.backend().unwrap();
+        for &e in Engine::ALL {
+            let b = e.backend();
             assert_eq!(b.engine(), e);
             assert_eq!(b.name(), e.name());
         }

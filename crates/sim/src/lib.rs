@@ -11,7 +11,7 @@ use modevo_model::phenotype::Phenotype;
 use modevo_model::physics::PhysicsConfig;
 use modevo_model::terrain::Ground;
 
-pub use engine::{Engine, EngineBackend, UnknownEngine};
+pub use engine::{Engine, EngineBackend, UnknownEngine, ENGINE_NAMES};
 
 /// Errors building or stepping a world. An instability is not an error: see
 /// [`World::unstable`].
@@ -23,8 +23,6 @@ pub enum SimError {
     Mjcf(#[from] modevo_model::mjcf::MjcfError),
     #[error("Rapier: {0}")]
     Rapier(String),
-    #[error("this modevo was built without the {engine} engine (cargo feature `{engine}`)")]
-    NotBuilt { engine: &'static str },
     #[error("the {engine} backend does not support {what}")]
     Unsupported {
         engine: &'static str,

@@ -5,8 +5,7 @@
 pub mod plot;
 
 use crate::eval::{evaluate, Aggregate, Evaluation, Protocol, Robot};
-use modevo_sim::mujoco::MujocoBackend;
-use modevo_sim::rapier::RapierBackend;
+use modevo_sim::Engine;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -130,8 +129,8 @@ pub struct Summary {
 
 /// Evaluates `robots` in both engines (each in parallel on the current rayon pool).
 pub fn cross_evaluate(robots: &[Robot], labels: &[String], p: &Protocol) -> Vec<Row> {
-    let mj = evaluate(&MujocoBackend, robots, p);
-    let ra = evaluate(&RapierBackend::default(), robots, p);
+    let mj = evaluate(&Engine::Mujoco.backend(), robots, p);
+    let ra = evaluate(&Engine::Rapier.backend(), robots, p);
     robots
         .iter()
         .zip(labels)

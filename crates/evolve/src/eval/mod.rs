@@ -162,6 +162,9 @@ pub struct Protocol {
     pub control: ControlConfig,
     pub eval: EvalConfig,
     pub task: TaskRef,
+    /// The engine experiments, studies and recovery simulate in (MuJoCo 2.2 by default;
+    /// evaluation functions take a backend of their own and ignore it).
+    pub engine: modevo_sim::Engine,
 }
 
 impl Protocol {

@@ -17,7 +17,6 @@ use crate::eval::{
 use modevo_model::genome::Genome;
 use modevo_moo::fast_non_dominated_sort;
 use modevo_moo::Sense;
-use modevo_sim::mujoco::MujocoBackend;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -81,7 +80,7 @@ pub fn evaluate_offspring(
             .filter(|(_, k)| k.is_none())
             .map(|(g, _)| Robot::develop(g, &dev))
             .collect();
-        let (results, runs) = evaluate_counted(&MujocoBackend, &robots, protocol);
+        let (results, runs) = evaluate_counted(&protocol.engine.backend(), &robots, protocol);
         stats.runs_simulated = runs as u64;
         return (assemble(genomes, &by_genome, known, results), stats);
     }
@@ -151,7 +150,7 @@ pub fn evaluate_offspring(
         }
         (0..status.len()).filter(|&i| out[i]).collect()
     };
-    let results = evaluate_raced(&MujocoBackend, &raced, protocol, judge);
+    let results = evaluate_raced(&protocol.engine.backend(), &raced, protocol, judge);
     for (r, &n) in results.iter().zip(&copies) {
         stats.runs_simulated += r.runs_simulated as u64;
         stats.runs_skipped += (r.runs_total - r.runs_simulated + (n - 1) * r.runs_total) as u64;
@@ -217,7 +216,7 @@ pub fn evaluate_external(
         .map(|(g, _)| g)
         .collect();
     let robots: Vec<Robot> = new.iter().map(|g| Robot::develop(g, &dev)).collect();
-    let results = evaluate_with_runs(&MujocoBackend, &robots, protocol, true);
+    let results = evaluate_with_runs(&protocol.engine.backend(), &robots, protocol, true);
     let mut stats = EvalStats {
         robots: robots.len(),
         ..EvalStats::default()

@@ -25,7 +25,7 @@ use crate::experiment::{files, Edits, RunError};
 use modevo_model::genome::{Genome, Mlp};
 use modevo_moo::map_elites::{Assessment, Grid, MapElites, MapElitesParams, QdProblem};
 use modevo_plot::{self as plot, Axes, Heatmap, Mark};
-use modevo_sim::mujoco::MujocoBackend;
+use modevo_sim::EngineBackend;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -143,7 +143,7 @@ pub struct TrialInfo {
 
 /// One robot's repertoire problem: controllers tried on its settled body.
 struct RobotQd<'a> {
-    bench: TrialBench<'a, MujocoBackend>,
+    bench: TrialBench<'a, EngineBackend>,
     genome: Genome,
     layout: ControllerLayout,
     own: Vec<f64>,
@@ -282,11 +282,11 @@ impl RepertoireState {
 
 /// The robot dropped and settled for trials; an error names the repertoire folder.
 fn settled<'a>(
-    backend: &'a MujocoBackend,
+    backend: &'a EngineBackend,
     dir: &Path,
     robot: &Robot,
     protocol: &crate::eval::Protocol,
-) -> Result<TrialBench<'a, MujocoBackend>, RecoveryError> {
+) -> Result<TrialBench<'a, EngineBackend>, RecoveryError> {
     TrialBench::new(backend, &robot.body, protocol).map_err(|e| RecoveryError::Folder {
         path: dir.to_owned(),
         reason: format!("the robot cannot be simulated: {e}"),
@@ -384,7 +384,7 @@ pub fn build_repertoire_with(
     };
     let robot = Robot::develop(genome, &config.develop());
     let protocol = config.protocol();
-    let backend = MujocoBackend;
+    let backend = protocol.engine.backend();
     let bench = settled(&backend, dir, &robot, &protocol)?;
     let layout = ControllerLayout::of(&robot);
     let problem = RobotQd {
@@ -786,7 +786,7 @@ pub fn recover(
         });
     }
     let protocol = config.protocol();
-    let backend = MujocoBackend;
+    let backend = protocol.engine.backend();
     let bench = settled(&backend, dir, &robot, &protocol)?;
     // The mission: keep walking along the robot's own intact direction (the evaluation's
     // d, from the same intact run).

@@ -252,17 +252,20 @@ fn a_finished_run_extended_equals_a_longer_run() {
 
 #[test]
 fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_changes() {
+    // The three a user needs (configs/) and the research records (configs/research/).
     let mut names = Vec::new();
-    for e in std::fs::read_dir("configs").unwrap().flatten() {
-        let p = e.path();
-        if p.extension().is_some_and(|x| x == "toml") {
-            Config::load(&p).unwrap_or_else(|err| panic!("{}: {err}", p.display()));
-            names.push(p);
+    for dir in ["configs", "configs/research"] {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                Config::load(&p).unwrap_or_else(|err| panic!("{}: {err}", p.display()));
+                names.push(p);
+            }
         }
     }
-    assert!(names.len() >= 3, "{names:?}");
+    assert!(names.len() >= 8, "{names:?}");
     let paper = Config::load(Path::new("configs/paper.toml")).unwrap();
-    let mut guard = Config::load(Path::new("configs/paper_guard.toml")).unwrap();
+    let mut guard = Config::load(Path::new("configs/research/paper_guard.toml")).unwrap();
     assert_eq!(
         paper.evaluation.max_com_drop, None,
         "the paper's protocol has no guard"
@@ -275,7 +278,7 @@ fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_chan
     // guard + robust evaluation (worst of 3); the first study's (stick_guard.toml)
     // without the stiff contacts and the replicates.
     let mut robust = Config::load(Path::new("configs/robust.toml")).unwrap();
-    let mut first = Config::load(Path::new("configs/stick_guard.toml")).unwrap();
+    let mut first = Config::load(Path::new("configs/research/stick_guard.toml")).unwrap();
     assert_eq!(
         robust.physics.contacts,
         modevo::physics::ContactModel::Stiff

@@ -24,6 +24,7 @@ mod genome;
 mod run;
 mod run_data;
 mod stats;
+mod study;
 
 use errors::{ConfigError, GenomeError, ModevoError, RunError};
 use modevo_evolve::eval::UNSTABLE_REM;
@@ -54,6 +55,8 @@ fn _modevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(export::render, m)?)?;
     m.add_function(wrap_pyfunction!(run_data::read_run, m)?)?;
     m.add_function(wrap_pyfunction!(run_data::run_folders, m)?)?;
+    m.add_function(wrap_pyfunction!(study::run_study, m)?)?;
+    m.add_function(wrap_pyfunction!(study::resume_study, m)?)?;
     m.add_function(wrap_pyfunction!(genome::_genome_from_json, m)?)?;
     m.add_function(wrap_pyfunction!(config::_config_from_json, m)?)?;
     m.add_function(wrap_pyfunction!(evaluation::_evaluation_from_state, m)?)?;

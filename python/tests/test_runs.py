@@ -145,3 +145,28 @@ def test_quick_example_draws_fig3a(tmp_path, tiny_config_path):
     png = tmp_path / "q" / "fig3a.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "generation   1" in p.stdout
+
+
+def test_a_study_run_and_resumed_from_python_equals_the_cli(cli, tiny_config_path, tmp_path):
+    study = tmp_path / "study.toml"
+    study.write_text(
+        f'[study]\nname = "tiny"\nbase = "{tiny_config_path.name}"\nruns = 1\n\n'
+        '[conditions.paper]\n\n[conditions.blind.task]\nkind = "damage_blind"\n'
+    )
+    cli("study", study, "--out", tmp_path / "cli", "-q")
+    # One array task (condition-major: task 1 is the second condition's run 0) ...
+    done = modevo.run_study(study, tmp_path / "py", threads=1, task=1)
+    assert done == [(tmp_path / "py" / "blind" / "run_000", "finished")]
+    # ... then the rest, continued from the folder as `modevo resume` does.
+    done = modevo.resume_study(tmp_path / "py", threads=2)
+    assert [d.relative_to(tmp_path / "py").as_posix() for d, _ in done] == ["paper/run_000", "blind/run_000"]
+    assert all(status == "finished" for _, status in done)
+    for run in ["paper/run_000", "blind/run_000"]:
+        py_dir, cli_dir = tmp_path / "py" / run, tmp_path / "cli" / run
+        for f in SAME:
+            assert (py_dir / f).read_bytes() == (cli_dir / f).read_bytes(), (run, f)
+        assert csv_rows(py_dir / "generations.csv") == csv_rows(cli_dir / "generations.csv")
+    with pytest.raises(modevo.RunError, match="task 2 is out of range"):
+        modevo.run_study(study, tmp_path / "py", task=2)
+    with pytest.raises(modevo.RunError, match="not a study folder|study.json"):
+        modevo.resume_study(tmp_path / "cli" / "paper")

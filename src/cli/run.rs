@@ -278,22 +278,18 @@ pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
     let one = |i: usize| -> Result<(PathBuf, RunStatus)> {
         let dir = out.join(run_folder_name(i));
         // A requeued array task (or a repeated command) continues its run instead of failing.
-        let run = if dir.join("run.json").exists() {
-            let (run, warning) = Run::open(&dir)?;
-            if let Some(w) = warning {
-                eprintln!("warning: {w}");
-            }
-            if !quiet {
-                eprintln!(
-                    "{}: continuing from generation {}",
-                    dir.display(),
-                    run.checkpoint.generation
-                );
-            }
-            run
-        } else {
-            Run::create(&config, i, &dir)?
-        };
+        let opened = Run::open_or_create(&config, i, &dir, Edits::Refuse)?;
+        if let Some(w) = &opened.warning {
+            eprintln!("warning: {w}");
+        }
+        if opened.continued && !quiet {
+            eprintln!(
+                "{}: continuing from generation {}",
+                dir.display(),
+                opened.run.checkpoint.generation
+            );
+        }
+        let run = opened.run;
         Ok((dir.clone(), drive_run(run, quiet, &stop, &log)?))
     };
     let statuses: Vec<(PathBuf, RunStatus)> = pool.install(|| {

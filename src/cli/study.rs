@@ -6,7 +6,7 @@ use super::Outcome;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use modevo::config::Config;
-use modevo::experiment::{run_folder_name, Edits, Run, RunStatus};
+use modevo::experiment::{Edits, Run, RunStatus};
 use modevo::study::{self, Study, StudyRecord, STUDY_FILE};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -154,33 +154,18 @@ fn drive(
     quiet: bool,
     edits: Edits,
 ) -> Result<Outcome> {
-    let n = record.conditions.len() * record.runs;
-    let order: Vec<(usize, usize)> = match task {
-        Some(k) if k >= n => bail!(
-            "task {k} is out of range: the study has {} conditions × {} runs = {n} tasks (0..{n})",
-            record.conditions.len(),
-            record.runs
-        ),
-        Some(k) => vec![(k / record.runs, k % record.runs)],
-        None => (0..record.runs)
-            .flat_map(|r| (0..record.conditions.len()).map(move |c| (c, r)))
-            .collect(),
-    };
+    let order = study::run_order(record, task)?;
     let stop = stop_flag();
     let log = Mutex::new(());
     let mut statuses: Vec<(PathBuf, RunStatus)> = Vec::new();
     for (c, r) in order {
         let config = &configs[c];
-        let dir = out.join(&record.conditions[c]).join(run_folder_name(r));
-        let run = if dir.join("run.json").exists() {
-            let (run, warning) = Run::open_checked(&dir, None, edits)?;
-            if let Some(w) = warning {
-                eprintln!("warning: {w}");
-            }
-            run
-        } else {
-            Run::create(config, r, &dir)?
-        };
+        let dir = study::run_dir(record, out, c, r);
+        let opened = Run::open_or_create(config, r, &dir, edits)?;
+        if let Some(w) = &opened.warning {
+            eprintln!("warning: {w}");
+        }
+        let run = opened.run;
         let pool = pool(threads.unwrap_or(config.experiment.threads))?;
         let status = pool.install(|| drive_run(run, quiet, &stop, &log))?;
         let interrupted = matches!(status, RunStatus::Interrupted(_));

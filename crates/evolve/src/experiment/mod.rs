@@ -65,6 +65,18 @@ pub enum RunError {
     /// flight was not recorded.
     #[error("the run's objectives failed: {0}")]
     Objectives(String),
+    /// A request the folder cannot serve (an array task past the study's last run).
+    #[error("{0}")]
+    OutOfRange(String),
+}
+
+/// A run [`Run::open_or_create`] made ready to advance.
+pub struct Opened {
+    pub run: Run,
+    /// What opening repaired (a cut last line, a missing checkpoint), if anything.
+    pub warning: Option<String>,
+    /// Whether the folder already held the run (else it was created).
+    pub continued: bool,
 }
 
 /// Whether `config`'s task and `external` go together: external objectives exactly when
@@ -630,6 +642,32 @@ impl Run {
         external: Option<ExternalObjectives>,
     ) -> Result<(Run, Option<String>), RunError> {
         Run::open_checked(dir, external, Edits::Refuse)
+    }
+
+    /// Run `index` of `config` in `dir`: continued when the folder already holds a run
+    /// (a requeued array task, a repeated command: [`Run::open_checked`] with `edits`),
+    /// created otherwise. The warning says what opening repaired; `continued` whether
+    /// the run existed.
+    pub fn open_or_create(
+        config: &Config,
+        index: usize,
+        dir: &Path,
+        edits: Edits,
+    ) -> Result<Opened, RunError> {
+        if folders::is_run_folder(dir) {
+            let (run, warning) = Run::open_checked(dir, None, edits)?;
+            Ok(Opened {
+                run,
+                warning,
+                continued: true,
+            })
+        } else {
+            Ok(Opened {
+                run: Run::create(config, index, dir)?,
+                warning: None,
+                continued: false,
+            })
+        }
     }
 
     /// [`Run::open_with`] that, with [`Edits::Accept`], continues a folder edited since

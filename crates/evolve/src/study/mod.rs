@@ -428,6 +428,33 @@ fn claim(dir: &Path) -> Result<std::fs::File, RunError> {
     Ok(f)
 }
 
+/// The (condition, run) pairs a study runs, in the order it runs them: run 0 of every
+/// condition, then run 1, …, so that an interrupted study stays balanced; or, for array
+/// task `task` (Slurm's `$SLURM_ARRAY_TASK_ID`, condition-major: task k is condition
+/// k / runs, run k % runs), that one pair.
+pub fn run_order(
+    record: &StudyRecord,
+    task: Option<usize>,
+) -> Result<Vec<(usize, usize)>, RunError> {
+    let (conditions, runs) = (record.conditions.len(), record.runs);
+    let n = conditions * runs;
+    match task {
+        Some(k) if k >= n => Err(RunError::OutOfRange(format!(
+            "task {k} is out of range: the study has {conditions} conditions × {runs} runs = {n} tasks (0..{n})"
+        ))),
+        Some(k) => Ok(vec![(k / runs, k % runs)]),
+        None => Ok((0..runs)
+            .flat_map(|r| (0..conditions).map(move |c| (c, r)))
+            .collect()),
+    }
+}
+
+/// The folder of run `run` of condition `condition` in the study folder `out`.
+pub fn run_dir(record: &StudyRecord, out: &Path, condition: usize, run: usize) -> PathBuf {
+    out.join(&record.conditions[condition])
+        .join(crate::experiment::run_folder_name(run))
+}
+
 /// Creates the study folder of `study` in `out` — its seal first, then each condition's
 /// `config.toml` (a fixed body copied beside it) and last `study.toml` — or, when `out`
 /// already holds a study, checks that it is this very study and completes what a kill

@@ -1,0 +1,87 @@
+//! `run_study` and `resume_study`: a study (docs/study.md) prepared, run and continued
+//! from Python through the library's study API, the same one `modevo study` and `modevo
+//! resume` call, so the folders are the CLI's bit for bit.
+
+use crate::errors::run_error;
+use modevo_evolve::config::Config;
+use modevo_evolve::experiment::{Edits, Run, RunStatus};
+use modevo_evolve::study::{self, Study, StudyRecord};
+use pyo3::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// Runs the study's runs in the library's order ([`study::run_order`]): all of them, or
+/// array task `task`; `(folder, "finished" | "interrupted")` for each run driven.
+fn drive(
+    record: &StudyRecord,
+    configs: &[Config],
+    out: &Path,
+    task: Option<usize>,
+    threads: Option<usize>,
+    edits: Edits,
+) -> anyhow::Result<Vec<(PathBuf, String)>> {
+    let stop = AtomicBool::new(false);
+    let mut done = Vec::new();
+    for (c, r) in study::run_order(record, task)? {
+        let dir = study::run_dir(record, out, c, r);
+        let mut run = Run::open_or_create(&configs[c], r, &dir, edits)?.run;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.unwrap_or(configs[c].experiment.threads))
+            .build()?;
+        let status = pool.install(|| run.advance(&stop, |_| {}))?;
+        let finished = matches!(status, RunStatus::Finished);
+        done.push((
+            dir,
+            if finished { "finished" } else { "interrupted" }.to_owned(),
+        ));
+        if !finished {
+            break;
+        }
+    }
+    Ok(done)
+}
+
+/// Runs the study of `study` (a study file: docs/study.md) into `out` (default
+/// `runs/<study name>`), as `modevo study` does: run 0 of every condition, then run 1, …;
+/// a folder already holding the study is continued. `task` runs one array task only
+/// (condition-major). Returns `[(run folder, "finished" | "interrupted"), ...]`.
+#[pyfunction]
+#[pyo3(signature = (study, out = None, threads = None, task = None))]
+pub(crate) fn run_study(
+    py: Python<'_>,
+    study: PathBuf,
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+    task: Option<usize>,
+) -> PyResult<Vec<(PathBuf, String)>> {
+    py.allow_threads(|| -> anyhow::Result<_> {
+        let s = Study::load(&study)?;
+        let out = out.unwrap_or_else(|| Path::new("runs").join(&s.name));
+        let (record, configs) = study::prepare(&s, &out)?;
+        drive(&record, &configs, &out, task, threads, Edits::Refuse)
+    })
+    .map_err(run_error)
+}
+
+/// Continues the study folder `dir` (`modevo resume DIR`): every run of every condition,
+/// continued or started. An edited record is refused unless `accept_edits`, which
+/// records the edits in the folder.
+#[pyfunction]
+#[pyo3(signature = (dir, threads = None, accept_edits = false))]
+pub(crate) fn resume_study(
+    py: Python<'_>,
+    dir: PathBuf,
+    threads: Option<usize>,
+    accept_edits: bool,
+) -> PyResult<Vec<(PathBuf, String)>> {
+    let edits = if accept_edits {
+        Edits::Accept
+    } else {
+        Edits::Refuse
+    };
+    py.allow_threads(|| -> anyhow::Result<_> {
+        let (record, configs) = study::open(&dir, edits)?;
+        drive(&record, &configs, &dir, None, threads, edits)
+    })
+    .map_err(run_error)
+}

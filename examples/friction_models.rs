@@ -326,7 +326,7 @@ fn step_cost(xml: &str, steps: usize) -> f64 {
 }
 
 fn median(v: &mut [f64]) -> f64 {
-    modevo::eval::damage::median(v.to_vec())
+    modevo::stats::median(v)
 }
 
 /// `--crossval ROBOTS.json [CONFIG.toml]`: intact-run distances of a list of robots

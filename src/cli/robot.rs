@@ -80,7 +80,7 @@ pub(crate) struct EvalArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Physics engine.
+    /// Physics engine: `mujoco` or `rapier`.
     #[arg(long, default_value = "mujoco", value_parser = super::flags::engine)]
     engine: Engine,
     /// Sensitivity: evaluate K times, the nominal protocol and K − 1 replicates with

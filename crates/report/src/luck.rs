@@ -142,20 +142,7 @@ fn judge(run: &str, f: &FrontRobot, m: &Evaluation, r: &Evaluation) -> LuckCheck
     c
 }
 
-/// (max − min) / median of `values` (0 for a single value; ∞ if the median is not
-/// positive but the values differ).
-pub fn spread(values: &[f64]) -> f64 {
-    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let med = modevo_evolve::eval::damage::median(values.to_vec());
-    if hi == lo {
-        0.0
-    } else if med > 0.0 {
-        (hi - lo) / med
-    } else {
-        f64::INFINITY
-    }
-}
+pub use modevo_stats::spread;
 
 /// The flags of a check (the thresholds are this module's constants).
 pub fn flags(c: &LuckCheck, rapier_stable: bool) -> Vec<String> {

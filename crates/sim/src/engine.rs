@@ -113,15 +113,16 @@ impl EngineBackend {
 /// A world of an [`EngineBackend`].
 pub enum EngineWorld {
     Mujoco(MujocoWorld),
+    /// Boxed: a Rapier world is kilobytes, a MuJoCo world a few pointers.
     #[cfg(feature = "rapier")]
-    Rapier(RapierWorld),
+    Rapier(Box<RapierWorld>),
 }
 
 /// A snapshot of an [`EngineWorld`].
 pub enum EngineSnapshot {
     Mujoco(MujocoSnapshot),
     #[cfg(feature = "rapier")]
-    Rapier(RapierSnapshot),
+    Rapier(Box<RapierSnapshot>),
 }
 
 /// `$body` with `$w` bound to the world of whichever engine `$world` holds.
@@ -165,14 +166,14 @@ impl World for EngineWorld {
         Ok(match self {
             EngineWorld::Mujoco(w) => EngineSnapshot::Mujoco(w.snapshot()?),
             #[cfg(feature = "rapier")]
-            EngineWorld::Rapier(w) => EngineSnapshot::Rapier(w.snapshot()?),
+            EngineWorld::Rapier(w) => EngineSnapshot::Rapier(Box::new(w.snapshot()?)),
         })
     }
     fn fork(snap: &EngineSnapshot) -> Result<Self, SimError> {
         Ok(match snap {
             EngineSnapshot::Mujoco(s) => EngineWorld::Mujoco(MujocoWorld::fork(s)?),
             #[cfg(feature = "rapier")]
-            EngineSnapshot::Rapier(s) => EngineWorld::Rapier(RapierWorld::fork(s)?),
+            EngineSnapshot::Rapier(s) => EngineWorld::Rapier(Box::new(RapierWorld::fork(s)?)),
         })
     }
     fn restore(&mut self, snap: &EngineSnapshot) {
@@ -234,7 +235,9 @@ impl Backend for EngineBackend {
         Ok(match self {
             EngineBackend::Mujoco(b) => EngineWorld::Mujoco(b.build_on(body, physics, ground)?),
             #[cfg(feature = "rapier")]
-            EngineBackend::Rapier(b) => EngineWorld::Rapier(b.build_on(body, physics, ground)?),
+            EngineBackend::Rapier(b) => {
+                EngineWorld::Rapier(Box::new(b.build_on(body, physics, ground)?))
+            }
         })
     }
     fn locks_joints(&self) -> bool {
@@ -257,7 +260,7 @@ impl Backend for EngineBackend {
             }
             #[cfg(feature = "rapier")]
             EngineBackend::Rapier(b) => {
-                EngineWorld::Rapier(b.build_locked_on(body, physics, ground, locks)?)
+                EngineWorld::Rapier(Box::new(b.build_locked_on(body, physics, ground, locks)?))
             }
         })
     }

@@ -269,6 +269,23 @@ pub fn median(x: &[f64]) -> f64 {
     median_sorted(&v)
 }
 
+/// The relative spread of a sample, (max − min) / |median|: 0 when every value is the
+/// same, ∞ when they differ around a median of 0, NaN for an empty sample. The one
+/// spread of modevo: replicates' (`eval --json`, `eval --replicates`) and the report's
+/// luck check.
+pub fn spread(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let lo = x.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if hi == lo {
+        0.0
+    } else {
+        (hi - lo) / median(x).abs()
+    }
+}
+
 fn median_sorted(v: &[f64]) -> f64 {
     let n = v.len();
     match n {
@@ -481,6 +498,16 @@ mod tests {
         let adj = holm(&[0.01, f64::NAN, 0.02]);
         assert!(adj[1].is_nan());
         assert_eq!((adj[0], adj[2]), (0.02, 0.02));
+    }
+
+    #[test]
+    fn spread_values() {
+        assert_eq!(spread(&[0.2, 0.2]), 0.0);
+        assert_eq!(spread(&[0.0, 0.0]), 0.0);
+        assert!((spread(&[0.1, 0.2, 0.3]) - 1.0).abs() < 1e-12);
+        assert!((spread(&[-0.1, -0.2, -0.3]) - 1.0).abs() < 1e-12);
+        assert_eq!(spread(&[-0.1, 0.0, 0.1]), f64::INFINITY);
+        assert!(spread(&[]).is_nan());
     }
 
     #[test]

@@ -39,7 +39,7 @@ impl EngineResult {
         let w = e.replicates.iter().map(|r| r.worst_progress);
         let worst_progress = match how {
             _ if !e.stable || e.replicates.is_empty() => nominal,
-            Aggregate::Median => crate::eval::damage::median(w.collect()),
+            Aggregate::Median => modevo_stats::median(&w.collect::<Vec<_>>()),
             Aggregate::Worst => w.fold(f64::INFINITY, f64::min),
         };
         EngineResult {
@@ -192,7 +192,7 @@ pub fn spearman(x: &[f64], y: &[f64]) -> Option<f64> {
 
 /// Median (mean of the two middle values for an even count); None for no values.
 pub fn median(x: &[f64]) -> Option<f64> {
-    (!x.is_empty()).then(|| crate::eval::damage::median(x.to_vec()))
+    (!x.is_empty()).then(|| modevo_stats::median(x))
 }
 
 fn fraction(hits: usize, of: usize) -> Option<f64> {

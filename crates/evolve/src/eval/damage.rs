@@ -81,16 +81,6 @@ pub struct Profile {
     pub summary: Vec<ModeSummary>,
 }
 
-/// Median (mean of the middle two for an even count); NaN for no values.
-pub fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => v[n / 2],
-        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
-    }
-}
-
 /// The profile of an evaluation under several modes.
 pub fn profile(e: &Evaluation, modes: &[FailureMode]) -> (Vec<ProfileRow>, Vec<ModeSummary>) {
     let rows: Vec<ProfileRow> = e
@@ -121,7 +111,7 @@ pub fn profile(e: &Evaluation, modes: &[FailureMode]) -> (Vec<ProfileRow>, Vec<M
                 mode: m,
                 runs: r.len(),
                 worst_rem: r.iter().map(|r| r.rem).fold(f64::NAN, f64::max),
-                median_rem: median(r.iter().map(|r| r.rem).collect()),
+                median_rem: modevo_stats::median(&r.iter().map(|r| r.rem).collect::<Vec<_>>()),
                 keeps_half: if r.is_empty() {
                     f64::NAN
                 } else {

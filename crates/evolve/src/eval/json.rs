@@ -34,12 +34,7 @@ pub struct Size {
     pub joints: usize,
 }
 
-/// (max − min) / |median| of a sample: the relative spread of the replicates.
-pub fn spread(v: &[f64]) -> f64 {
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (hi - lo) / super::damage::median(v.to_vec()).abs()
-}
+pub use modevo_stats::spread;
 
 /// The object (format [`EVAL_JSON_FORMAT`]) of evaluation `e` made under `cfg` by
 /// `engine`, taking `wall` seconds; with replicates, their outcomes (`replicates`) and

@@ -30,7 +30,7 @@ lint:
 	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
 test: deps lint
-	$(CARGO) test --release
+	$(CARGO) test --release --no-fail-fast
 	@if [ -e MUJOCO_LOG.TXT ]; then echo "MuJoCo wrote MUJOCO_LOG.TXT during the tests" >&2; exit 1; fi
 	$(MAKE) --no-print-directory test-python
 

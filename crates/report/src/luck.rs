@@ -142,7 +142,16 @@ fn judge(run: &str, f: &FrontRobot, m: &Evaluation, r: &Evaluation) -> LuckCheck
     c
 }
 
-pub use modevo_stats::spread;
+/// The luck check's spread: [`modevo_stats::spread`], with 0 for replicates that all stay
+/// at 0 m (they agree; 0 / 0 is no spread).
+pub fn spread(values: &[f64]) -> f64 {
+    let s = modevo_stats::spread(values);
+    if s.is_nan() && !values.is_empty() {
+        0.0
+    } else {
+        s
+    }
+}
 
 /// The flags of a check (the thresholds are this module's constants).
 pub fn flags(c: &LuckCheck, rapier_stable: bool) -> Vec<String> {

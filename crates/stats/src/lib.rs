@@ -269,21 +269,18 @@ pub fn median(x: &[f64]) -> f64 {
     median_sorted(&v)
 }
 
-/// The relative spread of a sample, (max − min) / |median|: 0 when every value is the
-/// same, ∞ when they differ around a median of 0, NaN for an empty sample. The one
-/// spread of modevo: replicates' (`eval --json`, `eval --replicates`) and the report's
-/// luck check.
+/// The relative spread of a sample, (max − min) / |median|, exactly as written: ∞ when
+/// the values differ around a median of 0, NaN when they are all 0 (0 / 0) and for an
+/// empty sample. The one spread of modevo: the replicates' of `eval --json` (which the
+/// reference driver, python/modevo_drive.py, computes the same way: docs/export.md) and
+/// `eval --replicates`, and the report's luck check.
 pub fn spread(x: &[f64]) -> f64 {
     if x.is_empty() {
         return f64::NAN;
     }
     let lo = x.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if hi == lo {
-        0.0
-    } else {
-        (hi - lo) / median(x).abs()
-    }
+    (hi - lo) / median(x).abs()
 }
 
 fn median_sorted(v: &[f64]) -> f64 {
@@ -503,7 +500,7 @@ mod tests {
     #[test]
     fn spread_values() {
         assert_eq!(spread(&[0.2, 0.2]), 0.0);
-        assert_eq!(spread(&[0.0, 0.0]), 0.0);
+        assert!(spread(&[0.0, 0.0]).is_nan());
         assert!((spread(&[0.1, 0.2, 0.3]) - 1.0).abs() < 1e-12);
         assert!((spread(&[-0.1, -0.2, -0.3]) - 1.0).abs() < 1e-12);
         assert_eq!(spread(&[-0.1, 0.0, 0.1]), f64::INFINITY);

@@ -18,7 +18,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 /// The compiled core of `modevo.Env` (python/modevo/env.py): one run of a robot, intact or
-/// under one failure, stepped one control period at a time (src/eval/episode.rs). Bound
+/// under one failure, stepped one control period at a time (crates/evolve/src/eval/episode.rs). Bound
 /// to the thread that made it (its renderer's OpenGL context is).
 #[pyclass(name = "_EnvCore", module = "modevo._modevo", unsendable)]
 pub(crate) struct PyEnvCore {

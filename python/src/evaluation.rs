@@ -141,7 +141,7 @@ impl PyEvaluation {
         }
     }
 
-    /// `modevo eval --json`'s object (format 2, src/eval/json.rs), `replicates` and
+    /// `modevo eval --json`'s object (format 2, crates/evolve/src/eval/json.rs), `replicates` and
     /// `spread` included when there are replicates, with null for every placeholder of an
     /// invalid robot (docs/python.md, "Invalid robots").
     fn cli_json(&self) -> Value {

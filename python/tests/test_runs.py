@@ -154,12 +154,13 @@ def test_a_study_run_and_resumed_from_python_equals_the_cli(cli, tiny_config_pat
         '[conditions.paper]\n\n[conditions.blind.task]\nkind = "damage_blind"\n'
     )
     cli("study", study, "--out", tmp_path / "cli", "-q")
-    # One array task (condition-major: task 1 is the second condition's run 0) ...
+    # One array task (condition-major over the conditions in name order, blind then
+    # paper: task 1 is paper's run 0) ...
     done = modevo.run_study(study, tmp_path / "py", threads=1, task=1)
-    assert done == [(tmp_path / "py" / "blind" / "run_000", "finished")]
+    assert done == [(tmp_path / "py" / "paper" / "run_000", "finished")]
     # ... then the rest, continued from the folder as `modevo resume` does.
     done = modevo.resume_study(tmp_path / "py", threads=2)
-    assert [d.relative_to(tmp_path / "py").as_posix() for d, _ in done] == ["paper/run_000", "blind/run_000"]
+    assert [d.relative_to(tmp_path / "py").as_posix() for d, _ in done] == ["blind/run_000", "paper/run_000"]
     assert all(status == "finished" for _, status in done)
     for run in ["paper/run_000", "blind/run_000"]:
         py_dir, cli_dir = tmp_path / "py" / run, tmp_path / "cli" / run

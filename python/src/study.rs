@@ -4,14 +4,14 @@
 
 use crate::errors::run_error;
 use modevo_evolve::config::Config;
-use modevo_evolve::experiment::{Edits, Run, RunStatus};
+use modevo_evolve::experiment::{Edits, RunStatus};
 use modevo_evolve::study::{self, Study, StudyRecord};
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-/// Runs the study's runs in the library's order ([`study::run_order`]): all of them, or
-/// array task `task`; `(folder, "finished" | "interrupted")` for each run driven.
+/// Drives the study's runs through the library's loop ([`study::drive`]), each on a pool
+/// of `threads` (default: its config's); `(folder, "finished" | "interrupted")` for each.
 fn drive(
     record: &StudyRecord,
     configs: &[Config],
@@ -21,24 +21,23 @@ fn drive(
     edits: Edits,
 ) -> anyhow::Result<Vec<(PathBuf, String)>> {
     let stop = AtomicBool::new(false);
-    let mut done = Vec::new();
-    for (c, r) in study::run_order(record, task)? {
-        let dir = study::run_dir(record, out, c, r);
-        let mut run = Run::open_or_create(&configs[c], r, &dir, edits)?.run;
+    let done = study::drive(record, configs, out, task, edits, |config, opened| {
+        let mut run = opened.run;
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads.unwrap_or(configs[c].experiment.threads))
+            .num_threads(threads.unwrap_or(config.experiment.threads))
             .build()?;
-        let status = pool.install(|| run.advance(&stop, |_| {}))?;
-        let finished = matches!(status, RunStatus::Finished);
-        done.push((
-            dir,
-            if finished { "finished" } else { "interrupted" }.to_owned(),
-        ));
-        if !finished {
-            break;
-        }
-    }
-    Ok(done)
+        Ok::<_, anyhow::Error>(pool.install(|| run.advance(&stop, |_| {}))?)
+    })?;
+    Ok(done
+        .into_iter()
+        .map(|(dir, status)| {
+            let word = match status {
+                RunStatus::Finished => "finished",
+                RunStatus::Interrupted(_) => "interrupted",
+            };
+            (dir, word.to_owned())
+        })
+        .collect())
 }
 
 /// Runs the study of `study` (a study file: docs/study.md) into `out` (default

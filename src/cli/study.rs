@@ -6,7 +6,7 @@ use super::Outcome;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use modevo::config::Config;
-use modevo::experiment::{Edits, Run, RunStatus};
+use modevo::experiment::Edits;
 use modevo::study::{self, Study, StudyRecord, STUDY_FILE};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -154,26 +154,15 @@ fn drive(
     quiet: bool,
     edits: Edits,
 ) -> Result<Outcome> {
-    let order = study::run_order(record, task)?;
     let stop = stop_flag();
     let log = Mutex::new(());
-    let mut statuses: Vec<(PathBuf, RunStatus)> = Vec::new();
-    for (c, r) in order {
-        let config = &configs[c];
-        let dir = study::run_dir(record, out, c, r);
-        let opened = Run::open_or_create(config, r, &dir, edits)?;
+    let statuses = study::drive(record, configs, out, task, edits, |config, opened| {
         if let Some(w) = &opened.warning {
             eprintln!("warning: {w}");
         }
-        let run = opened.run;
         let pool = pool(threads.unwrap_or(config.experiment.threads))?;
-        let status = pool.install(|| drive_run(run, quiet, &stop, &log))?;
-        let interrupted = matches!(status, RunStatus::Interrupted(_));
-        statuses.push((dir, status));
-        if interrupted {
-            break;
-        }
-    }
+        pool.install(|| drive_run(opened.run, quiet, &stop, &log))
+    })?;
     if !quiet {
         println!("study folder: {}", out.display());
     }

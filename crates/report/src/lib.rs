@@ -28,8 +28,6 @@ use std::path::{Path, PathBuf};
 /// Why a report or a replay could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
-    #[error("{path} does not exist")]
-    NotFound { path: PathBuf },
     #[error(
         "{path} is not a modevo run folder (no run.json) nor an experiment folder (no run_*/ \
          folders inside); give the folder that `modevo run --out` wrote"

@@ -46,15 +46,6 @@ impl Engine {
         }
     }
 
-    /// The engine's version, as run folders record it ("2.2.2", "0.36").
-    pub fn version(self) -> String {
-        match self {
-            Engine::Mujoco => crate::mujoco::version_string(),
-            #[cfg(feature = "rapier")]
-            Engine::Rapier => "0.36".into(),
-        }
-    }
-
     /// The engine's backend with modevo's default settings.
     pub fn backend(self) -> EngineBackend {
         match self {

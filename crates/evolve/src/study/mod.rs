@@ -449,6 +449,37 @@ pub fn run_order(
     }
 }
 
+/// Drives the study's runs in [`run_order`]: each opened or created
+/// ([`Run::open_or_create`](crate::experiment::Run::open_or_create), with `edits`) and
+/// handed with its condition's config to `advance`, which runs it; the first run that
+/// comes back interrupted ends the loop, so an interrupted study stays balanced. Returns
+/// each driven run's folder and status. `modevo study`, `modevo resume` and Python's
+/// `run_study` / `resume_study` all drive a study through this.
+pub fn drive<E: From<RunError>>(
+    record: &StudyRecord,
+    configs: &[Config],
+    out: &Path,
+    task: Option<usize>,
+    edits: crate::experiment::Edits,
+    mut advance: impl FnMut(
+        &Config,
+        crate::experiment::Opened,
+    ) -> Result<crate::experiment::RunStatus, E>,
+) -> Result<Vec<(PathBuf, crate::experiment::RunStatus)>, E> {
+    let mut done = Vec::new();
+    for (c, r) in run_order(record, task)? {
+        let dir = run_dir(record, out, c, r);
+        let opened = crate::experiment::Run::open_or_create(&configs[c], r, &dir, edits)?;
+        let status = advance(&configs[c], opened)?;
+        let interrupted = matches!(status, crate::experiment::RunStatus::Interrupted(_));
+        done.push((dir, status));
+        if interrupted {
+            break;
+        }
+    }
+    Ok(done)
+}
+
 /// The folder of run `run` of condition `condition` in the study folder `out`.
 pub fn run_dir(record: &StudyRecord, out: &Path, condition: usize, run: usize) -> PathBuf {
     out.join(&record.conditions[condition])

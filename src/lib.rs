@@ -27,7 +27,7 @@ pub use modevo_stats as stats;
 
 #[cfg(feature = "rapier")]
 pub use modevo_evolve::crossval;
-pub use modevo_evolve::{config, eval, experiment, export, recovery, study, task};
+pub use modevo_evolve::{bench, config, eval, experiment, export, recovery, study, task};
 
 pub use modevo_report as report;
 #[cfg(feature = "render")]

@@ -1610,3 +1610,56 @@ fn a_step_taller_than_half_the_box_stops_it_in_both_engines() {
         }
     }
 }
+
+/// `module_poses` puts every module where the phenotype says at the drop (its design
+/// posture lifted as a whole), in both engines, and its mass-weighted mean is the centre
+/// of mass after a settle.
+#[test]
+fn module_poses_are_the_bodys_modules_in_both_engines() {
+    let body = common::snake(3, Vector3::y(), 0.0, &[], 0.0, 0.0).1;
+    let physics = PhysicsConfig::default();
+    for engine in modevo::sim::Engine::ALL {
+        let mut w = engine.backend().build(&body, &physics).unwrap();
+        w.reset();
+        let mut poses = vec![modevo::sim::Pose::default(); w.modules()];
+        w.module_poses(&mut poses);
+        let lift = poses[0].position[2] - body.modules[0].position.z;
+        assert!(lift > 0.0, "{engine}: the drop lifts the body ({lift})");
+        for (m, (pose, module)) in poses.iter().zip(&body.modules).enumerate() {
+            let want = [
+                module.position.x,
+                module.position.y,
+                module.position.z + lift,
+            ];
+            for k in 0..3 {
+                assert!(
+                    (pose.position[k] - want[k]).abs() < 1e-9,
+                    "{engine}: module {m} at {:?}, the body says {want:?}",
+                    pose.position
+                );
+            }
+            let q = module.rotation;
+            let want = [q.w, q.i, q.j, q.k];
+            let dot: f64 = (0..4).map(|k| pose.quat[k] * want[k]).sum();
+            assert!(
+                dot.abs() > 1.0 - 1e-9,
+                "{engine}: module {m} turned ({dot})"
+            );
+        }
+        steps(&mut w, 0.5);
+        w.module_poses(&mut poses);
+        let total: f64 = body.modules.iter().map(|m| m.mass).sum();
+        for (k, c) in w.com().into_iter().enumerate() {
+            let mean: f64 = poses
+                .iter()
+                .zip(&body.modules)
+                .map(|(p, m)| p.position[k] * m.mass)
+                .sum::<f64>()
+                / total;
+            assert!(
+                (mean - c).abs() < 1e-6,
+                "{engine}: modules' mean {mean} vs centre of mass {c} along {k}"
+            );
+        }
+    }
+}

@@ -11,8 +11,8 @@ use modevo_evolve::eval::episode::{
 use modevo_evolve::eval::{Actuation, ControllerPolicy, Episode, EpisodeError, Failure, Robot};
 use modevo_model::control::ModuleReading;
 use modevo_model::genome::SENSOR_SLOTS;
-use modevo_sim::mujoco::MujocoBackend;
-use modevo_sim::World;
+use modevo_sim::scene::Scene;
+use modevo_sim::{EngineBackend, World};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
@@ -22,8 +22,11 @@ use pyo3::types::{PyBytes, PyDict};
 /// to the thread that made it (its renderer's OpenGL context is).
 #[pyclass(name = "_EnvCore", module = "modevo._modevo", unsendable)]
 pub(crate) struct PyEnvCore {
-    ep: Episode<MujocoBackend>,
+    ep: Episode<EngineBackend>,
     actuation: Actuation,
+    /// The run's body in MuJoCo, posed from the episode's world to be drawn (made at the
+    /// first render).
+    scene: Option<Scene>,
     renderer: Option<(u32, u32, modevo_mujoco22::Renderer)>,
     camera_distance: f64,
     obs: Vec<f64>,
@@ -81,7 +84,15 @@ impl PyEnvCore {
         let robot = Robot::develop(&genome.inner, &config.develop());
         let protocol = config.protocol();
         let ep = py
-            .allow_threads(|| Episode::new(MujocoBackend, robot, &protocol, failure, heading))
+            .allow_threads(|| {
+                Episode::new(
+                    protocol.engine.backend(),
+                    robot,
+                    &protocol,
+                    failure,
+                    heading,
+                )
+            })
             .map_err(episode_error)?;
         let body = ep.body();
         let n = body.modules.len().max(1) as f64;
@@ -98,6 +109,7 @@ impl PyEnvCore {
         Ok(PyEnvCore {
             ep,
             actuation,
+            scene: None,
             renderer: None,
             camera_distance: (4.0 * radius).clamp(0.3, 100.0),
             obs: Vec::new(),
@@ -177,7 +189,17 @@ impl PyEnvCore {
         let Some(world) = self.ep.world() else {
             return Err(PyValueError::new_err("render() before reset()"));
         };
-        let data = world.data();
+        if self.scene.is_none() {
+            let p = self.ep.protocol();
+            let scene = Scene::new(self.ep.body(), &p.physics, &p.ground)
+                .map_err(|e| ModevoError::new_err(message(e)))?;
+            self.scene = Some(scene);
+        }
+        let scene = self.scene.as_mut().expect("made above");
+        scene
+            .pose(world)
+            .map_err(|e| ModevoError::new_err(message(e)))?;
+        let data = scene.data();
         if !matches!(&self.renderer, Some((w, h, _)) if *w == width && *h == height) {
             let r = modevo_mujoco22::Renderer::new(data.model(), width, height)
                 .map_err(|e| ModevoError::new_err(message(e)))?;

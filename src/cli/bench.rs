@@ -106,14 +106,14 @@ struct Report {
     testspeed_steps_per_s: f64,
     ratio: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
-    eval: Option<super::bench_eval::EvalBench>,
+    eval: Option<modevo::bench::EvalBench>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    paper_generation: Option<super::bench_eval::GenerationBench>,
+    paper_generation: Option<modevo::bench::GenerationBench>,
     /// Rapier's evaluation speed ÷ MuJoCo's on the same robots (0.2: five times slower).
     #[serde(skip_serializing_if = "Option::is_none")]
     rapier_speed_ratio: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    rapier: Option<super::bench_eval::RapierBench>,
+    rapier: Option<modevo::bench::RapierBench>,
     /// Evaluation time with sticking friction ÷ with soft friction, same robots (2.0: twice).
     #[serde(skip_serializing_if = "Option::is_none")]
     stick_cost_ratio: Option<f64>,
@@ -121,7 +121,7 @@ struct Report {
     #[serde(skip_serializing_if = "Option::is_none")]
     stiff_cost_ratio: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    stick: Option<super::bench_eval::StickBench>,
+    stick: Option<modevo::bench::StickBench>,
 }
 
 /// Steps `data` `steps` times with the pre-drawn control sequence `ctrl` (nu per step) and
@@ -140,12 +140,12 @@ pub(crate) fn stepping_loop(data: &mut Data, ctrl: &[f64], steps: u64) -> Result
 }
 
 #[cfg(feature = "rapier")]
-fn rapier_bench(repeats: u32) -> Result<Option<super::bench_eval::RapierBench>> {
-    super::bench_eval::rapier_bench(repeats).map(Some)
+fn rapier_bench(repeats: u32) -> Result<Option<modevo::bench::RapierBench>> {
+    modevo::bench::rapier_bench(repeats).map(Some)
 }
 
 #[cfg(not(feature = "rapier"))]
-fn rapier_bench(_repeats: u32) -> Result<Option<super::bench_eval::RapierBench>> {
+fn rapier_bench(_repeats: u32) -> Result<Option<modevo::bench::RapierBench>> {
     Ok(None)
 }
 
@@ -255,7 +255,7 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
     let stick = if a.no_stick {
         None
     } else {
-        Some(super::bench_eval::stick_bench(a.repeats)?)
+        Some(modevo::bench::stick_bench(a.repeats)?)
     };
     let r = Report {
         stick_cost_ratio: stick.as_ref().map(|b| b.stick_s / b.soft_s),
@@ -271,10 +271,10 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
         eval: if a.stepping_only {
             None
         } else {
-            Some(super::bench_eval::eval_bench(a.repeats)?)
+            Some(modevo::bench::eval_bench(a.repeats)?)
         },
         paper_generation: if a.run {
-            Some(super::bench_eval::generation_bench()?)
+            Some(modevo::bench::generation_bench()?)
         } else {
             None
         },
@@ -294,7 +294,7 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
         println!("ratio (modevo time per step / testspeed's): {:.3}", r.ratio);
         if let Some(e) = &r.eval {
             println!(
-                "evaluation of a {}-module robot ({} runs): {:.3} s; bare mj_step replay {:.3} s; eval_overhead_ratio {:.3}",
+                "evaluation of a {}-module robot ({} runs): {:.3} s; bare stepping of the same torques {:.3} s; eval_overhead_ratio {:.3}",
                 e.modules, e.runs, e.eval_s, e.replay_s, e.eval_overhead_ratio
             );
             println!(
@@ -334,7 +334,7 @@ fn configs(a: &BenchArgs) -> Result<Outcome> {
     if a.population < 2 || a.generations == 0 {
         bail!("--population must be at least 2 and --generations at least 1");
     }
-    let b = super::bench_eval::config_bench(&a.configs, a.population, a.generations, a.seed)?;
+    let b = modevo::bench::config_bench(&a.configs, a.population, a.generations, a.seed)?;
     if a.json {
         println!("{}", serde_json::to_string(&b)?);
         return Ok(Outcome::Ok);
@@ -371,7 +371,7 @@ fn terrains(a: &BenchArgs) -> Result<Outcome> {
         .config
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_TERRAIN_CONFIG));
-    let b = super::bench_eval::terrain_bench(&genome, &config, a.seconds, a.repeats, !a.no_rapier)?;
+    let b = modevo::bench::terrain_bench(&genome, &config, a.seconds, a.repeats, !a.no_rapier)?;
     if a.json {
         println!("{}", serde_json::to_string(&b)?);
         return Ok(Outcome::Ok);

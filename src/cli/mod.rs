@@ -4,7 +4,6 @@
 //! 2 the command ran but found a problem it reports (e.g. `sim` saw an instability).
 
 mod bench;
-mod bench_eval;
 #[cfg(feature = "rapier")]
 mod crossval;
 mod damage;

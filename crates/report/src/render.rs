@@ -8,12 +8,12 @@
 //! frame and kept for the film, so the robot's motion shows against the floor grid.
 
 use modevo_evolve::config::Config;
-use modevo_evolve::eval::drive;
+use modevo_evolve::eval::{drive, settle_world};
 use modevo_model::control::Controller;
 use modevo_model::genome::Genome;
 use modevo_model::phenotype::develop;
 use modevo_mujoco22::{CameraSpec, Data, Image, Model, MujocoError, Renderer};
-use modevo_sim::mujoco::MujocoBackend;
+use modevo_sim::scene::Scene;
 use modevo_sim::{Backend, SimError, World};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -301,6 +301,23 @@ impl Output {
     }
 
     /// Draws and saves the next frame; after an error, does nothing (the error is kept).
+    /// Poses `scene` as `world` stands and shoots it.
+    fn shoot_world<W: World>(
+        &mut self,
+        scene: &mut Scene,
+        world: &W,
+        t: f64,
+        opts: &RenderOptions,
+    ) {
+        if self.error.is_some() || self.written >= self.paths.len() {
+            return;
+        }
+        match scene.pose(world) {
+            Ok(()) => self.shoot(scene.data(), t, opts),
+            Err(e) => self.error = Some(e.into()),
+        }
+    }
+
     fn shoot(&mut self, data: &Data, t: f64, opts: &RenderOptions) {
         if self.error.is_some() || self.written >= self.paths.len() {
             return;
@@ -390,8 +407,9 @@ fn fit_distance(data: &Data, com: [f64; 3]) -> f64 {
     }
 }
 
-/// Develops, drops and settles the genome's robot, then drives its intact run for
-/// `opts.time` seconds, shooting `frames` frames into `out`.
+/// Develops, drops and settles the genome's robot in the protocol's engine
+/// (`Protocol::engine`), then drives its intact run for `opts.time` seconds, shooting
+/// `frames` frames into `out` (drawn by MuJoCo, posed as that engine's world stands).
 fn film_genome(
     genome: &Genome,
     config: &Config,
@@ -402,23 +420,17 @@ fn film_genome(
     opts.check()?;
     let p = config.protocol();
     let body = develop(genome, &config.develop());
-    let mut world = MujocoBackend.build_on(&body, &p.physics, &p.ground)?;
-    world.reset();
-    world.set_torques(&vec![0.0; world.joints()]);
-    let settle = (p.eval.settle_time / world.timestep()).round() as usize;
-    for _ in 0..settle {
-        world.step()?;
-        if world.unstable() {
-            out.stable = false;
-            break;
-        }
+    let mut scene = Scene::new(&body, &p.physics, &p.ground)?;
+    let mut world = p.engine.backend().build_on(&body, &p.physics, &p.ground)?;
+    if settle_world(&mut world, &p).is_err() {
+        out.stable = false;
     }
     let t0 = world.time();
     let total = (opts.time / world.timestep()).round() as usize;
     let when = schedule(frames, total);
     let mut next = 0;
     while next < when.len() && when[next] == 0 {
-        out.shoot(world.data(), 0.0, opts);
+        out.shoot_world(&mut scene, &world, 0.0, opts);
         next += 1;
     }
     if out.stable && next < when.len() {
@@ -434,7 +446,7 @@ fn film_genome(
             |w, _| {
                 step += 1;
                 while next < when.len() && when[next] == step {
-                    out.shoot(w.data(), w.time() - t0, opts);
+                    out.shoot_world(&mut scene, w, w.time() - t0, opts);
                     next += 1;
                 }
             },
@@ -443,7 +455,7 @@ fn film_genome(
     }
     if out.written == 0 {
         // Blew up before the still's time: show where it got to.
-        out.shoot(world.data(), world.time() - t0, opts);
+        out.shoot_world(&mut scene, &world, world.time() - t0, opts);
     }
     out.result()
 }

@@ -2,9 +2,9 @@
 //! recorded from modevo's own evaluation code path and played back in 3D in a
 //! self-contained HTML page (three.js inlined, no network).
 //!
-//! A recording drives an [`Episode`] on the MuJoCo backend with modevo's own controller
-//! (the protocol of the robot's config: settle, then the intact run and each configured
-//! failure) and samples, every `stride` control periods, every module's pose and the
+//! A recording drives an [`Episode`] in the protocol's engine (`Protocol::engine`) with
+//! modevo's own controller (the protocol of the robot's config: settle, then the intact run
+//! and each configured failure) and samples, every `stride` control periods, every module's pose and the
 //! centre of mass as `evaluate` measures it — the instants at which `modevo eval
 //! --trajectory` writes its rows, so the drawn path is that file's path.
 
@@ -14,9 +14,7 @@ use modevo_evolve::eval::{
 };
 use modevo_model::phenotype::Phenotype;
 use modevo_model::terrain::Ground;
-use modevo_mujoco22::ObjectKind;
-use modevo_sim::mujoco::{MujocoBackend, MujocoWorld};
-use modevo_sim::World;
+use modevo_sim::{EngineBackend, Pose, World};
 use serde::Serialize;
 
 /// Default playback rate (Hz): poses are sampled every round(control rate / this) control
@@ -156,10 +154,16 @@ fn episode_error(e: EpisodeError) -> ReportError {
 }
 
 /// Records `robot`'s intact run and each of its protocol's failure runs at about `hz`
-/// samples per second (on MuJoCo, with modevo's controller).
+/// samples per second (in the protocol's engine, with modevo's controller).
 pub fn record(robot: &Robot, protocol: &Protocol, hz: f64) -> Result<Playback, ReportError> {
-    let mut ep =
-        Episode::new(MujocoBackend, robot.clone(), protocol, None, None).map_err(episode_error)?;
+    let mut ep = Episode::new(
+        protocol.engine.backend(),
+        robot.clone(),
+        protocol,
+        None,
+        None,
+    )
+    .map_err(episode_error)?;
     // Before the first reset the episode's position is the settled start.
     let start = ep.position();
     let stride = stride(protocol.control.rate, hz);
@@ -191,18 +195,6 @@ pub fn record(robot: &Robot, protocol: &Protocol, hz: f64) -> Result<Playback, R
     })
 }
 
-/// Module body ids of a world, in module order.
-fn body_ids(w: &MujocoWorld) -> Result<Vec<usize>, ReportError> {
-    let model = w.data().model();
-    (0..w.modules())
-        .map(|m| {
-            model
-                .id(ObjectKind::Body, &format!("m{m}"))
-                .map_err(|e| ReportError::Record(e.to_string()))
-        })
-        .collect()
-}
-
 /// Quantised samples of one run, appended as they come.
 struct Samples {
     t: Vec<f64>,
@@ -211,6 +203,7 @@ struct Samples {
     last_com: [i64; 3],
     last_pose: Vec<i64>,
     quats: Vec<[f64; 4]>,
+    poses: Vec<Pose>,
 }
 
 impl Samples {
@@ -222,11 +215,12 @@ impl Samples {
             last_com: [0; 3],
             last_pose: vec![0; 7 * modules],
             quats: vec![[1.0, 0.0, 0.0, 0.0]; modules],
+            poses: vec![Pose::default(); modules],
         }
     }
 
     /// One sample: the episode's time, centre of mass and module poses.
-    fn push(&mut self, ep: &Episode<MujocoBackend>, ids: &[usize]) {
+    fn push(&mut self, ep: &Episode<EngineBackend>) {
         let w = ep.world().expect("sampled after reset");
         let com = ep.position();
         // Limb loss: modules are shown where `position` puts the centre of mass.
@@ -238,10 +232,10 @@ impl Samples {
             self.com.push(q - *last);
             *last = q;
         }
-        let d = w.data();
-        for (m, &id) in ids.iter().enumerate() {
-            let p = d.body_position(id);
-            let mut q = d.body_quat(id);
+        w.module_poses(&mut self.poses);
+        for (m, pose) in self.poses.iter().enumerate() {
+            let p = pose.position;
+            let mut q = pose.quat;
             // q and −q are the same rotation: keep the one nearest the last sample's.
             let prev = self.quats[m];
             if (0..4).map(|k| q[k] * prev[k]).sum::<f64>() < 0.0 {
@@ -268,11 +262,11 @@ impl Samples {
 
 /// Runs the episode's current run to its end under modevo's controller, sampling every
 /// `stride` control periods and at the end.
-fn record_run(ep: &mut Episode<MujocoBackend>, stride: usize) -> Result<RunRecord, ReportError> {
+fn record_run(ep: &mut Episode<EngineBackend>, stride: usize) -> Result<RunRecord, ReportError> {
     ep.reset().map_err(episode_error)?;
-    let ids = body_ids(ep.world().expect("reset made the world"))?;
-    let mut samples = Samples::new(ids.len());
-    samples.push(ep, &ids);
+    let modules = ep.world().expect("reset made the world").modules();
+    let mut samples = Samples::new(modules);
+    samples.push(ep);
     let mut policy = ep.controller_policy();
     let mut action = Vec::new();
     let mut periods = 0usize;
@@ -282,7 +276,7 @@ fn record_run(ep: &mut Episode<MujocoBackend>, stride: usize) -> Result<RunRecor
             .map_err(episode_error)?;
         periods += 1;
         if periods.is_multiple_of(stride) || ep.done() {
-            samples.push(ep, &ids);
+            samples.push(ep);
         }
     }
     let o = ep.outcome();
@@ -547,7 +541,8 @@ mod tests {
         let p = config.protocol();
         let playback = record(&robot, &p, PLAYBACK_HZ).unwrap();
         let (_, paths) =
-            evaluate_with_runs(&MujocoBackend, std::slice::from_ref(&robot), &p, true).remove(0);
+            evaluate_with_runs(&p.engine.backend(), std::slice::from_ref(&robot), &p, true)
+                .remove(0);
         assert_eq!(playback.runs.len(), paths.len());
         let stride = stride(p.control.rate, PLAYBACK_HZ);
         for (run, (kind, path)) in playback.runs.iter().zip(&paths) {

@@ -197,6 +197,9 @@ impl World for EngineWorld {
     fn com(&self) -> [f64; 3] {
         each!(self, w => w.com())
     }
+    fn module_poses(&self, out: &mut [crate::Pose]) {
+        each!(self, w => w.module_poses(out))
+    }
     fn unstable(&self) -> bool {
         each!(self, w => w.unstable())
     }

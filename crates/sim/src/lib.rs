@@ -5,13 +5,14 @@ pub mod engine;
 pub mod mujoco;
 #[cfg(feature = "rapier")]
 pub mod rapier;
+pub mod scene;
 
 use modevo_model::control::ModuleReading;
 use modevo_model::phenotype::Phenotype;
 use modevo_model::physics::PhysicsConfig;
 use modevo_model::terrain::Ground;
 
-pub use engine::{Engine, EngineBackend, UnknownEngine, ENGINE_NAMES};
+pub use engine::{Engine, EngineBackend, EngineWorld, UnknownEngine, ENGINE_NAMES};
 
 /// Errors building or stepping a world. An instability is not an error: see
 /// [`World::unstable`].
@@ -64,6 +65,9 @@ pub trait World: Send + Sized {
     fn step(&mut self) -> Result<(), SimError>;
     /// Whole-robot centre of mass (world frame, m).
     fn com(&self) -> [f64; 3];
+    /// Where every module is: its centre and orientation in the world frame, module `m`
+    /// in `out[m]` (what the 3-D viewer and renders draw).
+    fn module_poses(&self, out: &mut [Pose]);
     /// True once the simulation has blown up (engine warnings, NaN, escaped bodies).
     fn unstable(&self) -> bool;
     /// Takes over the state of `snap`, a snapshot of the same robot in a world with the
@@ -117,6 +121,23 @@ pub trait Backend: Sync {
         locks: &[(usize, f64)],
     ) -> Result<Self::World, SimError> {
         self.build_locked_on(body, physics, &Ground::Flat, locks)
+    }
+}
+
+/// A module's place in the world: its centre (m) and orientation (unit quaternion w, x,
+/// y, z).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    pub position: [f64; 3],
+    pub quat: [f64; 4],
+}
+
+impl Default for Pose {
+    fn default() -> Pose {
+        Pose {
+            position: [0.0; 3],
+            quat: [1.0, 0.0, 0.0, 0.0],
+        }
     }
 }
 

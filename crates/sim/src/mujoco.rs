@@ -1,7 +1,7 @@
 //! The MuJoCo backend: the phenotype is emitted as MJCF (crates/model/src/mjcf), compiled, and read
 //! through the sensors the writer names.
 
-use super::{gravity_in_frame, Backend, SimError, World, SANE_EXTENT};
+use super::{gravity_in_frame, Backend, Pose, SimError, World, SANE_EXTENT};
 use modevo_model::control::ModuleReading;
 use modevo_model::mjcf;
 use modevo_model::phenotype::Phenotype;
@@ -32,6 +32,7 @@ pub struct MujocoSnapshot {
     snap: Snapshot,
     sensors: Arc<Vec<ModuleSensors>>,
     dofs: Arc<Vec<usize>>,
+    bodies: Arc<Vec<usize>>,
 }
 
 /// One robot in MuJoCo.
@@ -43,6 +44,8 @@ pub struct MujocoWorld {
     sensors: Arc<Vec<ModuleSensors>>,
     /// qvel address of every joint (joint j ↔ hinge of module j + 1).
     dofs: Arc<Vec<usize>>,
+    /// Body id of every module (`m{m}`).
+    bodies: Arc<Vec<usize>>,
 }
 
 impl MujocoWorld {
@@ -63,7 +66,9 @@ impl MujocoWorld {
         let sensor = |name: String| -> Result<usize, SimError> { Ok(model.sensor(&name)?.0) };
         let mut sensors = Vec::with_capacity(modules);
         let mut dofs = Vec::new();
+        let mut bodies = Vec::with_capacity(modules);
         for m in 0..modules {
+            bodies.push(model.id(ObjectKind::Body, &format!("m{m}"))?);
             let joint = if m == 0 {
                 None
             } else {
@@ -92,12 +97,18 @@ impl MujocoWorld {
             column: vec![0.0; nv],
             sensors: Arc::new(sensors),
             dofs: Arc::new(dofs),
+            bodies: Arc::new(bodies),
         })
     }
 
     /// The underlying MuJoCo data (for tests and tools).
     pub fn data(&self) -> &Data {
         &self.data
+    }
+
+    /// The underlying MuJoCo data, taken out of the world.
+    pub fn into_data(self) -> Data {
+        self.data
     }
 
     /// The underlying MuJoCo data, mutable (tests set initial velocities through it).
@@ -170,6 +181,7 @@ impl World for MujocoWorld {
             snap: self.data.snapshot()?,
             sensors: self.sensors.clone(),
             dofs: self.dofs.clone(),
+            bodies: self.bodies.clone(),
         })
     }
     fn fork(s: &MujocoSnapshot) -> Result<Self, SimError> {
@@ -182,6 +194,7 @@ impl World for MujocoWorld {
             column: vec![0.0; nv],
             sensors: s.sensors.clone(),
             dofs: s.dofs.clone(),
+            bodies: s.bodies.clone(),
         })
     }
     fn restore(&mut self, s: &MujocoSnapshot) {
@@ -240,6 +253,15 @@ impl World for MujocoWorld {
 
     fn com(&self) -> [f64; 3] {
         self.data.subtree_com(0)
+    }
+
+    fn module_poses(&self, out: &mut [Pose]) {
+        for (o, &b) in out.iter_mut().zip(self.bodies.iter()) {
+            *o = Pose {
+                position: self.data.body_position(b),
+                quat: self.data.body_quat(b),
+            };
+        }
     }
 
     fn transfer_from(&mut self, snap: &MujocoSnapshot) -> Result<(), SimError> {

@@ -608,6 +608,15 @@ impl World for RapierWorld {
         Ok(())
     }
 
+    fn module_poses(&self, out: &mut [crate::Pose]) {
+        for (m, o) in out.iter_mut().enumerate().take(self.layout.bodies.len()) {
+            *o = crate::Pose {
+                position: self.module_position(m),
+                quat: self.module_rotation(m),
+            };
+        }
+    }
+
     fn com(&self) -> [f64; 3] {
         let mut c = Vector::ZERO;
         for (&h, &m) in self.layout.bodies.iter().zip(&self.layout.masses) {

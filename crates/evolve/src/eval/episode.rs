@@ -13,10 +13,8 @@
 //! controller) as the policy the physics sees exactly the torques `drive` gives it, so the
 //! final positions, dis and every failure's progress are `evaluate`'s bit for bit.
 
-use super::{
-    run_task, settle, settle_world, Damage, Failure, FailureMode, Measured, Objectives, Protocol,
-    Robot, RunKind, RunOutcome, Settled,
-};
+use super::runner::{self, damaged, settle, start_run, RunKind, RunOutcome, Settled};
+use super::{Damage, Failure, FailureMode, Measured, Objectives, Protocol, Robot};
 use modevo_model::control::{cap_for_step, motor_torque, Controller, ModuleReading, MotorLimits};
 use modevo_model::genome::SENSOR_SLOTS;
 use modevo_model::phenotype::Phenotype;
@@ -101,8 +99,6 @@ pub struct Episode<B: Backend> {
     /// The simulated body (the reduced one under limb loss).
     body: Phenotype,
     damage: Damage,
-    /// Joints welded under `locked`, with their snapshot angles.
-    locks: Vec<(usize, f64)>,
     /// Intact end (x, y) of modevo's own controller (None: that run blew up).
     reference: Option<[f64; 2]>,
     direction: [f64; 2],
@@ -156,7 +152,7 @@ impl<B: Backend + Clone> Episode<B> {
         let settled = settle(&backend, &robot.body, &p).map_err(EpisodeError)?;
         let reference = {
             let o: RunOutcome =
-                run_task(&backend, &settled, &robot, &p, &RunKind::Intact, &[], false);
+                runner::run(&backend, &settled, &robot, &p, &RunKind::Intact, &[], false);
             (o.stable && o.final_com.iter().all(|x| x.is_finite()))
                 .then_some([o.final_com[0], o.final_com[1]])
         };
@@ -177,7 +173,7 @@ impl<B: Backend + Clone> Episode<B> {
                 [x / n, y / n]
             }
         };
-        let run = prepare(&backend, &robot, &settled, &p, failure.as_ref())?;
+        let run = prepare(&backend, &robot, &p, failure.as_ref())?;
         let (m, n) = (run.body.modules.len(), run.body.joints.len());
         Ok(Episode {
             limits: p.limits(),
@@ -188,7 +184,6 @@ impl<B: Backend + Clone> Episode<B> {
             settled,
             body: run.body,
             damage: run.damage,
-            locks: run.locks,
             reference,
             direction,
             heading,
@@ -219,18 +214,11 @@ impl<B: Backend + Clone> Episode<B> {
         {
             return fail(why);
         }
-        let run = prepare(
-            &self.backend,
-            &self.robot,
-            &self.settled,
-            &self.protocol,
-            failure.as_ref(),
-        )?;
+        let run = prepare(&self.backend, &self.robot, &self.protocol, failure.as_ref())?;
         let (m, n) = (run.body.modules.len(), run.body.joints.len());
         self.failure = failure;
         self.body = run.body;
         self.damage = run.damage;
-        self.locks = run.locks;
         (self.dt, self.steps, self.every) = (run.dt, run.steps, run.every);
         self.world = None;
         self.stable = false;
@@ -246,32 +234,17 @@ impl<B: Backend + Clone> Episode<B> {
     /// Starts the run anew from the settled robot, damaged as the protocol damages it, and
     /// observes its first tick. Deterministic: every reset starts the same run.
     pub fn reset(&mut self) -> Result<(), EpisodeError> {
-        let p = &self.protocol;
-        let err = |e: modevo_sim::SimError| EpisodeError(e.to_string());
         self.world = None;
-        let (world, own_start) = match self.failure.as_ref().map(|f| f.mode) {
-            Some(FailureMode::LimbLoss) => {
-                let mut w = self
-                    .backend
-                    .build_on(&self.body, &p.physics, &p.ground)
-                    .map_err(err)?;
-                settle_world(&mut w, p).map_err(EpisodeError)?;
-                let own = w.com();
-                (w, own)
-            }
-            Some(FailureMode::Locked) => {
-                let mut w = self
-                    .backend
-                    .build_locked_on(&self.robot.body, &p.physics, &p.ground, &self.locks)
-                    .map_err(err)?;
-                w.transfer_from(&self.settled.snapshot).map_err(err)?;
-                (w, self.settled.start)
-            }
-            _ => (
-                B::World::fork(&self.settled.snapshot).map_err(err)?,
-                self.settled.start,
-            ),
-        };
+        let run = start_run(
+            &self.backend,
+            &self.settled,
+            &self.robot.body,
+            &self.protocol,
+            self.failure.as_ref(),
+            &[],
+        )
+        .map_err(EpisodeError)?;
+        let (world, own_start) = (run.world, run.own_start.unwrap_or(self.settled.start));
         self.world = Some(world);
         self.own_start = own_start;
         self.step = 0;
@@ -540,57 +513,24 @@ impl<B: Backend> Episode<B> {
 }
 
 /// What one run of an [`Episode`] simulates under `failure`: the body, the controller-side
-/// damage, the welded joints, the timestep and the step counts.
+/// damage, the timestep and the step counts.
 struct Prepared {
     body: Phenotype,
     damage: Damage,
-    locks: Vec<(usize, f64)>,
     dt: f64,
     steps: usize,
     every: usize,
 }
 
-/// The run of `robot` (settled as `settled`) under `failure` (None: intact), as `new` and
-/// `set_failure` make it.
+/// The run of `robot` under `failure` (None: intact), as `new` and `set_failure` make it.
 fn prepare<B: Backend>(
     backend: &B,
     robot: &Robot,
-    settled: &Settled<B::World>,
     p: &Protocol,
     failure: Option<&Failure>,
 ) -> Result<Prepared, EpisodeError> {
-    let joints = robot.body.joints.len();
-    let (body, damage, locks) = match failure {
-        None => (robot.body.clone(), Damage::none(joints), vec![]),
-        Some(f) => match f.mode {
-            FailureMode::LimbLoss => {
-                let body = robot.body.without_limbs_beyond(&f.joints);
-                let n = body.joints.len();
-                (body, Damage::none(n), vec![])
-            }
-            FailureMode::Locked => {
-                let probe =
-                    B::World::fork(&settled.snapshot).map_err(|e| EpisodeError(e.to_string()))?;
-                let mut readings = vec![ModuleReading::default(); probe.modules()];
-                probe.read_sensors(&mut readings);
-                let locks = f
-                    .joints
-                    .iter()
-                    .map(|&j| (j, readings[j + 1].joint_angle))
-                    .collect();
-                (
-                    robot.body.clone(),
-                    Damage::of(f, joints, p.eval.weak_factor),
-                    locks,
-                )
-            }
-            _ => (
-                robot.body.clone(),
-                Damage::of(f, joints, p.eval.weak_factor),
-                vec![],
-            ),
-        },
-    };
+    let (body, damage) = damaged(&robot.body, failure, p.eval.weak_factor);
+    let body = body.into_owned();
     let probe = backend
         .build_on(&body, &p.physics, &p.ground)
         .map_err(|e| EpisodeError(e.to_string()))?;
@@ -600,7 +540,6 @@ fn prepare<B: Backend>(
     Ok(Prepared {
         body,
         damage,
-        locks,
         dt,
         steps,
         every,

@@ -9,6 +9,7 @@ pub mod damage;
 pub mod episode;
 pub mod json;
 pub mod race;
+pub mod runner;
 pub mod trial;
 
 pub use damage::{Damage, Failure, FailureMode, FailureSet, JointChoice};
@@ -17,17 +18,21 @@ pub use episode::{Actuation, ControllerPolicy, Episode, EpisodeError, EpisodeOut
 pub use crate::task::objectives::{self, objectives, FailureOutcome, ObjectiveParams, Objectives};
 pub use crate::task::{Measured, TaskRef, UNSTABLE_REM};
 pub use race::{evaluate_raced, RaceStatus, Raced};
+pub use runner::{
+    damaged, drive, settle, settle_world, start_run, RunKind, RunPath, RunStart, Settled,
+    Trajectory,
+};
 pub use trial::{TrialBench, TrialOutcome};
 
-use modevo_model::control::{ControlConfig, Controller, ModuleReading, MotorLimits};
+use modevo_model::control::{ControlConfig, MotorLimits};
 use modevo_model::genome::Genome;
 use modevo_model::phenotype::Phenotype;
 use modevo_model::physics::PhysicsConfig;
 use modevo_moo::Sense;
-use modevo_sim::{Backend, SimError, World};
+use modevo_sim::{Backend, World};
 use rayon::prelude::*;
+use runner::{xy, RunOutcome};
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
 
 /// The `[evaluation]` config section.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -372,294 +377,6 @@ fn is_true(b: &bool) -> bool {
     *b
 }
 
-/// Centre-of-mass samples (t, x, y, z) of one run.
-pub type Trajectory = Vec<[f64; 4]>;
-
-/// A run's trajectory with the run it belongs to.
-pub type RunPath = (RunKind, Trajectory);
-
-/// Which run of a robot: the intact one or a damaged one.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum RunKind {
-    Intact,
-    Damaged(Failure),
-}
-
-impl RunKind {
-    /// The failure of a damaged run.
-    pub fn failure(&self) -> Option<&Failure> {
-        match self {
-            RunKind::Intact => None,
-            RunKind::Damaged(f) => Some(f),
-        }
-    }
-
-    /// The run's label in trajectory files (`modevo eval --trajectory`, docs/export.md):
-    /// `("intact", "")`, or the mode's name and the damaged joints joined by `+`
-    /// (`("passive", "2")`, `("passive", "2+5")`).
-    pub fn label(&self) -> (&'static str, String) {
-        match self {
-            RunKind::Intact => ("intact", String::new()),
-            RunKind::Damaged(f) => (f.mode.name(), f.joints_label()),
-        }
-    }
-}
-
-/// (x, y) of a run's final centre of mass.
-fn xy(r: &RunOutcome) -> [f64; 2] {
-    [r.final_com[0], r.final_com[1]]
-}
-
-struct RunOutcome {
-    final_com: [f64; 3],
-    stable: bool,
-    note: Option<String>,
-    seconds: f64,
-    trajectory: Option<Trajectory>,
-}
-
-/// Steps a world for `duration` seconds under the controller, with the controller-side
-/// `damage` (torque factors, blind modules). `on_step(world, torques)` is called after
-/// every physics step with the torques that step applied. Returns false if the world
-/// became unstable. Buffers are allocated once per run, never per step.
-pub fn drive<W: World>(
-    world: &mut W,
-    ctrl: &mut Controller,
-    damage: &Damage,
-    duration: f64,
-    control_rate: f64,
-    mut on_step: impl FnMut(&W, &[f64]),
-) -> Result<bool, SimError> {
-    let dt = world.timestep();
-    let steps = (duration / dt).round() as usize;
-    let every = ((1.0 / (control_rate * dt)).round() as usize).max(1);
-    let mut readings = vec![ModuleReading::default(); world.modules()];
-    let mut speeds = vec![0.0; world.joints()];
-    let mut torques = vec![0.0; world.joints()];
-    let mut inv_inertia = vec![0.0; world.joints()];
-    for s in 0..steps {
-        if s % every == 0 {
-            world.read_sensors(&mut readings);
-            for &m in &damage.blind {
-                readings[m] = ModuleReading::default();
-            }
-            world.joint_inverse_inertias(&mut inv_inertia);
-            ctrl.tick(&readings);
-        }
-        world.joint_speeds(&mut speeds);
-        for (j, t) in torques.iter_mut().enumerate() {
-            let scale = damage.torque_scale[j];
-            *t = if scale == 0.0 {
-                0.0 // exactly zero (never −0.0): the paper's stopped motor
-            } else {
-                scale * ctrl.torque(j + 1, speeds[j], inv_inertia[j], dt)
-            };
-        }
-        world.set_torques(&torques);
-        world.step()?;
-        ctrl.advance(dt);
-        on_step(world, &torques);
-        if world.unstable() {
-            return Ok(false);
-        }
-    }
-    Ok(true)
-}
-
-/// Samples of the centre of mass every `every` steps, times relative to the run start.
-fn recorder<W: World>(t0: f64, every: usize, out: &mut Trajectory) -> impl FnMut(&W, &[f64]) + '_ {
-    let mut n = 0usize;
-    move |w: &W, _| {
-        n += 1;
-        if n.is_multiple_of(every) {
-            let c = w.com();
-            out.push([w.time() - t0, c[0], c[1], c[2]]);
-        }
-    }
-}
-
-/// A robot after the drop and the passive settle.
-struct Settled<W: World> {
-    snapshot: W::Snapshot,
-    start: [f64; 3],
-    joints: usize,
-}
-
-/// Drop and passive settle of `body` (docs/export.md, "The protocol", steps 1–2).
-fn settle<B: Backend>(
-    backend: &B,
-    body: &Phenotype,
-    p: &Protocol,
-) -> Result<Settled<B::World>, String> {
-    let mut world = backend
-        .build_on(body, &p.physics, &p.ground)
-        .map_err(|e| e.to_string())?;
-    settle_world(&mut world, p)?;
-    Ok(Settled {
-        snapshot: world.snapshot().map_err(|e| e.to_string())?,
-        start: world.com(),
-        joints: world.joints(),
-    })
-}
-
-fn settle_world<W: World>(world: &mut W, p: &Protocol) -> Result<(), String> {
-    world.reset();
-    let zeros = vec![0.0; world.joints()];
-    world.set_torques(&zeros);
-    let steps = (p.eval.settle_time / world.timestep()).round() as usize;
-    for _ in 0..steps {
-        world.step().map_err(|e| e.to_string())?;
-        if world.unstable() {
-            return Err("unstable while settling".into());
-        }
-    }
-    Ok(())
-}
-
-/// Runs `world` under the controller and returns (final centre of mass, stable, path).
-fn run_world<W: World>(
-    world: &mut W,
-    genome: &Genome,
-    body: &Phenotype,
-    damage: &Damage,
-    p: &Protocol,
-    record: bool,
-) -> Result<([f64; 3], bool, Option<Trajectory>), SimError> {
-    let mut ctrl = Controller::new(genome, body, p.limits(), &p.control);
-    let (d, rate) = (p.eval.duration, p.control.rate);
-    if record {
-        let every = ((1.0 / (rate * world.timestep())).round() as usize).max(1);
-        let c = world.com();
-        let mut traj = vec![[0.0, c[0], c[1], c[2]]];
-        let t0 = world.time();
-        let stable = drive(
-            world,
-            &mut ctrl,
-            damage,
-            d,
-            rate,
-            recorder(t0, every, &mut traj),
-        )?;
-        Ok((world.com(), stable, Some(traj)))
-    } else {
-        let stable = drive(world, &mut ctrl, damage, d, rate, |_, _| {})?;
-        Ok((world.com(), stable, None))
-    }
-}
-
-/// Starts a replicate's run: adds its joint-speed perturbation (none for the nominal run).
-fn perturb<W: World>(w: &mut W, dv: &[f64]) {
-    if !dv.is_empty() {
-        w.add_joint_speeds(dv);
-    }
-}
-
-/// One run of a settled robot. Damage of the controller (passive, weak, sensor_loss)
-/// forks the snapshot; `locked` forks it into a model with the joints welded at their
-/// snapshot angles; `limb_loss` builds and settles the reduced body, and its displacement
-/// is measured from its own settled start (reported relative to the intact start).
-fn run_task<B: Backend>(
-    backend: &B,
-    settled: &Settled<B::World>,
-    robot: &Robot,
-    p: &Protocol,
-    kind: &RunKind,
-    dv: &[f64],
-    record: bool,
-) -> RunOutcome {
-    let t = Instant::now();
-    let n = settled.joints;
-    let result = (|| -> Result<([f64; 3], bool, Option<Trajectory>), String> {
-        let err = |e: SimError| e.to_string();
-        match kind {
-            RunKind::Intact => {
-                let mut w = B::World::fork(&settled.snapshot).map_err(err)?;
-                perturb(&mut w, dv);
-                run_world(
-                    &mut w,
-                    &robot.genome,
-                    &robot.body,
-                    &Damage::none(n),
-                    p,
-                    record,
-                )
-                .map_err(err)
-            }
-            RunKind::Damaged(f) => match f.mode {
-                FailureMode::Passive | FailureMode::Weak | FailureMode::SensorLoss => {
-                    let mut w = B::World::fork(&settled.snapshot).map_err(err)?;
-                    let damage = Damage::of(f, n, p.eval.weak_factor);
-                    perturb(&mut w, dv);
-                    run_world(&mut w, &robot.genome, &robot.body, &damage, p, record).map_err(err)
-                }
-                FailureMode::Locked => {
-                    let probe = B::World::fork(&settled.snapshot).map_err(err)?;
-                    let mut readings = vec![ModuleReading::default(); probe.modules()];
-                    probe.read_sensors(&mut readings);
-                    let locks: Vec<(usize, f64)> = f
-                        .joints
-                        .iter()
-                        .map(|&j| (j, readings[j + 1].joint_angle))
-                        .collect();
-                    let mut w = backend
-                        .build_locked_on(&robot.body, &p.physics, &p.ground, &locks)
-                        .map_err(err)?;
-                    w.transfer_from(&settled.snapshot).map_err(err)?;
-                    let damage = Damage::of(f, n, p.eval.weak_factor);
-                    perturb(&mut w, dv);
-                    run_world(&mut w, &robot.genome, &robot.body, &damage, p, record).map_err(err)
-                }
-                FailureMode::LimbLoss => {
-                    let body = robot.body.without_limbs_beyond(&f.joints);
-                    let mut w = backend
-                        .build_on(&body, &p.physics, &p.ground)
-                        .map_err(err)?;
-                    settle_world(&mut w, p)?;
-                    let own_start = w.com();
-                    perturb(&mut w, dv);
-                    let (end, stable, traj) = run_world(
-                        &mut w,
-                        &robot.genome,
-                        &body,
-                        &Damage::none(body.joints.len()),
-                        p,
-                        record,
-                    )
-                    .map_err(err)?;
-                    let shift =
-                        |c: [f64; 3]| [0, 1, 2].map(|k| settled.start[k] + c[k] - own_start[k]);
-                    let traj = traj.map(|t| {
-                        t.into_iter()
-                            .map(|s| {
-                                let c = shift([s[1], s[2], s[3]]);
-                                [s[0], c[0], c[1], c[2]]
-                            })
-                            .collect()
-                    });
-                    Ok((shift(end), stable, traj))
-                }
-            },
-        }
-    })();
-    let seconds = t.elapsed().as_secs_f64();
-    match result {
-        Ok((final_com, stable, trajectory)) => RunOutcome {
-            final_com,
-            stable,
-            note: (!stable).then(|| format!("{kind:?} run unstable")),
-            seconds,
-            trajectory,
-        },
-        Err(e) => RunOutcome {
-            final_com: [f64::NAN; 3],
-            stable: false,
-            note: Some(format!("{kind:?} run failed: {e}")),
-            seconds,
-            trajectory: None,
-        },
-    }
-}
-
 /// The evaluation of an invalid robot: the task's invalid objectives, and why.
 fn worst(note: String, p: &Protocol) -> Evaluation {
     let [dis, rem] = p.task.invalid();
@@ -750,7 +467,7 @@ fn evaluate_runs<B: Backend>(
         .map(|(i, k, kind)| {
             let s = settled[*i].as_ref().expect("tasks only for settled robots");
             // Only the nominal runs are recorded.
-            run_task(
+            runner::run(
                 backend,
                 s,
                 &robots[*i],

@@ -15,9 +15,9 @@
 //! results and the judge's decisions do not depend on the thread count. A robot that is
 //! never stopped gets exactly the evaluation `evaluate_with` gives it.
 
+use super::runner::{self, settle, xy, RunKind, RunOutcome, Settled};
 use super::{
-    aggregate, combine, finish, run_task, settle, toppled, worst, xy, Evaluation, Failure,
-    Measured, Protocol, Robot, RunKind, RunOutcome, Settled,
+    aggregate, combine, finish, toppled, worst, Evaluation, Failure, Measured, Protocol, Robot,
 };
 use modevo_moo::Sense;
 use modevo_sim::{Backend, World};
@@ -316,7 +316,7 @@ pub fn evaluate_raced<B: Backend>(
                 .map(|k| {
                     let speeds = p.eval.replicate_speeds(k, joints);
                     let intact = (k == 0).then(|| {
-                        run_task(backend, &settled, r, p, &RunKind::Intact, &speeds, false)
+                        runner::run(backend, &settled, r, p, &RunKind::Intact, &speeds, false)
                     });
                     Rep {
                         speeds,
@@ -378,7 +378,7 @@ pub fn evaluate_raced<B: Backend>(
                     None => RunKind::Intact,
                     Some(f) => RunKind::Damaged(t.failures[f].clone()),
                 };
-                run_task(
+                runner::run(
                     backend,
                     &t.settled,
                     &robots[i],

@@ -3,7 +3,8 @@
 //! controller, so a [`TrialBench`] settles the body once and every trial forks its snapshot
 //! — the same runs, bit for bit, as the intact and damaged runs of [`super::evaluate_with`].
 
-use super::{run_task, settle, Protocol, Robot, RunKind, Settled};
+use super::runner::{self, settle, RunKind, Settled};
+use super::{Protocol, Robot};
 use modevo_model::genome::Genome;
 use modevo_model::phenotype::Phenotype;
 use modevo_sim::Backend;
@@ -72,7 +73,7 @@ impl<'a, B: Backend> TrialBench<'a, B> {
             genome: genome.clone(),
             body: self.body.clone(),
         };
-        let o = run_task(
+        let o = runner::run(
             self.backend,
             &self.settled,
             &robot,

@@ -10,6 +10,7 @@
 
 pub mod files;
 pub mod folders;
+pub mod health;
 pub mod history;
 pub(crate) mod lock;
 mod racing;

@@ -1,27 +1,27 @@
-//! Evaluation benchmarks of `modevo bench`: the protocol's overhead over bare physics, the
-//! thread speed-up, and the cost of a paper-config generation.
+//! Benchmarks of evaluation (`modevo bench`, docs/performance.md): the protocol's overhead
+//! over bare physics, the thread speed-up, the cost of a paper-config generation, of the
+//! physics models, of each engine and terrain, and of whole configs per generation. Each
+//! returns what it measured as a serialisable value; the CLI prints it.
 
+use crate::config::Config;
+use crate::eval::{drive, evaluate, settle, settle_world, start_run, Protocol, Robot};
 use anyhow::{Context, Result};
-use modevo::config::Config;
-use modevo::control::Controller;
-use modevo::eval::{drive, evaluate, Protocol, Robot};
-use modevo::genome::{Genome, GenomeParams};
-use modevo::mujoco::Data;
-use modevo::phenotype::{develop, DevelopConfig};
-use modevo::sim::mujoco::{MujocoBackend, MujocoWorld};
-use modevo::sim::{Backend, World};
+use modevo_model::control::Controller;
+use modevo_model::genome::{Genome, GenomeParams};
+use modevo_model::phenotype::{develop, DevelopConfig};
+use modevo_sim::{Backend, Engine, World};
 use rand::SeedableRng;
 use serde::Serialize;
 use std::time::Instant;
 
-#[derive(Serialize)]
-pub(crate) struct EvalBench {
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalBench {
     pub modules: usize,
     pub runs: usize,
     pub eval_s: f64,
     pub replay_s: f64,
-    /// Wall time of evaluating the robot ÷ wall time of replaying the same controls
-    /// through mj_step alone (1 thread both).
+    /// Wall time of evaluating the robot ÷ wall time of the same engine stepping the same
+    /// torques with no controller, sensors or bookkeeping (1 thread both).
     pub eval_overhead_ratio: f64,
     pub robots: usize,
     pub one_thread_s: f64,
@@ -29,8 +29,8 @@ pub(crate) struct EvalBench {
     pub parallel_speedup: f64,
 }
 
-#[derive(Serialize)]
-pub(crate) struct GenerationBench {
+#[derive(Clone, Debug, Serialize)]
+pub struct GenerationBench {
     pub robots: usize,
     pub threads: usize,
     pub generation_s: f64,
@@ -72,35 +72,34 @@ fn best_of(repeats: u32, mut f: impl FnMut() -> Result<()>) -> Result<f64> {
     Ok(best)
 }
 
-pub(crate) fn eval_bench(repeats: u32) -> Result<EvalBench> {
+/// The protocol's cost over bare physics in the default engine: one 10-module robot
+/// evaluated under the paper's protocol, against the same engine stepping the same
+/// torques with nothing else (the settle, then every run's recorded torques from the
+/// settled snapshot); and 16 robots evaluated on one thread and on two.
+pub fn eval_bench(repeats: u32) -> Result<EvalBench> {
     let p = Protocol::default();
+    let backend = p.engine.backend();
     let robot = robots(1, Some(10)).remove(0);
     let one = pool(1)?;
     let eval_s = best_of(repeats, || {
-        one.install(|| evaluate(&MujocoBackend, std::slice::from_ref(&robot), &p));
+        one.install(|| evaluate(&backend, std::slice::from_ref(&robot), &p));
         Ok(())
     })?;
     // Record what the evaluation does: the settle, then each run's torques per step.
-    let mut world: MujocoWorld = MujocoBackend.build_on(&robot.body, &p.physics, &p.ground)?;
-    world.reset();
-    let settle_steps = (p.eval.settle_time / world.timestep()).round() as usize;
-    for _ in 0..settle_steps {
-        world.step()?;
-    }
-    let snap = world.snapshot()?;
+    let settled = settle(&backend, &robot.body, &p).map_err(anyhow::Error::msg)?;
+    let kinds: Vec<Option<crate::eval::Failure>> = std::iter::once(None)
+        .chain(p.failures(robot.body.joints.len()).into_iter().map(Some))
+        .collect();
     let mut recorded: Vec<Vec<f64>> = Vec::new();
-    for run in 0..=world.joints() {
-        let mut w = MujocoWorld::fork(&snap)?;
-        let mut ctrl = Controller::new(&robot.genome, &robot.body, p.limits(), &p.control);
+    for failure in &kinds {
+        let mut run = start_run(&backend, &settled, &robot.body, &p, failure.as_ref(), &[])
+            .map_err(anyhow::Error::msg)?;
+        let mut ctrl = Controller::new(&robot.genome, &run.body, p.limits(), &p.control);
         let mut seq = Vec::new();
-        let damage = match run.checked_sub(1) {
-            Some(j) => modevo::eval::Damage::passive(robot.body.joints.len(), j),
-            None => modevo::eval::Damage::none(robot.body.joints.len()),
-        };
         drive(
-            &mut w,
+            &mut run.world,
             &mut ctrl,
-            &damage,
+            &run.damage,
             p.eval.duration,
             p.control.rate,
             |_, t| seq.extend_from_slice(t),
@@ -108,19 +107,15 @@ pub(crate) fn eval_bench(repeats: u32) -> Result<EvalBench> {
         recorded.push(seq);
     }
     let runs = recorded.len();
-    let model = world.data().model_arc().clone();
-    let nu = model.nu();
+    let joints = robot.body.joints.len();
     let replay_s = best_of(repeats, || {
-        let mut d = Data::new(model.clone())?;
-        for _ in 0..settle_steps {
-            d.step()?;
-        }
-        let s = d.snapshot()?;
+        let mut w = backend.build_on(&robot.body, &p.physics, &p.ground)?;
+        settle_world(&mut w, &p).map_err(anyhow::Error::msg)?;
+        let s = w.snapshot()?;
         for seq in &recorded {
-            let mut r = Data::new(model.clone())?;
-            r.restore(&s);
-            for c in seq.chunks_exact(nu) {
-                r.ctrl_mut().copy_from_slice(c);
+            let mut r = modevo_sim::EngineWorld::fork(&s)?;
+            for c in seq.chunks_exact(joints) {
+                r.set_torques(c);
                 r.step()?;
             }
         }
@@ -128,12 +123,12 @@ pub(crate) fn eval_bench(repeats: u32) -> Result<EvalBench> {
     })?;
     let batch = robots(16, None);
     let one_thread_s = best_of(repeats, || {
-        one.install(|| evaluate(&MujocoBackend, &batch, &p));
+        one.install(|| evaluate(&backend, &batch, &p));
         Ok(())
     })?;
     let two = pool(2)?;
     let two_threads_s = best_of(repeats, || {
-        two.install(|| evaluate(&MujocoBackend, &batch, &p));
+        two.install(|| evaluate(&backend, &batch, &p));
         Ok(())
     })?;
     Ok(EvalBench {
@@ -149,12 +144,13 @@ pub(crate) fn eval_bench(repeats: u32) -> Result<EvalBench> {
     })
 }
 
-pub(crate) fn generation_bench() -> Result<GenerationBench> {
+pub fn generation_bench() -> Result<GenerationBench> {
     let c = Config::default();
+    let backend = c.protocol().engine.backend();
     let batch = robots(c.experiment.population, None);
     let threads = rayon::current_num_threads();
     let t = Instant::now();
-    evaluate(&MujocoBackend, &batch, &c.protocol());
+    evaluate(&backend, &batch, &c.protocol());
     let generation_s = t.elapsed().as_secs_f64();
     Ok(GenerationBench {
         robots: batch.len(),
@@ -166,8 +162,8 @@ pub(crate) fn generation_bench() -> Result<GenerationBench> {
 
 /// The cost of friction that sticks (`friction_model = "stick"`) against MuJoCo's default
 /// soft friction, evaluating the same robots on one thread.
-#[derive(Serialize)]
-pub(crate) struct StickBench {
+#[derive(Clone, Debug, Serialize)]
+pub struct StickBench {
     pub robots: usize,
     pub modules: Vec<usize>,
     /// Protocol used for both models (shortened like Rapier's comparison).
@@ -182,17 +178,18 @@ pub(crate) struct StickBench {
 /// Evaluates a few robots under both friction models, and under sticking friction with
 /// stiff contacts, on one thread, interleaved (soft, stick, stick + stiff, soft, …),
 /// best of `repeats` each.
-pub(crate) fn stick_bench(repeats: u32) -> Result<StickBench> {
-    use modevo::physics::FrictionModel;
+pub fn stick_bench(repeats: u32) -> Result<StickBench> {
+    use modevo_model::physics::FrictionModel;
     let mut soft = Protocol::default();
     soft.eval.settle_time = 0.5;
     soft.eval.duration = 2.0;
     let mut stick = soft.clone();
     stick.physics.friction_model = FrictionModel::Stick;
     let mut stiff = stick.clone();
-    stiff.physics.contacts = modevo::physics::ContactModel::Stiff;
+    stiff.physics.contacts = modevo_model::physics::ContactModel::Stiff;
     let batch = robots(4, None);
     let one = pool(1)?;
+    let backend = soft.engine.backend();
     let (mut soft_s, mut stick_s, mut stick_stiff_s) =
         (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats.max(1) {
@@ -202,7 +199,7 @@ pub(crate) fn stick_bench(repeats: u32) -> Result<StickBench> {
             (&stiff, &mut stick_stiff_s),
         ] {
             *best = best.min(best_of(1, || {
-                one.install(|| evaluate(&MujocoBackend, &batch, p));
+                one.install(|| evaluate(&backend, &batch, p));
                 Ok(())
             })?);
         }
@@ -221,7 +218,7 @@ pub(crate) fn stick_bench(repeats: u32) -> Result<StickBench> {
 /// Rapier's evaluation speed relative to MuJoCo's on the same robots.
 #[derive(Serialize)]
 #[cfg_attr(not(feature = "rapier"), allow(dead_code))]
-pub(crate) struct RapierBench {
+pub struct RapierBench {
     pub robots: usize,
     pub modules: Vec<usize>,
     /// Protocol used for both engines (shortened: the ratio does not depend on it).
@@ -233,19 +230,19 @@ pub(crate) struct RapierBench {
 
 /// Evaluates a few robots in both engines on one thread, best of `repeats` each.
 #[cfg(feature = "rapier")]
-pub(crate) fn rapier_bench(repeats: u32) -> Result<RapierBench> {
-    use modevo::sim::rapier::RapierBackend;
+pub fn rapier_bench(repeats: u32) -> Result<RapierBench> {
     let mut p = Protocol::default();
     p.eval.settle_time = 0.5;
     p.eval.duration = 1.0;
     let batch = robots(4, None);
     let one = pool(1)?;
+    let (mujoco, rapier) = (Engine::Mujoco.backend(), Engine::Rapier.backend());
     let mujoco_s = best_of(repeats, || {
-        one.install(|| evaluate(&MujocoBackend, &batch, &p));
+        one.install(|| evaluate(&mujoco, &batch, &p));
         Ok(())
     })?;
     let rapier_s = best_of(repeats, || {
-        one.install(|| evaluate(&RapierBackend::default(), &batch, &p));
+        one.install(|| evaluate(&rapier, &batch, &p));
         Ok(())
     })?;
     Ok(RapierBench {
@@ -259,8 +256,8 @@ pub(crate) fn rapier_bench(repeats: u32) -> Result<RapierBench> {
 }
 
 /// One config's cost in [`config_bench`].
-#[derive(Serialize)]
-pub(crate) struct ConfigCost {
+#[derive(Clone, Debug, Serialize)]
+pub struct ConfigCost {
     pub config: String,
     /// Process CPU time (user + system, all threads) of generation 0 (never raced).
     pub generation0_cpu_s: f64,
@@ -273,8 +270,8 @@ pub(crate) struct ConfigCost {
 }
 
 /// What [`config_bench`] measured.
-#[derive(Serialize)]
-pub(crate) struct ConfigBench {
+#[derive(Clone, Debug, Serialize)]
+pub struct ConfigBench {
     pub population: usize,
     pub generations: usize,
     pub seed: u64,
@@ -306,13 +303,13 @@ fn cpu_seconds() -> Result<f64> {
 /// an experiment's run 0 in a temporary folder, advanced one generation at a time and
 /// interleaved (config 1's generation g, config 2's, …, then g + 1), so that a machine's
 /// load drifts over all of them alike. Ratios are to the last config.
-pub(crate) fn config_bench(
+pub fn config_bench(
     paths: &[std::path::PathBuf],
     population: usize,
     generations: usize,
     seed: u64,
 ) -> Result<ConfigBench> {
-    use modevo::experiment::Run;
+    use crate::experiment::Run;
     use std::sync::atomic::AtomicBool;
     let tmp = TempFolder::new()?;
     let mut runs = Vec::new();
@@ -378,8 +375,8 @@ impl Drop for TempFolder {
 }
 
 /// One (terrain, engine) cell of [`terrain_bench`].
-#[derive(Serialize)]
-pub(crate) struct TerrainCost {
+#[derive(Clone, Debug, Serialize)]
+pub struct TerrainCost {
     /// Short name of the terrain ("flat", "slope", "rugged_0.05", …).
     pub terrain: String,
     /// The `[environment]` section it stands for, as TOML on one line.
@@ -402,8 +399,8 @@ pub(crate) struct TerrainCost {
 }
 
 /// What [`terrain_bench`] measured.
-#[derive(Serialize)]
-pub(crate) struct TerrainBench {
+#[derive(Clone, Debug, Serialize)]
+pub struct TerrainBench {
     pub genome: String,
     pub config: String,
     pub modules: usize,
@@ -416,8 +413,8 @@ pub(crate) struct TerrainBench {
 
 /// The terrains `bench --terrains` compares, flat first: a 10° slope, the default rugged
 /// field at its default resolution (0.05 m) and at 0.02 m, and the default staircase.
-pub(crate) fn bench_terrains() -> Vec<(&'static str, modevo::terrain::Terrain)> {
-    use modevo::terrain::Terrain;
+pub fn bench_terrains() -> Vec<(&'static str, modevo_model::terrain::Terrain)> {
+    use modevo_model::terrain::Terrain;
     let rugged = |resolution: f64| {
         let Ok(Terrain::Rugged {
             amplitude,
@@ -463,15 +460,9 @@ fn timed_run<B: Backend>(
     seconds: f64,
 ) -> Result<(f64, f64, u64, bool)> {
     let mut world = backend.build_on(&robot.body, &p.physics, &p.ground)?;
-    world.reset();
-    let zeros = vec![0.0; world.joints()];
-    world.set_torques(&zeros);
-    let settle = (p.eval.settle_time / world.timestep()).round() as usize;
-    for _ in 0..settle {
-        world.step()?;
-    }
+    let _ = settle_world(&mut world, p);
     let mut ctrl = Controller::new(&robot.genome, &robot.body, p.limits(), &p.control);
-    let damage = modevo::eval::Damage::none(robot.body.joints.len());
+    let damage = crate::eval::Damage::none(robot.body.joints.len());
     let mut steps = 0u64;
     let cpu = thread_cpu_seconds()?;
     let t = Instant::now();
@@ -507,7 +498,7 @@ fn thread_cpu_seconds() -> Result<f64> {
 /// them alike; the best measurement of each, and its ratio to the same engine on flat
 /// ground. The physics, controller and protocol times are the config's, its
 /// `[environment]` replaced.
-pub(crate) fn terrain_bench(
+pub fn terrain_bench(
     genome: &std::path::Path,
     config: &std::path::Path,
     seconds: f64,
@@ -516,8 +507,8 @@ pub(crate) fn terrain_bench(
 ) -> Result<TerrainBench> {
     let c = Config::load(config)?;
     let g = match Genome::load_file(genome)? {
-        modevo::genome::GenomeFile::One(g) => g,
-        modevo::genome::GenomeFile::List(l) => l
+        modevo_model::genome::GenomeFile::One(g) => g,
+        modevo_model::genome::GenomeFile::List(l) => l
             .into_iter()
             .next()
             .with_context(|| format!("{} holds no genome", genome.display()))?,
@@ -538,16 +529,15 @@ pub(crate) fn terrain_bench(
             .lines()
             .collect::<Vec<_>>()
             .join(", ");
-        let mut engines = vec!["mujoco"];
-        if rapier && cfg!(feature = "rapier") {
-            engines.push("rapier");
-        }
-        for engine in engines {
+        let engines = Engine::ALL
+            .iter()
+            .filter(|&&e| rapier || e == Engine::Mujoco);
+        for &engine in engines {
             cells.push((
                 TerrainCost {
                     terrain: name.to_owned(),
                     environment: environment.clone(),
-                    engine,
+                    engine: engine.name(),
                     steps: 0,
                     us_per_step: vec![],
                     best_us_per_step: f64::INFINITY,
@@ -561,16 +551,8 @@ pub(crate) fn terrain_bench(
     }
     for _ in 0..repeats.max(1) {
         for (cost, p) in &mut cells {
-            let (cpu, wall, steps, stable) = match cost.engine {
-                #[cfg(feature = "rapier")]
-                "rapier" => timed_run(
-                    &modevo::sim::rapier::RapierBackend::default(),
-                    &robot,
-                    p,
-                    seconds,
-                )?,
-                _ => timed_run(&MujocoBackend, &robot, p, seconds)?,
-            };
+            let engine: Engine = cost.engine.parse()?;
+            let (cpu, wall, steps, stable) = timed_run(&engine.backend(), &robot, p, seconds)?;
             let per = |s: f64| s * 1e6 / steps.max(1) as f64;
             let us = per(cpu);
             cost.steps = steps;

@@ -222,7 +222,8 @@ fn run_then_resume_from_the_command_line() {
     let (_, se) = text(&o);
     assert!(!o.status.success());
     assert!(se.contains("below the 2 generations already done"), "{se}");
-    // --run-index runs exactly one run; out of range is an error.
+    // --array-index runs exactly one run; out of range is an error (under the old name,
+    // --run-index, which still works).
     let one = t.path().join("one");
     let o = modevo(&[
         "run",
@@ -230,7 +231,7 @@ fn run_then_resume_from_the_command_line() {
         cfg.to_str().unwrap(),
         "--out",
         one.to_str().unwrap(),
-        "--run-index",
+        "--array-index",
         "1",
         "--quiet",
     ]);

@@ -61,7 +61,7 @@ fn slurm_array_task_id_picks_the_run_folder() {
     assert_eq!(names, ["run_002"]);
     let info = std::fs::read_to_string(t.path().join("a/run_002/run.json")).unwrap();
     assert!(info.contains("\"run_index\": 2,"), "{info}");
-    ok(&run_tiny(&t.path().join("b"), &["--run-index", "2"]));
+    ok(&run_tiny(&t.path().join("b"), &["--array-index", "2"]));
     assert_eq!(
         results(&t.path().join("a/run_002")),
         results(&t.path().join("b/run_002"))
@@ -75,15 +75,15 @@ fn slurm_array_task_id_picks_the_run_folder() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("run index 3 is out of range"), "{err}");
+    assert!(err.contains("array index 3 is out of range"), "{err}");
 }
 
 #[test]
 fn a_repeated_run_on_a_finished_folder_changes_nothing() {
     let t = tempfile::tempdir().unwrap();
-    ok(&run_tiny(t.path(), &["--run-index", "0"]));
+    ok(&run_tiny(t.path(), &["--array-index", "0"]));
     let before = results(&t.path().join("run_000"));
-    ok(&run_tiny(t.path(), &["--run-index", "0"]));
+    ok(&run_tiny(t.path(), &["--array-index", "0"]));
     assert_eq!(results(&t.path().join("run_000")), before);
 }
 
@@ -91,7 +91,7 @@ fn a_repeated_run_on_a_finished_folder_changes_nothing() {
 fn sigterm_checkpoints_and_the_continued_run_is_identical() {
     let t = tempfile::tempdir().unwrap();
     let dir = t.path().join("run_001");
-    let args = ["--run-index", "1", "--generations", "12"];
+    let args = ["--array-index", "1", "--generations", "12"];
     let mut child = modevo()
         .args(["run", "--config", TINY, "--quiet", "--out"])
         .arg(t.path())
@@ -133,11 +133,11 @@ fn sigterm_checkpoints_and_the_continued_run_is_identical() {
 #[test]
 fn status_reads_run_folders_as_text_and_json() {
     let t = tempfile::tempdir().unwrap();
-    ok(&run_tiny(t.path(), &["--run-index", "0"]));
+    ok(&run_tiny(t.path(), &["--array-index", "0"]));
     // Run 1 as if stopped before its end: 2 of its 4 generations done, no final files.
     ok(&run_tiny(
         t.path(),
-        &["--run-index", "1", "--generations", "2"],
+        &["--array-index", "1", "--generations", "2"],
     ));
     let d1 = t.path().join("run_001");
     std::fs::remove_file(d1.join("final_front.json")).unwrap();

@@ -6,7 +6,7 @@ mod common;
 use common::cli::{assert_clean_failure, modevo, text};
 use common::in_pool;
 use modevo::config::Config;
-use modevo::eval::{evaluate, Failure, FailureMode, Robot, RunKind, TrialBench};
+use modevo::eval::{evaluate, Failure, FailureMode, Robot, RunKind, SettledBody};
 use modevo::genome::Genome;
 use modevo::moo::map_elites::{Assessment, Grid, MapElites, MapElitesParams, QdProblem};
 use modevo::recovery::gp::{matern52, ucb_argmax, Gp};
@@ -196,7 +196,7 @@ fn trials_are_the_evaluations_runs() {
     let robot = Robot::develop(&walker(), &config.develop());
     let p = config.protocol();
     let e = evaluate(&MujocoBackend, std::slice::from_ref(&robot), &p).remove(0);
-    let bench = TrialBench::new(&MujocoBackend, &robot.body, &p).unwrap();
+    let bench = SettledBody::new(&MujocoBackend, &robot.body, &p).unwrap();
     let intact = bench.run(&robot.genome, &RunKind::Intact);
     assert_eq!(intact.start, e.start);
     assert_eq!(intact.end, e.intact_final);

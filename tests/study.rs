@@ -168,7 +168,7 @@ fn one_task_of_a_study_as_slurm_runs_it() {
         s(&t.path().join("study.toml")),
         "--out",
         s(&t.path().join("one")),
-        "--run-index",
+        "--array-index",
         "3",
         "-q",
     ]));
@@ -184,10 +184,10 @@ fn one_task_of_a_study_as_slurm_runs_it() {
             s(&t.path().join("study.toml")),
             "--out",
             s(&t.path().join("x")),
-            "--task",
+            "--task", // the old name of --array-index
             "4",
         ]),
-        "task 4 is out of range",
+        "array index 4 is out of range",
     );
     // submit.sh sizes the array from the study and task 0 runs blind/run_000.
     let o = submit_task_0(t.path(), "study.toml", "slurm");
@@ -266,7 +266,7 @@ fn bad_study_files_are_clear_errors() {
         s(&p),
         "--out",
         s(&out),
-        "--task",
+        "--array-index",
         "0",
         "-q",
     ]));

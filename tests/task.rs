@@ -277,7 +277,7 @@ fn failure_choice_is_explicit_and_validated() {
     let n = robot.body.joints.len();
     assert!(n >= 3, "the walker has {n} joints");
     c.evaluation.failure_modes = vec![FailureMode::Passive, FailureMode::Weak];
-    c.evaluation.failure_joints = task::JointChoice::List(vec![2, 0, 99]);
+    c.evaluation.failure_joints = modevo::eval::JointChoice::List(vec![2, 0, 99]);
     let e = evaluate(&MujocoBackend, std::slice::from_ref(&robot), &c.protocol()).remove(0);
     let runs: Vec<(FailureMode, Vec<usize>)> = e
         .failures
@@ -294,7 +294,7 @@ fn failure_choice_is_explicit_and_validated() {
             (Weak, vec![0])
         ]
     );
-    c.evaluation.failure_joints = task::JointChoice::Sample { sample: 2, seed: 4 };
+    c.evaluation.failure_joints = modevo::eval::JointChoice::Sample { sample: 2, seed: 4 };
     let e = evaluate(&MujocoBackend, std::slice::from_ref(&robot), &c.protocol()).remove(0);
     assert_eq!(e.failures.len(), 4);
 }

@@ -1530,7 +1530,7 @@ pub fn commands(l: &Local, dir: &Path) -> Vec<Subcommand> {
                 ("--runs", V::Int),
                 ("--generations", V::Int),
                 ("--threads", V::Int),
-                ("--run-index", V::Int),
+                ("--array-index", V::Int),
             ],
         ),
         (

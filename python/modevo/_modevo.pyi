@@ -207,7 +207,7 @@ def run_study(
     study: PathLike,
     out: Optional[PathLike] = None,
     threads: Optional[int] = None,
-    task: Optional[int] = None,
+    array_index: Optional[int] = None,
 ) -> List[Tuple[pathlib.Path, str]]:
     """Runs a study file's runs (as `modevo study`): `[(run folder, "finished" | "interrupted")]`."""
     ...

@@ -16,18 +16,25 @@ fn drive(
     record: &StudyRecord,
     configs: &[Config],
     out: &Path,
-    task: Option<usize>,
+    array_index: Option<usize>,
     threads: Option<usize>,
     edits: Edits,
 ) -> anyhow::Result<Vec<(PathBuf, String)>> {
     let stop = AtomicBool::new(false);
-    let done = study::drive(record, configs, out, task, edits, |config, opened| {
-        let mut run = opened.run;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads.unwrap_or(config.experiment.threads))
-            .build()?;
-        Ok::<_, anyhow::Error>(pool.install(|| run.advance(&stop, |_| {}))?)
-    })?;
+    let done = study::drive(
+        record,
+        configs,
+        out,
+        array_index,
+        edits,
+        |config, opened| {
+            let mut run = opened.run;
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(config.experiment.threads))
+                .build()?;
+            Ok::<_, anyhow::Error>(pool.install(|| run.advance(&stop, |_| {}))?)
+        },
+    )?;
     Ok(done
         .into_iter()
         .map(|(dir, status)| {
@@ -42,22 +49,23 @@ fn drive(
 
 /// Runs the study of `study` (a study file: docs/study.md) into `out` (default
 /// `runs/<study name>`), as `modevo study` does: run 0 of every condition, then run 1, …;
-/// a folder already holding the study is continued. `task` runs one array task only
-/// (condition-major). Returns `[(run folder, "finished" | "interrupted"), ...]`.
+/// a folder already holding the study is continued. `array_index` runs one run only
+/// (condition-major: index k is condition k / runs, run k % runs), as one job of a job
+/// array would. Returns `[(run folder, "finished" | "interrupted"), ...]`.
 #[pyfunction]
-#[pyo3(signature = (study, out = None, threads = None, task = None))]
+#[pyo3(signature = (study, out = None, threads = None, array_index = None))]
 pub(crate) fn run_study(
     py: Python<'_>,
     study: PathBuf,
     out: Option<PathBuf>,
     threads: Option<usize>,
-    task: Option<usize>,
+    array_index: Option<usize>,
 ) -> PyResult<Vec<(PathBuf, String)>> {
     py.allow_threads(|| -> anyhow::Result<_> {
         let s = Study::load(&study)?;
         let out = out.unwrap_or_else(|| Path::new("runs").join(&s.name));
         let (record, configs) = study::prepare(&s, &out)?;
-        drive(&record, &configs, &out, task, threads, Edits::Refuse)
+        drive(&record, &configs, &out, array_index, threads, Edits::Refuse)
     })
     .map_err(run_error)
 }

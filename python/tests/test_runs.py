@@ -154,9 +154,9 @@ def test_a_study_run_and_resumed_from_python_equals_the_cli(cli, tiny_config_pat
         '[conditions.paper]\n\n[conditions.blind.task]\nkind = "damage_blind"\n'
     )
     cli("study", study, "--out", tmp_path / "cli", "-q")
-    # One array task (condition-major over the conditions in name order, blind then
-    # paper: task 1 is paper's run 0) ...
-    done = modevo.run_study(study, tmp_path / "py", threads=1, task=1)
+    # One array index (condition-major over the conditions in name order, blind then
+    # paper: index 1 is paper's run 0) ...
+    done = modevo.run_study(study, tmp_path / "py", threads=1, array_index=1)
     assert done == [(tmp_path / "py" / "paper" / "run_000", "finished")]
     # ... then the rest, continued from the folder as `modevo resume` does.
     done = modevo.resume_study(tmp_path / "py", threads=2)
@@ -167,7 +167,7 @@ def test_a_study_run_and_resumed_from_python_equals_the_cli(cli, tiny_config_pat
         for f in SAME:
             assert (py_dir / f).read_bytes() == (cli_dir / f).read_bytes(), (run, f)
         assert csv_rows(py_dir / "generations.csv") == csv_rows(cli_dir / "generations.csv")
-    with pytest.raises(modevo.RunError, match="task 2 is out of range"):
-        modevo.run_study(study, tmp_path / "py", task=2)
+    with pytest.raises(modevo.RunError, match="array index 2 is out of range"):
+        modevo.run_study(study, tmp_path / "py", array_index=2)
     with pytest.raises(modevo.RunError, match="not a study folder|study.json"):
         modevo.resume_study(tmp_path / "cli" / "paper")

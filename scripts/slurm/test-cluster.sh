@@ -2,7 +2,7 @@
 # The Slurm scale-out end to end, on a real single-host Slurm (scripts/slurm/local-cluster.sh):
 #
 #  1. a 3-task job array of tests/cluster/tiny.toml, submitted with submit.sh, leaves three
-#     complete run folders; task 1's folder equals `modevo run --run-index 1` run here
+#     complete run folders; task 1's folder equals `modevo run --array-index 1` run here
 #     (array index → run folder and seed); `modevo status` (and `modevo report`, where this
 #     tree has it) read them;
 #  2. interruptions resume to the same result as an uninterrupted run:
@@ -13,7 +13,7 @@
 #     both compared with runs made here: generations.csv without wall_time_s,
 #     fronts.jsonl, final_front.json, final_population.json, checkpoint.json;
 #  3. a study (docs/study.md) of 2 conditions × 2 runs submitted as one 4-task array: every
-#     condition's run folders complete, task 3 equal to `modevo study --task 3` run here,
+#     condition's run folders complete, task 3 equal to `modevo study --array-index 3` run here,
 #     `modevo status` and `modevo compare` read the study folder.
 #
 # Installs Debian's slurmd, slurmctld, slurm-client and munge if missing (root needed, as
@@ -120,7 +120,7 @@ same_results() {
 # --- 1. a job array -------------------------------------------------------------------
 log "1. submitting a 3-task array of $CONFIG"
 job=$(scripts/slurm/submit.sh "$CONFIG" "$WORK/array" --cpus-per-task=1)
-"$MODEVO" run --config "$CONFIG" --out "$WORK/ref" --run-index 1 --quiet >/dev/null
+"$MODEVO" run --config "$CONFIG" --out "$WORK/ref" --array-index 1 --quiet >/dev/null
 wait_gone "$job" 180
 check_completed "$job" 3
 for i in 0 1 2; do
@@ -134,7 +134,7 @@ for i in 0 1 2; do
   log "   task $i: $(grep -c . "$WORK/array/slurm/"*_"$i".out) log lines, run folder complete"
 done
 same_results "$WORK/array/run_001" "$WORK/ref/run_001"
-log "   task 1's folder equals a run of --run-index 1 made outside Slurm"
+log "   task 1's folder equals a run of --array-index 1 made outside Slurm"
 "$MODEVO" status "$WORK/array" | tee "$WORK/status.txt"
 grep -q "^3 of 3 runs finished; 12/12 generations" "$WORK/status.txt" || fail "modevo status does not say 3 of 3 finished"
 "$MODEVO" status --json "$WORK/array" >"$WORK/status.json"
@@ -173,7 +173,7 @@ wait_generation "$out/run_002" 3 "$jt"
 scancel --batch --signal=USR1 "$task"
 log "   run 2: time-limit warning (SIGUSR1 to the batch script) after generation 3"
 for i in 1 2; do
-  "$MODEVO" run --config "$LONG_CONFIG" --out "$WORK/ref-long" --run-index "$i" --generations "$LONG" --quiet >/dev/null
+  "$MODEVO" run --config "$LONG_CONFIG" --out "$WORK/ref-long" --array-index "$i" --generations "$LONG" --quiet >/dev/null
 done
 wait_gone "$jr" 240
 wait_gone "$jt" 240
@@ -209,7 +209,7 @@ runs = 2
 kind = "damage_blind"
 EOS
 js=$(scripts/slurm/submit.sh "$study" "$WORK/study" --cpus-per-task=1)
-"$MODEVO" study "$study" --out "$WORK/study-ref" --task 3 --quiet >/dev/null
+"$MODEVO" study "$study" --out "$WORK/study-ref" --array-index 3 --quiet >/dev/null
 wait_gone "$js" 180
 check_completed "$js" 4
 for d in blind/run_000 blind/run_001 paper/run_000 paper/run_001; do

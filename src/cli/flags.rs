@@ -2,7 +2,7 @@
 //! `--kappa must be a finite number ≥ 0, got NaN`. Each command checks its flags before it
 //! reads a file or starts a thread, so a bad flag costs nothing and is what is reported.
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use modevo::base::num;
 
 /// `--engine`: an engine's name (`modevo::sim::Engine`), the same names as Python's
@@ -21,6 +21,20 @@ fn unit(of: &str) -> String {
 }
 
 /// `flag` must be a finite number (any sign): NaN and ±∞ are refused.
+/// The index of one job of a job array (`run --array-index`, `study --array-index`): the
+/// flag's value, else `$SLURM_ARRAY_TASK_ID` when that is set, else none (every run).
+pub(crate) fn array_index(flag: Option<usize>) -> Result<Option<usize>> {
+    match flag {
+        Some(k) => Ok(Some(k)),
+        None => match std::env::var("SLURM_ARRAY_TASK_ID") {
+            Ok(v) => Ok(Some(v.trim().parse::<usize>().with_context(|| {
+                format!("SLURM_ARRAY_TASK_ID={v:?} is not an array index")
+            })?)),
+            Err(_) => Ok(None),
+        },
+    }
+}
+
 pub(crate) fn finite(flag: &str, v: f64, of: &str) -> Result<()> {
     if !v.is_finite() {
         bail!("{flag} must be a finite number{}, got {}", unit(of), num(v));

@@ -69,7 +69,7 @@ fn robot_kind(path: &Path) -> Result<RobotFile> {
     // Through the bounded read: `render /dev/zero` read without end.
     let text = modevo::base::read_user_file(
         path,
-        modevo::mujoco::guard::MAX_FILE_BYTES,
+        modevo::mujoco::screen::MAX_FILE_BYTES,
         "a robot file (a genome or an MJCF model)",
     )
     .with_context(|| format!("cannot read {}", path.display()))?;

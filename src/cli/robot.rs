@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use modevo::config::Config;
 use modevo::eval::json::{evaluation_json, spread, Placeholders, Size};
-use modevo::eval::{damage::joints_label, evaluate_with_runs, Robot};
+use modevo::eval::{evaluate_with_runs, joints_label, Robot};
 use modevo::export::export_robot_with_protocol;
 use modevo::genome::Genome;
 use modevo::mjcf;

@@ -33,10 +33,10 @@ pub(crate) struct RunArgs {
     /// Worker threads (overrides experiment.threads; 0 = one per core).
     #[arg(long)]
     threads: Option<usize>,
-    /// Run only run number I of the experiment (0-based), e.g. one Slurm array task;
-    /// defaults to $SLURM_ARRAY_TASK_ID when that is set.
-    #[arg(long)]
-    run_index: Option<usize>,
+    /// Run only run I of the experiment (0-based), e.g. one job of a Slurm job array;
+    /// defaults to $SLURM_ARRAY_TASK_ID when that is set (alias: --run-index).
+    #[arg(long, value_name = "I", alias = "run-index")]
+    array_index: Option<usize>,
     #[command(flatten)]
     output: OutputArgs,
 }
@@ -206,7 +206,7 @@ pub(crate) fn report(statuses: &[(PathBuf, RunStatus)], quiet: bool) -> Outcome 
 pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
     if modevo::study::is_study_file(&a.config) {
         // A study given where a config goes (Slurm's experiment.sbatch): its runs, or
-        // one array task of them.
+        // the one at the array index.
         if a.seed.is_some() || a.runs.is_some() || a.generations.is_some() {
             bail!(
                 "{} is a study file: --seed, --runs and --generations apply to a config (set them in the study's base or conditions)",
@@ -217,7 +217,7 @@ pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
             study: a.config,
             out: a.out,
             threads: a.threads,
-            task: a.run_index,
+            array_index: a.array_index,
             quiet: a.output.quiet,
         });
     }
@@ -244,21 +244,11 @@ pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
             a.config.display()
         );
     }
-    let index = match a.run_index {
-        Some(i) => Some(i),
-        None => match std::env::var("SLURM_ARRAY_TASK_ID") {
-            Ok(v) => Some(
-                v.trim()
-                    .parse::<usize>()
-                    .with_context(|| format!("SLURM_ARRAY_TASK_ID={v:?} is not a run index"))?,
-            ),
-            Err(_) => None,
-        },
-    };
+    let index = super::flags::array_index(a.array_index)?;
     let runs: Vec<usize> = match index {
         Some(i) if i >= config.experiment.runs => {
             bail!(
-                "run index {i} is out of range: the experiment has {} runs (0..{})",
+                "array index {i} is out of range: the experiment has {} runs (0..{})",
                 config.experiment.runs,
                 config.experiment.runs
             )

@@ -2,8 +2,8 @@
 //! (crates/evolve/src/study, docs/study.md), resumable like an experiment.
 
 use super::run::{drive_run, pool, report, stop_flag};
-use super::Outcome;
-use anyhow::{bail, Context, Result};
+use super::{flags, Outcome};
+use anyhow::{bail, Result};
 use clap::Args;
 use modevo::config::Config;
 use modevo::experiment::Edits;
@@ -21,26 +21,14 @@ pub(crate) struct StudyArgs {
     /// Worker threads (overrides experiment.threads; 0 = one per core).
     #[arg(long)]
     pub(crate) threads: Option<usize>,
-    /// Run only task K of the study (condition K / runs, run K mod runs), e.g. one Slurm
-    /// array task; defaults to $SLURM_ARRAY_TASK_ID when that is set.
-    #[arg(long)]
-    pub(crate) task: Option<usize>,
+    /// Run only run K of the study (condition K / runs, run K mod runs), e.g. one job of
+    /// a Slurm job array; defaults to $SLURM_ARRAY_TASK_ID when that is set (alias:
+    /// --task).
+    #[arg(long, value_name = "K", alias = "task")]
+    pub(crate) array_index: Option<usize>,
     /// No progress output at all.
     #[arg(long, short)]
     pub(crate) quiet: bool,
-}
-
-/// The array task named by `--task` or `$SLURM_ARRAY_TASK_ID`.
-pub(crate) fn task_index(task: Option<usize>) -> Result<Option<usize>> {
-    match task {
-        Some(k) => Ok(Some(k)),
-        None => match std::env::var("SLURM_ARRAY_TASK_ID") {
-            Ok(v) => Ok(Some(v.trim().parse::<usize>().with_context(|| {
-                format!("SLURM_ARRAY_TASK_ID={v:?} is not a task index")
-            })?)),
-            Err(_) => Ok(None),
-        },
-    }
 }
 
 #[derive(Args, Debug)]
@@ -118,12 +106,12 @@ pub(crate) fn run(a: StudyArgs) -> Result<Outcome> {
         .clone()
         .unwrap_or_else(|| Path::new("runs").join(&study.name));
     let (record, conditions) = study::prepare(&study, &out)?;
-    let task = task_index(a.task)?;
+    let array_index = flags::array_index(a.array_index)?;
     drive(
         &record,
         &conditions,
         &out,
-        task,
+        array_index,
         a.threads,
         a.quiet,
         Edits::Refuse,
@@ -143,26 +131,33 @@ pub(crate) fn resume(
 }
 
 /// Runs the study's runs: all of them (run 0 of every condition first, then run 1, …, so
-/// that an interrupted study stays balanced), or array task `task` only.
+/// that an interrupted study stays balanced), or the run at `array_index` only.
 #[allow(clippy::too_many_arguments)]
 fn drive(
     record: &StudyRecord,
     configs: &[Config],
     out: &Path,
-    task: Option<usize>,
+    array_index: Option<usize>,
     threads: Option<usize>,
     quiet: bool,
     edits: Edits,
 ) -> Result<Outcome> {
     let stop = stop_flag();
     let log = Mutex::new(());
-    let statuses = study::drive(record, configs, out, task, edits, |config, opened| {
-        if let Some(w) = &opened.warning {
-            eprintln!("warning: {w}");
-        }
-        let pool = pool(threads.unwrap_or(config.experiment.threads))?;
-        pool.install(|| drive_run(opened.run, quiet, &stop, &log))
-    })?;
+    let statuses = study::drive(
+        record,
+        configs,
+        out,
+        array_index,
+        edits,
+        |config, opened| {
+            if let Some(w) = &opened.warning {
+                eprintln!("warning: {w}");
+            }
+            let pool = pool(threads.unwrap_or(config.experiment.threads))?;
+            pool.install(|| drive_run(opened.run, quiet, &stop, &log))
+        },
+    )?;
     if !quiet {
         println!("study folder: {}", out.display());
     }

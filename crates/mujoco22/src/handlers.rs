@@ -1,7 +1,7 @@
 //! MuJoCo's user error/warning callbacks.
 //!
 //! `mju_error` must not return. Ours panics with a [`MujocoPanic`] payload through the
-//! `C-unwind` ABI; [`guard`] catches it around each call into MuJoCo and turns it into an
+//! `C-unwind` ABI; [`catching`] catches it around each call into MuJoCo and turns it into an
 //! `Err`. Warnings are recorded per thread (the thread that called MuJoCo) and returned to
 //! whoever asks; nothing is printed and no MUJOCO_LOG.TXT is written.
 
@@ -62,7 +62,7 @@ pub(crate) fn install() {
 
 /// Runs `f` (a call into MuJoCo), turning an `mju_error` raised inside into an `Err`.
 #[inline]
-pub(crate) fn guard<T>(f: impl FnOnce() -> T) -> Result<T, MujocoError> {
+pub(crate) fn catching<T>(f: impl FnOnce() -> T) -> Result<T, MujocoError> {
     match panic::catch_unwind(AssertUnwindSafe(f)) {
         Ok(v) => Ok(v),
         Err(payload) => match payload.downcast::<MujocoPanic>() {

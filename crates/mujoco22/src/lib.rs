@@ -10,7 +10,7 @@
 //!   `MUJOCO_LOG.TXT` and exits). [`init`] installs handlers so that an error inside MuJoCo
 //!   unwinds back into Rust as [`MujocoError::Runtime`] and warnings are recorded, never
 //!   written to a log file (docs/architecture.md, "crates/mujoco22 — the FFI layer").
-//! * Before MuJoCo compiles a model from a user's file or text, [`guard`] scans it and
+//! * Before MuJoCo compiles a model from a user's file or text, [`screen`] scans it and
 //!   refuses what MuJoCo 2.2 cannot survive (sizes that overflow its buffers and crash the
 //!   process, counts that make its compiler run for minutes), naming the element, the
 //!   attribute and the limit ([`MujocoError::Refused`]).
@@ -18,11 +18,11 @@
 
 mod data;
 mod ffi;
-pub mod guard;
 mod handlers;
 mod model;
 #[cfg(feature = "render")]
 mod render;
+pub mod screen;
 
 pub use data::{Data, Instability, Snapshot};
 pub use model::{Model, ObjectKind};

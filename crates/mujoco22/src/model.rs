@@ -1,6 +1,6 @@
 //! Compiled MuJoCo models.
 
-use super::{ffi, guard, handlers, init, MujocoError};
+use super::{ffi, handlers, init, screen, MujocoError};
 use std::ffi::{c_char, CStr, CString};
 use std::path::Path;
 use std::ptr::NonNull;
@@ -112,7 +112,7 @@ fn one_paragraph(s: &str) -> String {
 impl Model {
     /// Compiles MJCF text, read through an in-memory VFS (no temporary files). `label`
     /// names the model in error messages (e.g. the file it came from). The text is first
-    /// checked against modevo's limits ([`super::guard`]).
+    /// checked against modevo's limits ([`super::screen`]).
     pub fn from_xml_str(xml: &str, label: &str) -> Result<Model, MujocoError> {
         Self::from_xml_str_with_files(xml, &[], label)
     }
@@ -125,7 +125,7 @@ impl Model {
         label: &str,
     ) -> Result<Model, MujocoError> {
         init()?;
-        guard::check_str(xml, label)?;
+        screen::check_str(xml, label)?;
         let too_large = |what: &str| MujocoError::Load {
             model: label.to_owned(),
             message: format!("{what} larger than 2 GiB"),
@@ -156,7 +156,7 @@ impl Model {
                 unsafe { ffi::mj_defaultVFS(v.as_mut()) };
                 v
             });
-            handlers::guard(|| {
+            handlers::catching(|| {
                 // SAFETY: vfs is a valid mjVFS owned by this thread and holds no file (every
                 // use below removes the ones it adds); mj_makeEmptyFileVFS allocates `len`
                 // bytes for each new slot (every len fits an i32, checked above), which we
@@ -208,19 +208,19 @@ impl Model {
 
     /// Compiles an MJCF file (relative includes and assets resolve against its folder).
     /// The file and what it includes are first checked against modevo's limits
-    /// ([`super::guard`]).
+    /// ([`super::screen`]).
     pub fn from_xml_file(path: &Path) -> Result<Model, MujocoError> {
         init()?;
         let label = path.display().to_string();
         // Also refuses what is not a regular file, before MuJoCo opens it.
-        guard::check_file(path)?;
+        screen::check_file(path)?;
         let cpath =
             CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| MujocoError::Load {
                 model: label.clone(),
                 message: "path contains a NUL byte".into(),
             })?;
         let mut err = vec![0 as c_char; ERROR_BUF];
-        let result = handlers::guard(|| {
+        let result = handlers::catching(|| {
             // SAFETY: cpath is NUL-terminated; a null VFS makes MuJoCo read the file itself;
             // `err` has ERROR_BUF bytes and MuJoCo writes at most ERROR_BUF-1.
             unsafe {

@@ -179,7 +179,7 @@ impl Renderer {
         // structs that MuJoCo initialises; the model is valid for the call. The flags are
         // set before each allocating call so Drop frees exactly what exists, even if an
         // mju_error unwinds out of the next call.
-        handlers::guard(|| unsafe {
+        handlers::catching(|| unsafe {
             ffi::mjv_defaultOption(&mut option);
             ffi::mjv_defaultPerturb(&mut perturb);
             ffi::mjv_defaultScene(scene);
@@ -189,12 +189,12 @@ impl Renderer {
         r.perturb = perturb;
         r.scene_made = true;
         // SAFETY: as above; mjv_makeScene allocates the scene's buffers for `model`.
-        handlers::guard(|| unsafe { ffi::mjv_makeScene(model.as_ptr(), scene, maxgeom) })?;
+        handlers::catching(|| unsafe { ffi::mjv_makeScene(model.as_ptr(), scene, maxgeom) })?;
         r.context_made = true;
         // SAFETY: the OSMesa context is current on this thread (make_current above), which
         // mjr_makeContext needs to load OpenGL and upload the model's resources; `source`
         // has the same resources as `model`, with a big enough offscreen buffer.
-        handlers::guard(|| unsafe {
+        handlers::catching(|| unsafe {
             ffi::mjr_makeContext(
                 source.as_ptr(),
                 context,
@@ -291,7 +291,7 @@ impl Renderer {
         // SAFETY: the scene was made for a model with this fingerprint. mjv_updateScene
         // takes `mjData*` but only reads the state (Data is not Sync, so nothing steps it
         // meanwhile); it writes the scene and the camera, both exclusively ours.
-        handlers::guard(|| unsafe {
+        handlers::catching(|| unsafe {
             ffi::mjv_updateScene(
                 m,
                 d,
@@ -310,7 +310,7 @@ impl Renderer {
         // SAFETY: the context was made with this scene's model and is current on this
         // thread; `rgb` has the w*h*3 bytes that mjr_readPixels writes for this viewport,
         // and no depth is asked for.
-        handlers::guard(|| unsafe {
+        handlers::catching(|| unsafe {
             ffi::mjr_setBuffer(ffi::mjtFramebuffer::mjFB_OFFSCREEN as c_int, context);
             ffi::mjr_render(viewport, scene, context);
             ffi::mjr_readPixels(
@@ -371,12 +371,12 @@ impl Drop for Renderer {
             // SAFETY: the context was initialised by mjr_defaultContext/mjr_makeContext and
             // is freed once; our GL context is current. mjr_freeContext only deletes the
             // objects it finds (ids not zero) and frees its arrays.
-            let _ = handlers::guard(|| unsafe { ffi::mjr_freeContext(self.context.as_mut()) });
+            let _ = handlers::catching(|| unsafe { ffi::mjr_freeContext(self.context.as_mut()) });
         }
         if self.scene_made {
             // SAFETY: the scene was initialised by mjv_defaultScene (and maybe
             // mjv_makeScene) and is freed once; mjv_freeScene frees only what was allocated.
-            let _ = handlers::guard(|| unsafe { ffi::mjv_freeScene(self.scene.as_mut()) });
+            let _ = handlers::catching(|| unsafe { ffi::mjv_freeScene(self.scene.as_mut()) });
         }
         // SAFETY: release the thread's current context (null context and buffer is
         // OSMesa's "make nothing current"), then destroy ours once; `window` is freed only

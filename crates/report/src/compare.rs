@@ -92,13 +92,13 @@ impl Task for HeldOut {
         }
         let singles = FailureSet {
             modes,
-            joints: modevo_evolve::task::JointChoice::All,
+            joints: modevo_evolve::eval::JointChoice::All,
             pairs: false,
             ..configured.clone()
         };
         let pairs = FailureSet {
             modes: vec![FailureMode::Passive],
-            joints: modevo_evolve::task::JointChoice::All,
+            joints: modevo_evolve::eval::JointChoice::All,
             pairs: true,
             ..configured.clone()
         };

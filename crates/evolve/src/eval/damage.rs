@@ -1,11 +1,9 @@
 //! Damage as the simulation applies it (paper §6, Cully et al. 2015): the controller-side
-//! part of a failure ([`Damage`]) and resilience profiles. Which failures a robot runs is
-//! the task's choice (`crate::task::failures`, re-exported here).
+//! part of a failure ([`Damage`]) and resilience profiles. What a failure is lives in
+//! [`super::failures`]; which failures a robot runs is the task's choice.
 
+use super::failures::{Failure, FailureMode};
 use super::Evaluation;
-pub use crate::task::failures::{
-    joints_label, pairs, Failure, FailureMode, FailureSet, JointChoice,
-};
 use serde::Serialize;
 
 /// What the controller loop must do differently during a damaged run (the damage that

@@ -653,7 +653,7 @@ mod tests {
     use crate::config::Config;
     use crate::eval::{drive, evaluate_with_runs};
     use modevo_model::genome::Genome;
-    use modevo_sim::mujoco::MujocoBackend;
+    use modevo_sim::{Engine, EngineBackend, EngineWorld};
 
     fn walker() -> (Robot, Protocol) {
         let path = concat!(
@@ -670,7 +670,7 @@ mod tests {
     }
 
     /// Drives an episode with modevo's controller to its end; the torques of every step.
-    fn run(ep: &mut Episode<MujocoBackend>) -> Vec<f64> {
+    fn run(ep: &mut Episode<EngineBackend>) -> Vec<f64> {
         ep.reset().unwrap();
         let mut policy = ep.controller_policy();
         let (mut action, mut torques) = (Vec::new(), Vec::new());
@@ -686,8 +686,8 @@ mod tests {
     fn intact_episode_sees_drives_torques() {
         let (robot, p) = walker();
         // `drive` on the same settled snapshot, every step's torques recorded.
-        let settled = settle(&MujocoBackend, &robot.body, &p).unwrap();
-        let mut w = <MujocoBackend as Backend>::World::fork(&settled.snapshot).unwrap();
+        let settled = settle(&Engine::Mujoco.backend(), &robot.body, &p).unwrap();
+        let mut w = EngineWorld::fork(&settled.snapshot).unwrap();
         let mut ctrl = Controller::new(&robot.genome, &robot.body, p.limits(), &p.control);
         let mut want = Vec::new();
         let n = robot.body.joints.len();
@@ -701,7 +701,7 @@ mod tests {
         )
         .unwrap();
         assert!(stable);
-        let mut ep = Episode::new(MujocoBackend, robot, &p, None, None).unwrap();
+        let mut ep = Episode::new(Engine::Mujoco.backend(), robot, &p, None, None).unwrap();
         let got = run(&mut ep);
         assert_eq!(got.len(), want.len());
         assert!(got
@@ -715,10 +715,15 @@ mod tests {
     #[test]
     fn every_failure_episode_gives_evaluates_progress() {
         let (robot, p) = walker();
-        let (e, _) =
-            evaluate_with_runs(&MujocoBackend, std::slice::from_ref(&robot), &p, false).remove(0);
+        let (e, _) = evaluate_with_runs(
+            &Engine::Mujoco.backend(),
+            std::slice::from_ref(&robot),
+            &p,
+            false,
+        )
+        .remove(0);
         assert!(e.stable && !e.failures.is_empty());
-        let mut ep = Episode::new(MujocoBackend, robot.clone(), &p, None, None).unwrap();
+        let mut ep = Episode::new(Engine::Mujoco.backend(), robot.clone(), &p, None, None).unwrap();
         run(&mut ep);
         assert_eq!(ep.outcome().dis.to_bits(), e.dis.to_bits());
         for f in &e.failures {
@@ -726,8 +731,14 @@ mod tests {
                 mode: f.mode,
                 joints: f.joints.clone(),
             };
-            let mut ep =
-                Episode::new(MujocoBackend, robot.clone(), &p, Some(failure), None).unwrap();
+            let mut ep = Episode::new(
+                Engine::Mujoco.backend(),
+                robot.clone(),
+                &p,
+                Some(failure),
+                None,
+            )
+            .unwrap();
             run(&mut ep);
             // Twice: a reset starts the same run.
             run(&mut ep);
@@ -737,7 +748,7 @@ mod tests {
             assert_eq!(o.rem.unwrap().to_bits(), f.rem.to_bits(), "{f:?}");
         }
         // One episode switched from failure to failure runs the same runs.
-        let mut ep = Episode::new(MujocoBackend, robot.clone(), &p, None, None).unwrap();
+        let mut ep = Episode::new(Engine::Mujoco.backend(), robot.clone(), &p, None, None).unwrap();
         for f in &e.failures {
             let failure = Failure {
                 mode: f.mode,
@@ -764,7 +775,7 @@ mod tests {
         let n = robot.body.joints.len();
         let bad = |joints: Vec<usize>| {
             Episode::new(
-                MujocoBackend,
+                Engine::Mujoco.backend(),
                 robot.clone(),
                 &p,
                 Some(Failure {
@@ -780,7 +791,8 @@ mod tests {
         assert!(bad(vec![n]).contains("does not exist"));
         assert!(bad(vec![0, 0]).contains("named twice"));
         assert!(bad(vec![]).contains("at least one"));
-        let mut ep = Episode::new(MujocoBackend, robot, &p, None, Some([0.0, 2.0])).unwrap();
+        let mut ep =
+            Episode::new(Engine::Mujoco.backend(), robot, &p, None, Some([0.0, 2.0])).unwrap();
         assert_eq!(ep.heading(), [0.0, 1.0]);
         assert!(
             ep.step(&vec![0.0; n], Actuation::Torque).is_err(),

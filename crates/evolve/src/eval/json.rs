@@ -2,7 +2,7 @@
 //! and for the Python package's `Evaluation.to_dict()`, which differ only in what an
 //! invalid robot's placeholders become.
 
-use super::damage::joints_label;
+use super::failures::joints_label;
 use super::{Aggregate, EvalConfig, Evaluation, Replicate};
 use serde_json::{json, Value};
 

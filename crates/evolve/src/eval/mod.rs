@@ -7,13 +7,15 @@
 
 pub mod damage;
 pub mod episode;
+pub mod failures;
 pub mod json;
 pub mod race;
 pub mod runner;
-pub mod trial;
+pub mod settled_body;
 
-pub use damage::{Damage, Failure, FailureMode, FailureSet, JointChoice};
+pub use damage::Damage;
 pub use episode::{Actuation, ControllerPolicy, Episode, EpisodeError, EpisodeOutcome};
+pub use failures::{joints_label, pairs, Failure, FailureMode, FailureSet, JointChoice};
 
 pub use crate::task::objectives::{self, objectives, FailureOutcome, ObjectiveParams, Objectives};
 pub use crate::task::{Measured, TaskRef, UNSTABLE_REM};
@@ -22,7 +24,7 @@ pub use runner::{
     damaged, drive, settle, settle_world, start_run, RunKind, RunPath, RunStart, Settled,
     Trajectory,
 };
-pub use trial::{TrialBench, TrialOutcome};
+pub use settled_body::{RunResult, SettledBody};
 
 use modevo_model::control::{ControlConfig, MotorLimits};
 use modevo_model::genome::Genome;
@@ -52,7 +54,7 @@ pub struct EvalConfig {
     /// (the paper: `["passive"]`). At least one.
     pub failure_modes: Vec<FailureMode>,
     /// Which joints fail: `"all"` (the paper), a list of indices, or `{ sample = k, seed
-    /// = s }` (`crate::task::JointChoice`).
+    /// = s }` ([`JointChoice`]).
     #[serde(skip_serializing_if = "JointChoice::is_all")]
     pub failure_joints: JointChoice,
     /// Torque factor of a `weak` motor.

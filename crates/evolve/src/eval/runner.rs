@@ -13,8 +13,7 @@
 //! [`run`] is the three together for one (robot, run) pair, what the evaluation schedules
 //! as one rayon task.
 
-use super::{Damage, FailureMode, Protocol, Robot};
-use crate::task::Failure;
+use super::{Damage, Failure, FailureMode, Protocol, Robot};
 use modevo_model::control::{Controller, ModuleReading};
 use modevo_model::genome::Genome;
 use modevo_model::phenotype::Phenotype;

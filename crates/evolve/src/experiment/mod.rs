@@ -13,14 +13,14 @@ pub mod folders;
 pub mod health;
 pub mod history;
 pub(crate) mod lock;
-mod racing;
+mod offspring;
 pub mod record;
 mod variation;
 
 use history::History;
 use lock::FolderLock;
 
-pub use racing::{
+pub use offspring::{
     evaluate_external, evaluate_offspring, out_of_reach, EvalStats, ExternalObjectives, Simulated,
 };
 
@@ -347,7 +347,7 @@ pub fn run_folder_name(index: usize) -> String {
 }
 
 /// A generation's offspring evaluated: by the external objectives when the run has them,
-/// else with racing for a (μ+λ) survival keeping `mu` (racing.rs).
+/// else with racing for a (μ+λ) survival keeping `mu` (offspring.rs).
 fn evaluate_generation(
     config: &Config,
     protocol: &crate::eval::Protocol,
@@ -357,9 +357,9 @@ fn evaluate_generation(
     mu: usize,
 ) -> Result<(Vec<Individual>, EvalStats), RunError> {
     match external {
-        Some(f) => racing::evaluate_external(config, protocol, genomes, known, f)
+        Some(f) => offspring::evaluate_external(config, protocol, genomes, known, f)
             .map_err(RunError::Objectives),
-        None => Ok(racing::evaluate_offspring(
+        None => Ok(offspring::evaluate_offspring(
             config, protocol, genomes, known, mu,
         )),
     }

@@ -18,7 +18,7 @@
 pub mod gp;
 
 use crate::config::Config;
-use crate::eval::{objectives, Failure, FailureMode, Robot, RunKind, TrialBench};
+use crate::eval::{objectives, Failure, FailureMode, Robot, RunKind, SettledBody};
 use crate::experiment::lock::FolderLock;
 use crate::experiment::record::{self, Amendment, SelfDigest};
 use crate::experiment::{files, Edits, RunError};
@@ -143,7 +143,7 @@ pub struct TrialInfo {
 
 /// One robot's repertoire problem: controllers tried on its settled body.
 struct RobotQd<'a> {
-    bench: TrialBench<'a, EngineBackend>,
+    bench: SettledBody<'a, EngineBackend>,
     genome: Genome,
     layout: ControllerLayout,
     own: Vec<f64>,
@@ -286,8 +286,8 @@ fn settled<'a>(
     dir: &Path,
     robot: &Robot,
     protocol: &crate::eval::Protocol,
-) -> Result<TrialBench<'a, EngineBackend>, RecoveryError> {
-    TrialBench::new(backend, &robot.body, protocol).map_err(|e| RecoveryError::Folder {
+) -> Result<SettledBody<'a, EngineBackend>, RecoveryError> {
+    SettledBody::new(backend, &robot.body, protocol).map_err(|e| RecoveryError::Folder {
         path: dir.to_owned(),
         reason: format!("the robot cannot be simulated: {e}"),
     })

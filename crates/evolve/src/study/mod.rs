@@ -266,12 +266,6 @@ impl Study {
             conditions: self.conditions.iter().map(|c| c.name.clone()).collect(),
         }
     }
-
-    /// The (condition, run) pair of array task `k` (condition-major: task k is run
-    /// k mod runs of condition k / runs), e.g. a Slurm array index.
-    pub fn task(&self, k: usize) -> Option<(usize, usize)> {
-        (k < self.conditions.len() * self.runs).then(|| (k / self.runs, k % self.runs))
-    }
 }
 
 /// Names a condition cannot take: the study folder's own entries.
@@ -430,17 +424,17 @@ fn claim(dir: &Path) -> Result<std::fs::File, RunError> {
 
 /// The (condition, run) pairs a study runs, in the order it runs them: run 0 of every
 /// condition, then run 1, …, so that an interrupted study stays balanced; or, for array
-/// task `task` (Slurm's `$SLURM_ARRAY_TASK_ID`, condition-major: task k is condition
-/// k / runs, run k % runs), that one pair.
+/// index `array_index` (one job of a job array, e.g. Slurm's `$SLURM_ARRAY_TASK_ID`;
+/// condition-major: index k is condition k / runs, run k % runs), that one pair.
 pub fn run_order(
     record: &StudyRecord,
-    task: Option<usize>,
+    array_index: Option<usize>,
 ) -> Result<Vec<(usize, usize)>, RunError> {
     let (conditions, runs) = (record.conditions.len(), record.runs);
     let n = conditions * runs;
-    match task {
+    match array_index {
         Some(k) if k >= n => Err(RunError::OutOfRange(format!(
-            "task {k} is out of range: the study has {conditions} conditions × {runs} runs = {n} tasks (0..{n})"
+            "array index {k} is out of range: the study has {conditions} conditions × {runs} runs = {n} runs (0..{n})"
         ))),
         Some(k) => Ok(vec![(k / runs, k % runs)]),
         None => Ok((0..runs)
@@ -459,7 +453,7 @@ pub fn drive<E: From<RunError>>(
     record: &StudyRecord,
     configs: &[Config],
     out: &Path,
-    task: Option<usize>,
+    array_index: Option<usize>,
     edits: crate::experiment::Edits,
     mut advance: impl FnMut(
         &Config,
@@ -467,7 +461,7 @@ pub fn drive<E: From<RunError>>(
     ) -> Result<crate::experiment::RunStatus, E>,
 ) -> Result<Vec<(PathBuf, crate::experiment::RunStatus)>, E> {
     let mut done = Vec::new();
-    for (c, r) in run_order(record, task)? {
+    for (c, r) in run_order(record, array_index)? {
         let dir = run_dir(record, out, c, r);
         let opened = crate::experiment::Run::open_or_create(&configs[c], r, &dir, edits)?;
         let status = advance(&configs[c], opened)?;
@@ -774,8 +768,9 @@ mod tests {
                 },
             ],
         };
-        assert_eq!(s.task(0), Some((0, 0)));
-        assert_eq!(s.task(4), Some((1, 1)));
-        assert_eq!(s.task(6), None);
+        let r = s.record();
+        assert_eq!(run_order(&r, Some(0)).unwrap(), vec![(0, 0)]);
+        assert_eq!(run_order(&r, Some(4)).unwrap(), vec![(1, 1)]);
+        assert!(run_order(&r, Some(6)).is_err());
     }
 }

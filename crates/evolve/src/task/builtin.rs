@@ -274,7 +274,7 @@ impl Task for External {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::task::FailureMode;
+    use crate::eval::FailureMode;
 
     fn measured(f: &Failure) -> Measured<'_> {
         Measured {

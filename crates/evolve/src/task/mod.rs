@@ -14,11 +14,10 @@
 //! vocabulary evaluation and experiment share.
 
 pub mod builtin;
-pub mod failures;
 pub mod objectives;
 
+use crate::eval::{Failure, FailureMode, FailureSet};
 pub use builtin::{DamageBlind, External, Heading, Paper};
-pub use failures::{Failure, FailureMode, FailureSet, JointChoice};
 pub use objectives::{FailureOutcome, ObjectiveParams, Objectives};
 
 use modevo_moo::Sense;

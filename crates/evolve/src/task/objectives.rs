@@ -51,7 +51,7 @@ pub struct FailureOutcome {
     pub joint: usize,
     /// The kind of damage.
     #[serde(default)]
-    pub mode: super::FailureMode,
+    pub mode: crate::eval::FailureMode,
     /// Every damaged joint (one, or two for a pair).
     #[serde(default)]
     pub joints: Vec<usize>,
@@ -119,7 +119,7 @@ pub fn objectives(
             let progress = (fj[0] - i[0]) * d[0] + (fj[1] - i[1]) * d[1];
             FailureOutcome {
                 joint: j,
-                mode: super::FailureMode::Passive,
+                mode: crate::eval::FailureMode::Passive,
                 joints: vec![j],
                 final_xy: *fj,
                 rem,

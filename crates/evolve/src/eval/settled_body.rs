@@ -1,7 +1,8 @@
-//! Trials: many controllers tried on one fixed body (behaviour repertoires, recovery after
-//! damage; docs/recovery.md). The drop and the passive settle do not depend on the
-//! controller, so a [`TrialBench`] settles the body once and every trial forks its snapshot
-//! — the same runs, bit for bit, as the intact and damaged runs of [`super::evaluate_with`].
+//! Many controllers run on one body (behaviour repertoires, and the trials of recovery
+//! after damage; docs/recovery.md). The drop and the passive settle do not depend on the
+//! controller, so a [`SettledBody`] settles the body once and every run forks its
+//! snapshot — the same runs, bit for bit, as the intact and damaged runs of
+//! [`super::evaluate_with`].
 
 use super::runner::{self, settle, RunKind, Settled};
 use super::{Protocol, Robot};
@@ -9,10 +10,10 @@ use modevo_model::genome::Genome;
 use modevo_model::phenotype::Phenotype;
 use modevo_sim::Backend;
 
-/// What one trial did.
+/// What one run of a [`SettledBody`] did.
 #[derive(Clone, Debug, PartialEq)]
-pub struct TrialOutcome {
-    /// Centre of mass (x, y) after the settle: where every trial starts.
+pub struct RunResult {
+    /// Centre of mass (x, y) after the settle: where every run starts.
     pub start: [f64; 2],
     /// Centre of mass (x, y) at the end of the run.
     pub end: [f64; 2],
@@ -23,7 +24,7 @@ pub struct TrialOutcome {
     pub stable: bool,
 }
 
-impl TrialOutcome {
+impl RunResult {
     /// Displacement (x, y) from the start.
     pub fn displacement(&self) -> [f64; 2] {
         [self.end[0] - self.start[0], self.end[1] - self.start[1]]
@@ -36,18 +37,18 @@ impl TrialOutcome {
     }
 }
 
-/// A body dropped and settled once, ready for trials.
-pub struct TrialBench<'a, B: Backend> {
+/// A body dropped and settled once, ready for the runs of many controllers.
+pub struct SettledBody<'a, B: Backend> {
     backend: &'a B,
     body: Phenotype,
     settled: Settled<B::World>,
     protocol: Protocol,
 }
 
-impl<'a, B: Backend> TrialBench<'a, B> {
+impl<'a, B: Backend> SettledBody<'a, B> {
     /// Drops and settles `body` under the protocol's physics.
     pub fn new(backend: &'a B, body: &Phenotype, protocol: &Protocol) -> Result<Self, String> {
-        Ok(TrialBench {
+        Ok(SettledBody {
             backend,
             settled: settle(backend, body, protocol)?,
             body: body.clone(),
@@ -68,7 +69,7 @@ impl<'a, B: Backend> TrialBench<'a, B> {
     /// Runs the controllers of `genome` (whose body must be this bench's) from the settled
     /// pose for the protocol's duration, intact or under one damage. Safe to call from many
     /// threads at once.
-    pub fn run(&self, genome: &Genome, kind: &RunKind) -> TrialOutcome {
+    pub fn run(&self, genome: &Genome, kind: &RunKind) -> RunResult {
         let robot = Robot {
             genome: genome.clone(),
             body: self.body.clone(),
@@ -87,7 +88,7 @@ impl<'a, B: Backend> TrialBench<'a, B> {
                 .map(|w| (w[1][1] - w[0][1]).hypot(w[1][2] - w[0][2]))
                 .sum()
         });
-        TrialOutcome {
+        RunResult {
             start: self.start(),
             end: [o.final_com[0], o.final_com[1]],
             path_length,

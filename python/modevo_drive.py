@@ -510,6 +510,11 @@ def evaluate(folder, settle_time=None, duration=None, record=False, tolerance=No
         r.m.opt.tolerance = tolerance
     p = dict(r.c["protocol"] or PAPER_PROTOCOL)
     source = "controller.json" if r.c["protocol"] else "paper defaults"
+    task = p.get("task", "paper")
+    if task != "paper":
+        raise SystemExit(f"{r.file}: protocol.task is {task!r}: this driver computes the paper's "
+                         "objectives (docs/export.md, \"Objectives\") and would give another "
+                         "task's robot the wrong dis and rem")
     failures = (r.c["protocol"] or {}).get("failures") or [
         {"mode": "passive", "joints": [j]} for j in range(r.joints)]
     reps, how, speeds = replicate_plan(r, p)
@@ -523,7 +528,9 @@ def evaluate(folder, settle_time=None, duration=None, record=False, tolerance=No
         run_steps = rust_round(t / r.dt)
     out = {"format": EVAL_JSON_FORMAT, "engine": f"modevo_drive.py on MuJoCo {mujoco.__version__}",
            "modules": r.n, "joints": r.joints}
+    engine = r.c.get("engine") or {}
     driver = {"mujoco_version": mujoco.__version__, "protocol": source,
+              "evaluated_on": f"{engine.get('name', 'mujoco')} {engine.get('version', '2.2.2')}",
               "settle_steps": settle_steps, "run_steps": run_steps}
     trajectories = []
 

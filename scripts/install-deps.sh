@@ -50,15 +50,18 @@ else
   $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# Current MuJoCo (PyPI `mujoco`) and numpy for the tests that load and drive exported robots
-# outside MuJoCo 2.2 (tests/mjcf.rs, tests/export.rs, python/modevo_drive.py).
-if ! python3 -c "import mujoco, numpy" >/dev/null 2>&1; then
-  echo "install-deps: installing the Python packages mujoco and numpy (current MuJoCo, for the export tests)"
+# Current MuJoCo (PyPI `mujoco`, the version crates/mujoco4/MUJOCO_VERSION pins) and numpy:
+# the engine `mujoco-4` loads the wheel's libmujoco (crates/mujoco4 builds against its
+# headers), and the tests load and drive exported robots in it (tests/mjcf.rs,
+# tests/export.rs, python/modevo_drive.py).
+MUJOCO_PIN=$(tr -d '[:space:]' < "$(dirname "$0")/../crates/mujoco4/MUJOCO_VERSION")
+if ! python3 -c "import mujoco, numpy, sys; sys.exit(mujoco.__version__ != '$MUJOCO_PIN')" >/dev/null 2>&1; then
+  echo "install-deps: installing the Python packages mujoco==$MUJOCO_PIN and numpy (the current MuJoCo)"
   if ! python3 -m pip --version >/dev/null 2>&1; then
     $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends python3-pip
   fi
-  python3 -m pip install --quiet mujoco numpy 2>/dev/null \
-    || python3 -m pip install --quiet --break-system-packages mujoco numpy
+  python3 -m pip install --quiet "mujoco==$MUJOCO_PIN" numpy 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages "mujoco==$MUJOCO_PIN" numpy
 fi
 
 # MuJoCo 2.2.2's Python package (the engine modevo links) in .venv-mujoco222, for the tests
@@ -73,8 +76,8 @@ command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>
 command -v Xvfb >/dev/null 2>&1 || absent+=("Xvfb, Debian's xvfb (tests/live_view.rs)")
 command -v xwd >/dev/null 2>&1 || absent+=("xwd, Debian's x11-apps (tests/live_view.rs)")
 command -v mujoco-testspeed >/dev/null 2>&1 || absent+=("mujoco-testspeed, Debian's libmujoco-samples (tests/cli.rs)")
-python3 -c "import mujoco.viewer, numpy" >/dev/null 2>&1 \
-  || absent+=("Python's mujoco (with mujoco.viewer) and numpy on python3 (tests/export.rs, mjcf.rs, live_view.rs, ...)")
+python3 -c "import mujoco.viewer, numpy, sys; sys.exit(mujoco.__version__ != '$MUJOCO_PIN')" >/dev/null 2>&1 \
+  || absent+=("Python's mujoco==$MUJOCO_PIN (with mujoco.viewer) and numpy on python3 (the mujoco-4 engine; tests/export.rs, mjcf.rs, live_view.rs, ...)")
 (cd "$(dirname "$0")/.." && "${MODEVO_MUJOCO222_VENV:-.venv-mujoco222}/bin/python" -c \
   "import mujoco, numpy, sys; sys.exit(mujoco.__version__ != '2.2.2')") >/dev/null 2>&1 \
   || absent+=("MuJoCo 2.2.2's Python package in ${MODEVO_MUJOCO222_VENV:-.venv-mujoco222} (tests/export.rs, tests/terrain.rs)")

@@ -28,7 +28,7 @@ use std::process::Command;
 mod common;
 
 use common::cli::{eval_json, modevo};
-use common::tools::{mujoco_222_python, python_with_mujoco};
+use common::tools::{mujoco_222_python, python_with_mujoco, python_with_pinned_mujoco};
 
 const DRIVER: &str = "python/modevo_drive.py";
 
@@ -841,6 +841,95 @@ fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
         perturbed >= 2,
         "the perturbation changed no valid robot's dis"
     );
+    assert!(
+        invalid >= 1,
+        "no invalid robot: the invalid-replicate rule is untested"
+    );
+}
+
+/// `path`'s config with `[physics] engine = "mujoco-4"` added.
+fn on_mujoco_4(path: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(path).unwrap();
+    let text = if text.contains("[physics]\n") {
+        text.replacen("[physics]\n", "[physics]\nengine = \"mujoco-4\"\n", 1)
+    } else {
+        format!("{text}\n[physics]\nengine = \"mujoco-4\"\n")
+    };
+    let out = path.with_file_name(format!(
+        "{}_mujoco4.toml",
+        path.file_stem().unwrap().to_string_lossy()
+    ));
+    std::fs::write(&out, text).unwrap();
+    out
+}
+
+/// On the current MuJoCo (`[physics] engine = "mujoco-4"`), the reference driver run by
+/// Python `mujoco` of the pinned version gives `modevo eval --json` bit for bit — every
+/// shared field — on flat ground, on a rugged field, and under robust.toml's replicates
+/// (valid robots whose replicates differ, and one that topples): what a user who installs
+/// that wheel reproduces from the export alone.
+#[test]
+fn driver_on_the_pinned_wheel_reproduces_mujoco_4_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let py = python_with_pinned_mujoco();
+    let short = dir.path().join("short.toml");
+    std::fs::write(&short, "[evaluation]\nsettle_time = 0.5\nduration = 1.0\n").unwrap();
+    let rugged = dir.path().join("rugged.toml");
+    std::fs::write(
+        &rugged,
+        "[evaluation]\nsettle_time = 0.5\nduration = 1.0\n\n[environment]\nterrain = \"rugged\"\n",
+    )
+    .unwrap();
+    let (flat, rugged) = (on_mujoco_4(&short), on_mujoco_4(&rugged));
+    let robust = on_mujoco_4(&config_with(dir.path(), "robust", &SHORT));
+    let golden = |n: &str| PathBuf::from(format!("tests/golden/{n}.json"));
+    let cases = [
+        ("walker flat", golden("walker_genome"), &flat),
+        ("quick_front flat", golden("quick_front_genome"), &flat),
+        ("walker rugged", golden("walker_genome"), &rugged),
+        ("walker robust", golden("walker_genome"), &robust),
+        ("quick_front robust", golden("quick_front_genome"), &robust),
+    ];
+    let (mut perturbed, mut invalid) = (0, 0);
+    for (label, genome, config) in &cases {
+        let out = dir.path().join(label.replace(' ', "_"));
+        let o = modevo(&[
+            "export",
+            genome.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--config",
+            config.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{label}: {o:?}");
+        let (code, m) = eval_json(genome, config, &[]);
+        assert_eq!(m["engine"], "mujoco-4", "{label}");
+        let d = Command::new(py)
+            .args([DRIVER, out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let dv: Value = serde_json::from_slice(&d.stdout)
+            .unwrap_or_else(|e| panic!("{label}: {e}: {}", String::from_utf8_lossy(&d.stderr)));
+        assert_eq!(d.status.code(), code, "{label}: exit codes");
+        let (mine, theirs) = (shared_fields(&m), shared_fields(&dv));
+        assert_eq!(
+            mine.keys().collect::<Vec<_>>(),
+            theirs.keys().collect::<Vec<_>>(),
+            "{label}"
+        );
+        for (k, v) in &mine {
+            assert_eq!(v, &theirs[k], "{label}: `{k}` differs");
+        }
+        if let Some(reps) = m["replicates"].as_array() {
+            if m["stable"] == true {
+                let dis: Vec<f64> = reps.iter().map(|r| r["dis"].as_f64().unwrap()).collect();
+                perturbed += usize::from(dis.iter().any(|&d| d != dis[0]));
+            } else {
+                invalid += 1;
+            }
+        }
+    }
+    assert!(perturbed >= 1, "no valid robot whose replicates differ");
     assert!(
         invalid >= 1,
         "no invalid robot: the invalid-replicate rule is untested"

@@ -186,7 +186,7 @@ def evaluate(
     config: Optional[Config] = None,
     threads: Optional[int] = None,
     trajectory: bool = False,
-    engine: str = "mujoco",
+    engine: Optional[str] = None,
     progress: Optional[Callable[[int, int], Any]] = None,
     failures: Union[None, str, Sequence[Any], Callable[[int], Sequence[Any]]] = None,
     arrays: bool = False,

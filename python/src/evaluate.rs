@@ -54,7 +54,7 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 /// ValueError naming the genome. With `arrays=True` the result is `(evaluations,
 /// evaluation_arrays(evaluations))`.
 #[pyfunction]
-#[pyo3(signature = (genomes, config = None, threads = None, trajectory = false, engine = "mujoco", progress = None, failures = None, arrays = false))]
+#[pyo3(signature = (genomes, config = None, threads = None, trajectory = false, engine = None, progress = None, failures = None, arrays = false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate<'py>(
     py: Python<'py>,
@@ -62,7 +62,7 @@ pub(crate) fn evaluate<'py>(
     config: Option<&PyConfig>,
     threads: Option<usize>,
     trajectory: bool,
-    engine: &str,
+    engine: Option<&str>,
     progress: Option<Bound<'py, PyAny>>,
     failures: Option<&Bound<'py, PyAny>>,
     arrays: bool,
@@ -72,9 +72,13 @@ pub(crate) fn evaluate<'py>(
     let pool = pool(threads)?;
     let mut protocol = config.protocol();
     let dev = config.develop();
-    let engine: Engine = engine
-        .parse()
-        .map_err(|e: modevo_sim::UnknownEngine| ModevoError::new_err(e.to_string()))?;
+    let engine: Engine = match engine {
+        None => config.engine(),
+        Some(e) => e
+            .parse()
+            .map_err(|e: modevo_sim::UnknownEngine| ModevoError::new_err(e.to_string()))?,
+    };
+    protocol.engine = engine;
     let backend = engine.backend();
     if let Some(why) = protocol.unsupported_by(&backend) {
         return Err(ConfigError::new_err(why));

@@ -43,7 +43,7 @@ impl PyIndividual {
         PyEvaluation::new(
             self.inner.evaluation.clone(),
             &self.config.evaluation,
-            "mujoco",
+            self.config.engine().name(),
             &robot,
             None,
         )
@@ -126,6 +126,7 @@ fn external_task(
 fn external_objectives(
     f: Py<PyAny>,
     eval: EvalConfig,
+    engine: &'static str,
     raised: Arc<std::sync::Mutex<Option<PyErr>>>,
 ) -> ExternalObjectives {
     Box::new(move |batch: &[Simulated]| {
@@ -136,7 +137,7 @@ fn external_objectives(
                     PyEvaluation::new(
                         s.evaluation.clone(),
                         &eval,
-                        "mujoco",
+                        engine,
                         s.robot,
                         Some(s.runs.to_vec()),
                     )
@@ -233,6 +234,7 @@ impl PyRun {
                 Some(external_objectives(
                     f,
                     config.evaluation.clone(),
+                    config.engine().name(),
                     Arc::clone(&raised),
                 ))
             }
@@ -265,7 +267,13 @@ impl PyRun {
             Some(f) => {
                 let p = dir.join("config.toml");
                 let c = Config::load(&p).map_err(|e| ConfigError::new_err(message(e)))?;
-                Some(external_objectives(f, c.evaluation, Arc::clone(&raised)))
+                let engine = c.engine().name();
+                Some(external_objectives(
+                    f,
+                    c.evaluation,
+                    engine,
+                    Arc::clone(&raised),
+                ))
             }
         };
         let (run, warning) = Run::open_with(&dir, external).map_err(|e| {

@@ -164,3 +164,20 @@ def test_terrain_reaches_python_evaluate(cli, genomes, tmp_path):
     for k in ["dis", "rem", "intact_final"]:
         assert got[k] == want[k], k
     assert on_field.intact_final != flat.intact_final
+
+
+def test_current_mujoco_engine(cli, genomes, quick_config_path, tmp_path):
+    """engine="mujoco-4" (and a config's [physics] engine) evaluate in the current MuJoCo,
+    exactly as `modevo eval --engine mujoco-4`; the Env runs and renders in it too."""
+    config = modevo.Config.load(quick_config_path)
+    g, path = genomes[0]
+    [e] = modevo.evaluate(g, config, engine="mujoco-4")
+    want = cli_json(cli, "eval", path, "--config", quick_config_path, "--json", "--engine", "mujoco-4")
+    assert e.engine == "mujoco-4"
+    assert e.dis == want["dis"] and e.rem == want["rem"]
+    [by_config] = modevo.evaluate(g, modevo.Config.load(quick_config_path, **{"physics.engine": "mujoco-4"}))
+    assert by_config == e
+    env = modevo.Env(g, modevo.Config.load(quick_config_path, **{"physics.engine": "mujoco-4"}), render_mode="rgb_array")
+    env.reset()
+    frame = env.render()
+    assert frame.shape[2] == 3 and frame.std() > 1.0

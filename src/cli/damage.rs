@@ -4,7 +4,6 @@
 use super::Outcome;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use modevo::config::Config;
 use modevo::eval::damage::{profile, Profile};
 use modevo::eval::{evaluate, FailureMode, Robot};
 use modevo::genome::Genome;
@@ -20,9 +19,8 @@ pub(crate) struct DamageArgs {
     /// `pairs` (also every pair of joints per mode). Default: all five, no pairs.
     #[arg(long, value_delimiter = ',')]
     modes: Option<Vec<String>>,
-    /// Config for physics, controller and evaluation settings (default: the paper's).
-    #[arg(long)]
-    config: Option<PathBuf>,
+    #[command(flatten)]
+    config: super::robot::ConfigArg,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -32,10 +30,7 @@ pub(crate) struct DamageArgs {
 }
 
 pub(crate) fn run(a: DamageArgs) -> Result<Outcome> {
-    let mut config = match &a.config {
-        Some(p) => Config::load(p)?,
-        None => Config::default(),
-    };
+    let mut config = a.config.load()?;
     let mut modes = FailureMode::ALL.to_vec();
     let mut pairs = false;
     if let Some(list) = &a.modes {

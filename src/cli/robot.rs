@@ -21,14 +21,22 @@ pub(crate) struct ConfigArg {
     /// Config file for physics, controller and evaluation settings (default: the paper's).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Physics engine, overriding the config's `[physics] engine`: `mujoco` (MuJoCo 2.2),
+    /// `mujoco-4` (the current MuJoCo) or `rapier`.
+    #[arg(long, value_parser = super::flags::engine)]
+    engine: Option<Engine>,
 }
 
 impl ConfigArg {
     pub(crate) fn load(&self) -> Result<Config> {
-        Ok(match &self.config {
+        let mut config = match &self.config {
             Some(p) => Config::load(p)?,
             None => Config::default(),
-        })
+        };
+        if let Some(e) = self.engine {
+            config.physics.engine = e.name().to_owned();
+        }
+        Ok(config)
     }
 
     /// The config file's name for messages ("the default config" without one).
@@ -80,9 +88,6 @@ pub(crate) struct EvalArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Physics engine: `mujoco` or `rapier`.
-    #[arg(long, default_value = "mujoco", value_parser = super::flags::engine)]
-    engine: Engine,
     /// Sensitivity: evaluate K times, the nominal protocol and K − 1 replicates with
     /// seeded joint-speed perturbations (`evaluation.replicate_joint_speed`), and print the
     /// spread of dis, rem and the worst failure progress (overrides
@@ -172,7 +177,7 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         config.protocol(),
         a.trajectory.is_some(),
     );
-    let backend = a.engine.backend();
+    let backend = p.engine.backend();
     if let Some(why) = p.unsupported_by(&backend) {
         bail!("{}: {why}", a.config.label());
     }
@@ -218,7 +223,7 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
         let v = evaluation_json(
             &e,
             &config.evaluation,
-            a.engine.name(),
+            p.engine.name(),
             size,
             wall,
             Placeholders::Kept,
@@ -230,7 +235,7 @@ pub(crate) fn eval(a: EvalArgs) -> Result<Outcome> {
             "robot: {} modules, {} joints ({})",
             robot.body.modules.len(),
             robot.body.joints.len(),
-            a.engine.name()
+            p.engine.name()
         )?;
         if !e.stable {
             writeln!(

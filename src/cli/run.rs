@@ -33,6 +33,10 @@ pub(crate) struct RunArgs {
     /// Worker threads (overrides experiment.threads; 0 = one per core).
     #[arg(long)]
     threads: Option<usize>,
+    /// Physics engine (overrides physics.engine): `mujoco` (MuJoCo 2.2), `mujoco-4` (the
+    /// current MuJoCo) or `rapier`.
+    #[arg(long, value_parser = super::flags::engine)]
+    engine: Option<modevo::sim::Engine>,
     /// Run only run I of the experiment (0-based), e.g. one job of a Slurm job array;
     /// defaults to $SLURM_ARRAY_TASK_ID when that is set (alias: --run-index).
     #[arg(long, value_name = "I", alias = "run-index")]
@@ -207,9 +211,9 @@ pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
     if modevo::study::is_study_file(&a.config) {
         // A study given where a config goes (Slurm's experiment.sbatch): its runs, or
         // the one at the array index.
-        if a.seed.is_some() || a.runs.is_some() || a.generations.is_some() {
+        if a.seed.is_some() || a.runs.is_some() || a.generations.is_some() || a.engine.is_some() {
             bail!(
-                "{} is a study file: --seed, --runs and --generations apply to a config (set them in the study's base or conditions)",
+                "{} is a study file: --seed, --runs, --generations and --engine apply to a config (set them in the study's base or conditions)",
                 a.config.display()
             );
         }
@@ -234,6 +238,9 @@ pub(crate) fn run(a: RunArgs) -> Result<Outcome> {
     }
     if let Some(t) = a.threads {
         e.threads = t;
+    }
+    if let Some(engine) = a.engine {
+        config.physics.engine = engine.name().to_owned();
     }
     config.validate(&a.config.display().to_string())?;
     if config.task.kind == "external" {

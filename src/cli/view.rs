@@ -19,6 +19,10 @@ pub(crate) struct ViewArgs {
     /// config.toml beside the genome or in its run folder, else the paper's).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Physics engine the runs are recorded in, overriding the config's `[physics] engine`:
+    /// `mujoco` (MuJoCo 2.2), `mujoco-4` (the current MuJoCo) or `rapier`.
+    #[arg(long, value_parser = super::flags::engine)]
+    engine: Option<modevo::sim::Engine>,
     /// The HTML page to write.
     #[arg(long, default_value = "robot.html")]
     out: PathBuf,
@@ -52,7 +56,10 @@ pub(crate) fn run(a: ViewArgs) -> Result<Outcome> {
     }
     let path = genome_path(&a.robot)?;
     let genome = Genome::load(&path)?;
-    let (config, from) = super::report::config_near(a.config.as_deref(), &path)?;
+    let (mut config, from) = super::report::config_near(a.config.as_deref(), &path)?;
+    if let Some(e) = a.engine {
+        config.physics.engine = e.name().to_owned();
+    }
     let robot = Robot::develop(&genome, &config.develop());
     if robot.body.joints.is_empty() {
         bail!(
@@ -98,7 +105,8 @@ pub(crate) fn run(a: ViewArgs) -> Result<Outcome> {
     let page = Page {
         title: format!("modevo view: {name}"),
         subtitle: format!(
-            "{runs} runs (intact and each failure of the config) recorded from modevo's evaluation (MuJoCo) at {:.0} Hz",
+            "{runs} runs (intact and each failure of the config) recorded from modevo's evaluation ({}) at {:.0} Hz",
+            config.engine(),
             playback.hz
         ),
         body_html,

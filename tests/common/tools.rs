@@ -60,6 +60,33 @@ pub fn python_with_mujoco() -> &'static Path {
     python
 }
 
+/// The current MuJoCo version modevo pins (`crates/mujoco4/MUJOCO_VERSION`: the engine
+/// `mujoco-4` and the `mujoco` wheel the install script installs).
+pub fn pinned_mujoco() -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/mujoco4/MUJOCO_VERSION"),
+    )
+    .expect("crates/mujoco4/MUJOCO_VERSION")
+    .trim()
+    .to_owned()
+}
+
+/// `python3` of PATH with the pinned current MuJoCo ([`pinned_mujoco`]) and numpy, or the
+/// test fails saying so.
+#[track_caller]
+pub fn python_with_pinned_mujoco() -> &'static Path {
+    let python = python_with_mujoco();
+    let pin = pinned_mujoco();
+    match python_says(python, "import mujoco; print(mujoco.__version__)") {
+        Ok(v) if v == pin => python,
+        Ok(v) => missing(
+            &format!("the pinned `mujoco=={pin}` on python3"),
+            &format!("python3 has mujoco {v}"),
+        ),
+        Err(why) => missing(&format!("the pinned `mujoco=={pin}` on python3"), &why),
+    }
+}
+
 /// A Python that imports MuJoCo 2.2.2, modevo's engine: `$MODEVO_MUJOCO222_PYTHON`, else
 /// .venv-mujoco222/bin/python (scripts/mujoco222-env.sh, run by install-deps.sh), or the
 /// test fails saying so.

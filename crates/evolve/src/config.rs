@@ -266,13 +266,19 @@ impl Config {
         toml::to_string_pretty(self).expect("a Config always serialises")
     }
 
+    /// The engine `[physics] engine` names (validated configs always name one; MuJoCo 2.2
+    /// otherwise).
+    pub fn engine(&self) -> modevo_sim::Engine {
+        self.physics.engine.parse().unwrap_or_default()
+    }
+
     pub fn protocol(&self) -> Protocol {
         Protocol {
             physics: self.physics.clone(),
             control: self.control.clone(),
             eval: self.evaluation.clone(),
             task: self.task_ref(),
-            engine: modevo_sim::Engine::default(),
+            engine: self.engine(),
             ground: Arc::new(self.environment.ground().expect(
                 "a validated config's terrain builds (a file terrain is read by Config::load)",
             )),
@@ -335,6 +341,9 @@ impl Config {
             }
         }
         self.physics.validate().map_err(|(f, r)| bad(&f, r))?;
+        if let Err(e) = self.physics.engine.parse::<modevo_sim::Engine>() {
+            return Err(bad("physics.engine", e.to_string()));
+        }
         self.environment.validate().map_err(|(f, r)| bad(&f, r))?;
         let c = &self.control;
         for (k, v) in [

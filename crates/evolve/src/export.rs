@@ -61,6 +61,10 @@ struct FailureRun {
 /// The evaluation protocol the robot was exported with (docs/export.md §Protocol).
 #[derive(Serialize)]
 struct ProtocolFile {
+    /// The task whose objectives `dis` and `rem` are (`[task] kind`: "paper",
+    /// "damage_blind", "heading", ...): another tool recomputes the paper's objectives
+    /// only when this is "paper".
+    task: String,
     settle_time: f64,
     settle_steps: usize,
     duration: f64,
@@ -86,11 +90,19 @@ struct ProtocolFile {
     replicate_joint_speeds: Vec<Vec<f64>>,
 }
 
+/// The engine the robot was evolved and evaluated in, and the exact version of it.
+#[derive(Serialize)]
+struct EngineFile {
+    name: String,
+    version: String,
+}
+
 #[derive(Serialize)]
 struct ControllerFile<'a> {
     format_version: u32,
     spec: &'static str,
     description: &'static str,
+    engine: EngineFile,
     /// Physics timestep (s): the value in robot.xml's `<option timestep>`.
     timestep: f64,
     control_rate_hz: f64,
@@ -137,14 +149,14 @@ fn sensor_for(module: usize, c: SensorChannel) -> Option<String> {
     Some(format!("m{module}_{s}"))
 }
 
-/// The `controller.json` text of a developed robot; `eval`, when given, fills its
-/// `protocol` section.
+/// The `controller.json` text of a developed robot; `eval` and the name of its task, when
+/// given, fill its `protocol` section.
 pub fn controller_json(
     genome: &Genome,
     body: &Phenotype,
     physics: &PhysicsConfig,
     control: &ControlConfig,
-    eval: Option<&EvalConfig>,
+    eval: Option<(&EvalConfig, &str)>,
 ) -> String {
     let modules = body
         .modules
@@ -178,7 +190,8 @@ pub fn controller_json(
     // robot.xml is exactly `physics.timestep`, since the number is written in full.
     let dt = physics.timestep;
     let steps = |t: f64| (t / dt).round() as usize;
-    let protocol = eval.map(|e| ProtocolFile {
+    let protocol = eval.map(|(e, task)| ProtocolFile {
+        task: task.to_owned(),
         settle_time: e.settle_time,
         settle_steps: steps(e.settle_time),
         duration: e.duration,
@@ -205,10 +218,17 @@ pub fn controller_json(
             .map(|k| e.replicate_speeds(k, body.joints.len()))
             .collect(),
     });
+    let engine: modevo_sim::Engine = physics.engine.parse().unwrap_or_default();
     let file = ControllerFile {
         format_version: CONTROLLER_FORMAT_VERSION,
         spec: SPEC,
         description: DESCRIPTION,
+        engine: EngineFile {
+            name: engine.name().to_owned(),
+            version: engine
+                .version()
+                .unwrap_or_else(|why| format!("unavailable ({why})")),
+        },
         timestep: dt,
         control_rate_hz: control.rate,
         control_every_steps: ((1.0 / (control.rate * dt)).round() as usize).max(1),
@@ -265,7 +285,7 @@ pub fn export_robot_with_protocol(
         &p.physics,
         &p.ground,
         &p.control,
-        Some(&p.eval),
+        Some((&p.eval, p.task.name())),
         dir,
         name,
     )
@@ -278,7 +298,7 @@ fn write_export(
     physics: &PhysicsConfig,
     ground: &Ground,
     control: &ControlConfig,
-    eval: Option<&EvalConfig>,
+    eval: Option<(&EvalConfig, &str)>,
     dir: &Path,
     name: &str,
 ) -> std::io::Result<Phenotype> {

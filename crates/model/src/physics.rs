@@ -10,6 +10,11 @@ pub use modevo_base::limits::{MAX_TIMESTEP, MIN_TIMESTEP};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsConfig {
+    /// The engine that simulates (`"mujoco"`: MuJoCo 2.2, the paper's and the default;
+    /// `"mujoco-4"`: the current MuJoCo; `"rapier"`), checked when a config is validated.
+    /// Left out of a written config when "mujoco", so run folders stay byte-identical.
+    #[serde(skip_serializing_if = "is_default_engine")]
+    pub engine: String,
     /// Physics timestep (s).
     pub timestep: f64,
     /// Gravity magnitude (m/s², pointing down −z).
@@ -186,9 +191,17 @@ impl Integrator {
     }
 }
 
+/// The engine of a config that names none: MuJoCo 2.2.
+pub const DEFAULT_ENGINE: &str = "mujoco";
+
+fn is_default_engine(e: &str) -> bool {
+    e == DEFAULT_ENGINE
+}
+
 impl Default for PhysicsConfig {
     fn default() -> Self {
         PhysicsConfig {
+            engine: DEFAULT_ENGINE.to_owned(),
             timestep: 0.002,
             gravity: 9.81,
             density: 1000.0,

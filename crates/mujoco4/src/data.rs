@@ -101,7 +101,7 @@ impl Data {
     pub fn new(model: Arc<Model>) -> Result<Data, MujocoError> {
         super::init()?;
         // SAFETY: model is a valid compiled model kept alive by the Arc stored alongside.
-        let p = handlers::guard(|| unsafe { api().mj_makeData(model.as_ptr()) })?;
+        let p = handlers::catching(|| unsafe { api().mj_makeData(model.as_ptr()) })?;
         let ptr = NonNull::new(p)
             .ok_or_else(|| MujocoError::Runtime("mj_makeData could not allocate".into()))?;
         Ok(Data { ptr, model })
@@ -151,7 +151,7 @@ impl Data {
     pub fn step(&mut self) -> Result<(), MujocoError> {
         let (m, d) = (self.model.as_ptr(), self.ptr.as_ptr());
         // SAFETY: model and data belong together and are valid; &mut self is exclusive.
-        let r = handlers::guard(|| unsafe { api().mj_step(m, d) });
+        let r = handlers::catching(|| unsafe { api().mj_step(m, d) });
         if r.is_err() {
             self.reset();
         }
@@ -162,7 +162,7 @@ impl Data {
     pub fn forward(&mut self) -> Result<(), MujocoError> {
         let (m, d) = (self.model.as_ptr(), self.ptr.as_ptr());
         // SAFETY: as in `step`.
-        let r = handlers::guard(|| unsafe { api().mj_forward(m, d) });
+        let r = handlers::catching(|| unsafe { api().mj_forward(m, d) });
         if r.is_err() {
             self.reset();
         }

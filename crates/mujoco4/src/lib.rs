@@ -7,7 +7,7 @@
 //!   how and why), and called through a table of function pointers: 2.2 and this version
 //!   export the same symbol names, and each engine must call its own.
 //! * [`Model`] compiles MJCF from a string (through an in-memory VFS) or a file; a compile
-//!   error carries MuJoCo's own message. Unlike crates/mujoco22 there is no guard that
+//!   error carries MuJoCo's own message. Unlike crates/mujoco22 there is no screen that
 //!   scans the MJCF first: the limits there were found for 2.2's crashes.
 //! * [`Data`] is the simulation state, reused across evaluations: reset, copy from a snapshot,
 //!   step, read positions, sensors and warnings.

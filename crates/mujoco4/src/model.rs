@@ -179,7 +179,7 @@ impl Model {
             }
         }
         let mut err = vec![0 as c_char; ERROR_BUF];
-        let result = handlers::guard(|| {
+        let result = handlers::catching(|| {
             // SAFETY: the VFS holds the files; the name is NUL-terminated; `err` has
             // ERROR_BUF bytes and MuJoCo writes at most ERROR_BUF-1.
             unsafe {
@@ -212,7 +212,7 @@ impl Model {
                 message: "path contains a NUL byte".into(),
             })?;
         let mut err = vec![0 as c_char; ERROR_BUF];
-        let result = handlers::guard(|| {
+        let result = handlers::catching(|| {
             // SAFETY: cpath is NUL-terminated; a null VFS makes MuJoCo read the file itself;
             // `err` has ERROR_BUF bytes and MuJoCo writes at most ERROR_BUF-1.
             unsafe {

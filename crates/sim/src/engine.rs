@@ -6,6 +6,7 @@
 //! [`Backend`], and runs unchanged in every engine.
 
 use crate::mujoco::{MujocoBackend, MujocoSnapshot, MujocoWorld};
+use crate::mujoco4;
 #[cfg(feature = "rapier")]
 use crate::rapier::{RapierBackend, RapierSnapshot, RapierWorld};
 use crate::{Backend, SimError, World};
@@ -18,31 +19,52 @@ use modevo_model::terrain::Ground;
 /// (Rapier is the cargo feature `rapier`), so a chosen engine always has a backend.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Engine {
-    /// MuJoCo 2.2 (Debian's libmujoco-dev): the paper's engine and modevo's default.
+    /// MuJoCo 2.2 (Debian's libmujoco-dev): the paper's engine and modevo's default,
+    /// named `mujoco` (or `mujoco-2.2`).
     #[default]
     Mujoco,
+    /// The current MuJoCo (the pinned `mujoco` wheel's library, crates/mujoco4), named
+    /// `mujoco-4`.
+    Mujoco4,
     /// Rapier (rapier3d-f64), the independent engine results are cross-checked in.
     #[cfg(feature = "rapier")]
     Rapier,
 }
 
 /// The names of every engine modevo has, built into this binary or not.
-pub const ENGINE_NAMES: [&str; 2] = ["mujoco", "rapier"];
+pub const ENGINE_NAMES: [&str; 3] = ["mujoco", "mujoco-4", "rapier"];
+
+/// Other names an engine is known by: (alias, name).
+const ALIASES: [(&str, &str); 1] = [("mujoco-2.2", "mujoco")];
 
 impl Engine {
     /// Every engine of this build, in the order they are listed to users.
     #[cfg(feature = "rapier")]
-    pub const ALL: &'static [Engine] = &[Engine::Mujoco, Engine::Rapier];
+    pub const ALL: &'static [Engine] = &[Engine::Mujoco, Engine::Mujoco4, Engine::Rapier];
     /// Every engine of this build, in the order they are listed to users.
     #[cfg(not(feature = "rapier"))]
-    pub const ALL: &'static [Engine] = &[Engine::Mujoco];
+    pub const ALL: &'static [Engine] = &[Engine::Mujoco, Engine::Mujoco4];
 
-    /// The name configs, flags, run folders and reports use ("mujoco", "rapier").
+    /// The name configs, flags, run folders and reports use ("mujoco", "mujoco-4",
+    /// "rapier").
     pub fn name(self) -> &'static str {
         match self {
             Engine::Mujoco => "mujoco",
+            Engine::Mujoco4 => "mujoco-4",
             #[cfg(feature = "rapier")]
             Engine::Rapier => "rapier",
+        }
+    }
+
+    /// The exact version of the engine's library ("2.2.2", "4.2.0", Rapier's crate
+    /// version), or why it cannot be loaded (the current MuJoCo's library is opened at run
+    /// time).
+    pub fn version(self) -> Result<String, SimError> {
+        match self {
+            Engine::Mujoco => Ok(crate::mujoco::version_string()),
+            Engine::Mujoco4 => Ok(mujoco4::version_string()?),
+            #[cfg(feature = "rapier")]
+            Engine::Rapier => Ok(env!("MODEVO_RAPIER_VERSION").to_owned()),
         }
     }
 
@@ -50,6 +72,7 @@ impl Engine {
     pub fn backend(self) -> EngineBackend {
         match self {
             Engine::Mujoco => EngineBackend::Mujoco(MujocoBackend),
+            Engine::Mujoco4 => EngineBackend::Mujoco4(mujoco4::MujocoBackend),
             #[cfg(feature = "rapier")]
             Engine::Rapier => EngineBackend::Rapier(RapierBackend::default()),
         }
@@ -65,7 +88,7 @@ impl std::fmt::Display for Engine {
 /// A name that is not an engine of this build.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum UnknownEngine {
-    #[error("unknown engine {0:?}: choose \"mujoco\" or \"rapier\"")]
+    #[error("unknown engine {0:?}: choose \"mujoco\" (MuJoCo 2.2, also \"mujoco-2.2\"), \"mujoco-4\" (the current MuJoCo) or \"rapier\"")]
     Unknown(String),
     #[error("this modevo was built without the {0} engine (cargo feature `{0}`)")]
     NotBuilt(String),
@@ -74,6 +97,7 @@ pub enum UnknownEngine {
 impl std::str::FromStr for Engine {
     type Err = UnknownEngine;
     fn from_str(s: &str) -> Result<Engine, UnknownEngine> {
+        let s = ALIASES.iter().find(|(a, _)| *a == s).map_or(s, |(_, n)| *n);
         match Engine::ALL.iter().find(|e| e.name() == s) {
             Some(&e) => Ok(e),
             None if ENGINE_NAMES.contains(&s) => Err(UnknownEngine::NotBuilt(s.to_owned())),
@@ -86,6 +110,7 @@ impl std::str::FromStr for Engine {
 #[derive(Clone, Debug)]
 pub enum EngineBackend {
     Mujoco(MujocoBackend),
+    Mujoco4(mujoco4::MujocoBackend),
     #[cfg(feature = "rapier")]
     Rapier(RapierBackend),
 }
@@ -95,6 +120,7 @@ impl EngineBackend {
     pub fn engine(&self) -> Engine {
         match self {
             EngineBackend::Mujoco(_) => Engine::Mujoco,
+            EngineBackend::Mujoco4(_) => Engine::Mujoco4,
             #[cfg(feature = "rapier")]
             EngineBackend::Rapier(_) => Engine::Rapier,
         }
@@ -104,6 +130,7 @@ impl EngineBackend {
 /// A world of an [`EngineBackend`].
 pub enum EngineWorld {
     Mujoco(MujocoWorld),
+    Mujoco4(mujoco4::MujocoWorld),
     /// Boxed: a Rapier world is kilobytes, a MuJoCo world a few pointers.
     #[cfg(feature = "rapier")]
     Rapier(Box<RapierWorld>),
@@ -112,6 +139,7 @@ pub enum EngineWorld {
 /// A snapshot of an [`EngineWorld`].
 pub enum EngineSnapshot {
     Mujoco(MujocoSnapshot),
+    Mujoco4(mujoco4::MujocoSnapshot),
     #[cfg(feature = "rapier")]
     Rapier(Box<RapierSnapshot>),
 }
@@ -121,13 +149,13 @@ macro_rules! each {
     ($world:expr, $w:ident => $body:expr) => {
         match $world {
             EngineWorld::Mujoco($w) => $body,
+            EngineWorld::Mujoco4($w) => $body,
             #[cfg(feature = "rapier")]
             EngineWorld::Rapier($w) => $body,
         }
     };
 }
 
-#[cfg(feature = "rapier")]
 fn other_engine() -> SimError {
     SimError::Unsupported {
         engine: "this",
@@ -156,6 +184,7 @@ impl World for EngineWorld {
     fn snapshot(&self) -> Result<EngineSnapshot, SimError> {
         Ok(match self {
             EngineWorld::Mujoco(w) => EngineSnapshot::Mujoco(w.snapshot()?),
+            EngineWorld::Mujoco4(w) => EngineSnapshot::Mujoco4(w.snapshot()?),
             #[cfg(feature = "rapier")]
             EngineWorld::Rapier(w) => EngineSnapshot::Rapier(Box::new(w.snapshot()?)),
         })
@@ -163,6 +192,7 @@ impl World for EngineWorld {
     fn fork(snap: &EngineSnapshot) -> Result<Self, SimError> {
         Ok(match snap {
             EngineSnapshot::Mujoco(s) => EngineWorld::Mujoco(MujocoWorld::fork(s)?),
+            EngineSnapshot::Mujoco4(s) => EngineWorld::Mujoco4(mujoco4::MujocoWorld::fork(s)?),
             #[cfg(feature = "rapier")]
             EngineSnapshot::Rapier(s) => EngineWorld::Rapier(Box::new(RapierWorld::fork(s)?)),
         })
@@ -170,9 +200,9 @@ impl World for EngineWorld {
     fn restore(&mut self, snap: &EngineSnapshot) {
         match (self, snap) {
             (EngineWorld::Mujoco(w), EngineSnapshot::Mujoco(s)) => w.restore(s),
+            (EngineWorld::Mujoco4(w), EngineSnapshot::Mujoco4(s)) => w.restore(s),
             #[cfg(feature = "rapier")]
             (EngineWorld::Rapier(w), EngineSnapshot::Rapier(s)) => w.restore(s),
-            #[cfg(feature = "rapier")]
             _ => panic!("a world was restored from a snapshot of another engine"),
         }
     }
@@ -206,9 +236,9 @@ impl World for EngineWorld {
     fn transfer_from(&mut self, snap: &EngineSnapshot) -> Result<(), SimError> {
         match (self, snap) {
             (EngineWorld::Mujoco(w), EngineSnapshot::Mujoco(s)) => w.transfer_from(s),
+            (EngineWorld::Mujoco4(w), EngineSnapshot::Mujoco4(s)) => w.transfer_from(s),
             #[cfg(feature = "rapier")]
             (EngineWorld::Rapier(w), EngineSnapshot::Rapier(s)) => w.transfer_from(s),
-            #[cfg(feature = "rapier")]
             _ => Err(other_engine()),
         }
     }
@@ -228,6 +258,7 @@ impl Backend for EngineBackend {
     ) -> Result<EngineWorld, SimError> {
         Ok(match self {
             EngineBackend::Mujoco(b) => EngineWorld::Mujoco(b.build_on(body, physics, ground)?),
+            EngineBackend::Mujoco4(b) => EngineWorld::Mujoco4(b.build_on(body, physics, ground)?),
             #[cfg(feature = "rapier")]
             EngineBackend::Rapier(b) => {
                 EngineWorld::Rapier(Box::new(b.build_on(body, physics, ground)?))
@@ -237,6 +268,7 @@ impl Backend for EngineBackend {
     fn locks_joints(&self) -> bool {
         match self {
             EngineBackend::Mujoco(b) => b.locks_joints(),
+            EngineBackend::Mujoco4(b) => b.locks_joints(),
             #[cfg(feature = "rapier")]
             EngineBackend::Rapier(b) => b.locks_joints(),
         }
@@ -251,6 +283,9 @@ impl Backend for EngineBackend {
         Ok(match self {
             EngineBackend::Mujoco(b) => {
                 EngineWorld::Mujoco(b.build_locked_on(body, physics, ground, locks)?)
+            }
+            EngineBackend::Mujoco4(b) => {
+                EngineWorld::Mujoco4(b.build_locked_on(body, physics, ground, locks)?)
             }
             #[cfg(feature = "rapier")]
             EngineBackend::Rapier(b) => {
@@ -272,9 +307,10 @@ mod tests {
         }
         assert_eq!(
             "bullet".parse::<Engine>().unwrap_err().to_string(),
-            "unknown engine \"bullet\": choose \"mujoco\" or \"rapier\""
+            "unknown engine \"bullet\": choose \"mujoco\" (MuJoCo 2.2, also \"mujoco-2.2\"), \"mujoco-4\" (the current MuJoCo) or \"rapier\""
         );
         assert_eq!(Engine::default(), Engine::Mujoco);
+        assert_eq!("mujoco-2.2".parse::<Engine>().unwrap(), Engine::Mujoco);
     }
 
     #[test]

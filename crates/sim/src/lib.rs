@@ -3,6 +3,7 @@
 
 pub mod engine;
 pub mod mujoco;
+pub mod mujoco4;
 #[cfg(feature = "rapier")]
 pub mod rapier;
 pub mod scene;
@@ -20,6 +21,8 @@ pub use engine::{Engine, EngineBackend, EngineWorld, UnknownEngine, ENGINE_NAMES
 pub enum SimError {
     #[error(transparent)]
     Mujoco(#[from] modevo_mujoco22::MujocoError),
+    #[error(transparent)]
+    Mujoco4(#[from] modevo_mujoco4::MujocoError),
     #[error("MJCF emission failed: {0}")]
     Mjcf(#[from] modevo_model::mjcf::MjcfError),
     #[error("Rapier: {0}")]

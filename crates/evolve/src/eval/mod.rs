@@ -347,9 +347,11 @@ impl Evaluation {
             Some(rest) => rest.split_once(": ").map_or(n, |(_, why)| why),
             None => n,
         };
-        ["Intact", "Damaged", "toppled"]
-            .iter()
-            .any(|k| n.starts_with(k))
+        // Notes before the specified format named the run as `Intact` or `Damaged(…)`.
+        n.starts_with("toppled")
+            || n.contains(" run unstable")
+            || n.contains(" run failed")
+            || ["Intact", "Damaged"].iter().any(|k| n.starts_with(k))
     }
 
     /// Smallest forward progress over the failure runs, capped at the intact distance

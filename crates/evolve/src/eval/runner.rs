@@ -43,6 +43,15 @@ impl RunKind {
         }
     }
 
+    /// The run as invalid-robot notes name it (docs/export.md, "Objectives"): `intact`,
+    /// or the mode and the damaged joints joined by `+` (`passive 2`, `weak 2+5`).
+    pub fn describe(&self) -> String {
+        match self.label() {
+            (run, joints) if joints.is_empty() => run.to_owned(),
+            (run, joints) => format!("{run} {joints}"),
+        }
+    }
+
     /// The run's label in trajectory files (`modevo eval --trajectory`, docs/export.md):
     /// `("intact", "")`, or the mode's name and the damaged joints joined by `+`
     /// (`("passive", "2")`, `("passive", "2+5")`).
@@ -324,14 +333,14 @@ pub(crate) fn run<B: Backend>(
         Ok((final_com, stable, trajectory)) => RunOutcome {
             final_com,
             stable,
-            note: (!stable).then(|| format!("{kind:?} run unstable")),
+            note: (!stable).then(|| format!("{} run unstable", kind.describe())),
             seconds,
             trajectory,
         },
         Err(e) => RunOutcome {
             final_com: [f64::NAN; 3],
             stable: false,
-            note: Some(format!("{kind:?} run failed: {e}")),
+            note: Some(format!("{} run failed: {e}", kind.describe())),
             seconds,
             trajectory: None,
         },

@@ -96,15 +96,20 @@ impl Amendment {
     }
 }
 
-/// The engine modevo simulates runs with, and its version.
-pub fn engine() -> (String, String) {
-    ("mujoco".into(), modevo_sim::mujoco::version_string())
+/// The engine `config` simulates with (`[physics] engine`), and the exact version of it
+/// that this modevo runs (or why it cannot be loaded).
+pub fn engine(config: &Config) -> (String, String) {
+    let e = config.engine();
+    let version = e
+        .version()
+        .unwrap_or_else(|why| format!("unavailable ({why})"));
+    (e.name().into(), version)
 }
 
 impl Seal {
     /// The seal of `config` (resolved, as the folder's `config.toml` holds it).
     pub fn of(config: &Config) -> Seal {
-        let (engine, engine_version) = engine();
+        let (engine, engine_version) = engine(config);
         Seal {
             config: config
                 .to_toml()
@@ -135,7 +140,7 @@ impl Seal {
                 "`{key}` names a file it did not name when the run started"
             ));
         }
-        let (engine, version) = engine();
+        let (engine, version) = engine(config);
         if (engine.as_str(), version.as_str())
             != (self.engine.as_str(), self.engine_version.as_str())
         {

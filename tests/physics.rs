@@ -68,20 +68,6 @@ fn pivot_inertia() -> (f64, f64) {
     (m * a * a / 6.0 + m * d * d, d)
 }
 
-/// The hanging pair in MuJoCo with the first cube welded to the world (no free joint).
-fn mujoco_rig(physics: &PhysicsConfig) -> MujocoWorld {
-    let body = hanging_pair();
-    let xml = mjcf::to_mjcf(&body, physics, "rig").unwrap();
-    let welded = xml.replace("<freejoint name=\"root\"/>", "");
-    assert_ne!(
-        xml, welded,
-        "the writer's free joint is where the rig expects it"
-    );
-    let mut w = MujocoWorld::from_mjcf(&welded, "rig", 2).unwrap();
-    w.reset();
-    w
-}
-
 fn rapier_rig(physics: &PhysicsConfig) -> RapierWorld {
     let mut w = RapierBackend {
         fixed_root: true,
@@ -91,11 +77,6 @@ fn rapier_rig(physics: &PhysicsConfig) -> RapierWorld {
     .unwrap();
     w.reset();
     w
-}
-
-fn mujoco_set_joint_speed(w: &mut MujocoWorld, speed: f64) {
-    // Welded root: the hinge is the only DOF.
-    w.data_mut().qvel_mut()[0] = speed;
 }
 
 fn joint_angle<W: World>(w: &W) -> f64 {
@@ -140,12 +121,6 @@ fn high_drop() -> PhysicsConfig {
 }
 
 #[test]
-fn mujoco_free_fall_matches_half_g_t_squared() {
-    let w = MujocoBackend.build(&lone_cube(), &high_drop()).unwrap();
-    assert!(free_fall(w) < 0.01);
-}
-
-#[test]
 fn rapier_free_fall_matches_half_g_t_squared() {
     let w = RapierBackend::default()
         .build(&lone_cube(), &high_drop())
@@ -180,17 +155,6 @@ fn stopping_distance<W: World>(mut w: W, launch: impl FnOnce(&mut W)) -> f64 {
 }
 
 #[test]
-fn mujoco_sliding_box_stops_after_v2_over_2_mu_g() {
-    let w = MujocoBackend
-        .build(&lone_cube(), &PhysicsConfig::default())
-        .unwrap();
-    let err = stopping_distance(w, |w| {
-        w.data_mut().qvel_mut()[0] = SLIDE_SPEED;
-    });
-    assert!(err < 0.05);
-}
-
-#[test]
 fn rapier_sliding_box_stops_after_v2_over_2_mu_g() {
     let w = RapierBackend::default()
         .build(&lone_cube(), &PhysicsConfig::default())
@@ -205,17 +169,6 @@ fn rapier_sliding_box_stops_after_v2_over_2_mu_g() {
 /// another friction path in Rapier than a lone body's.
 fn sliding_pair() -> Phenotype {
     common::snake(2, Vector3::z(), 0.0, &[], 0.0, 0.0).1
-}
-
-#[test]
-fn mujoco_sliding_robot_stops_after_v2_over_2_mu_g() {
-    let w = MujocoBackend
-        .build(&sliding_pair(), &PhysicsConfig::default())
-        .unwrap();
-    let err = stopping_distance(w, |w| {
-        w.data_mut().qvel_mut()[0] = SLIDE_SPEED;
-    });
-    assert!(err < 0.05);
 }
 
 #[test]
@@ -264,13 +217,6 @@ fn pendulum_period<W: World>(mut w: W) -> f64 {
 }
 
 #[test]
-fn mujoco_pendulum_period_matches_compound_pendulum() {
-    let mut w = mujoco_rig(&frictionless());
-    mujoco_set_joint_speed(&mut w, 0.5);
-    assert!(pendulum_period(w) < 0.02);
-}
-
-#[test]
 fn rapier_pendulum_period_matches_compound_pendulum() {
     let mut w = rapier_rig(&frictionless());
     w.set_joint_speed(0, 0.5);
@@ -299,13 +245,6 @@ fn decay_rate_error<W: World>(mut w: W) -> f64 {
     let err = relative_error(rate, expected);
     eprintln!("damping: decay rate {rate:.4} /s vs c/I = {expected:.4} /s (error {err:.4})");
     err
-}
-
-#[test]
-fn mujoco_hinge_speed_decays_at_c_over_i() {
-    let mut w = mujoco_rig(&damped());
-    mujoco_set_joint_speed(&mut w, 1.0);
-    assert!(decay_rate_error(w) < 0.05);
 }
 
 #[test]
@@ -383,7 +322,7 @@ fn sensor_channels_mean_the_same_in_both_engines() {
     p.gravity = 0.0;
     let lone = PhysicsConfig::default();
     sensor_conventions(
-        mujoco_rig(&p),
+        mujoco22::mujoco_rig(&p),
         MujocoBackend.build(&lone_cube(), &lone).unwrap(),
         "mujoco",
     );
@@ -642,29 +581,6 @@ fn rapier_dry_friction_holds_a_joint_below_the_threshold() {
     assert!(a.abs() < 1e-6, "{a}");
 }
 
-#[test]
-fn mujoco_soft_dry_friction_lets_a_joint_creep_below_the_threshold() {
-    // MuJoCo's default frictionloss is a soft constraint: a sub-threshold torque still
-    // turns the joint, slowly. Physically it should not move; this documents what the
-    // "soft" friction model (the default, today's physics) does, rather than the physics.
-    let a = creep(mujoco_rig(&sticky()));
-    eprintln!("mujoco soft: 0.1 N·m against 0.2 N·m of dry friction: {a:.2e} rad in 1 s");
-    assert!(a > 1e-3, "{a}");
-}
-
-#[test]
-fn mujoco_stick_dry_friction_holds_a_joint_below_the_threshold() {
-    // Measured 1e-16 rad: noslip removes the soft constraint's creep.
-    for damping in [0.0, 0.02] {
-        let a = creep(mujoco_rig(&stick(PhysicsConfig {
-            joint_damping: damping,
-            ..sticky()
-        })));
-        eprintln!("mujoco stick, damping {damping}: 0.1 N·m against 0.2 N·m: {a:.2e} rad in 1 s");
-        assert!(a.abs() <= 1e-3, "{a}");
-    }
-}
-
 /// Above the threshold the hinge turns at the steady speed (τ − τ_f)/c. Damping 0.1 and
 /// τ = 0.3 N·m give 1 rad/s with a time constant I/c of 16 ms; after 0.15 s (9.5 time
 /// constants) the hinge has turned 0.13 rad, before the cubes touch at about 0.25 rad.
@@ -685,13 +601,6 @@ fn sliding_joint() -> PhysicsConfig {
         joint_damping: 0.1,
         ..sticky()
     }
-}
-
-#[test]
-fn mujoco_stick_joint_above_the_threshold_turns_at_tau_minus_friction_over_damping() {
-    assert!(steady_speed_error(mujoco_rig(&stick(sliding_joint()))) < 0.02);
-    // The soft model meets this too: its creep matters below the threshold only.
-    assert!(steady_speed_error(mujoco_rig(&sliding_joint())) < 0.02);
 }
 
 #[test]
@@ -731,16 +640,6 @@ fn braking() -> PhysicsConfig {
         joint_damping: 0.02,
         ..sticky()
     }
-}
-
-#[test]
-fn mujoco_stick_friction_brakes_a_spinning_hinge_in_the_analytic_time() {
-    // Measured: 2 steps late (+12%). With noslip alone (MuJoCo's default solreffriction
-    // 0.02 s) it takes +168% and still turns at 0.011 rad/s after twice the analytic time.
-    let steps_off = stopping_time_error(mujoco_rig(&stick(braking())), |w| {
-        mujoco_set_joint_speed(w, 5.0)
-    });
-    assert!(steps_off <= 3.0, "{steps_off} steps off");
 }
 
 #[test]
@@ -808,26 +707,6 @@ fn path_along<W: World>(w: &mut W, u: [f64; 3]) -> Vec<f64> {
     xs
 }
 
-fn mujoco_on_slope(physics: &PhysicsConfig, slope_: Slope) -> (Vec<f64>, f64) {
-    let flat = mjcf::to_mjcf(&lone_cube(), physics, "box").unwrap();
-    let g = slope_.gravity();
-    let slope = flat.replacen(
-        "gravity=\"0 0 -9.81\"",
-        &format!("gravity=\"{} {} {}\"", g[0], g[1], g[2]),
-        1,
-    );
-    assert_ne!(
-        flat, slope,
-        "the writer's gravity is where the test expects it"
-    );
-    let mut w = MujocoWorld::from_mjcf(&flat, "box", 1).unwrap();
-    w.reset();
-    steps(&mut w, 0.5);
-    let mut s = MujocoWorld::from_mjcf(&slope, "box on a slope", 1).unwrap();
-    s.transfer_from(&w.snapshot().unwrap()).unwrap();
-    (slope_path(&mut s, slope_), s.timestep())
-}
-
 fn rapier_on_slope(physics: &PhysicsConfig, slope_: Slope) -> (Vec<f64>, f64) {
     let mut w = RapierBackend::default()
         .build(&lone_cube(), physics)
@@ -866,34 +745,6 @@ fn acceleration_down((xs, dt): &(Vec<f64>, f64), theta_deg: f64, name: &str) -> 
 }
 
 #[test]
-fn mujoco_soft_friction_lets_a_box_creep_down_a_gentle_slope() {
-    // Documents the soft model (today's physics), as the joint creep test does: 9 mm
-    // along x; along the diagonal its pyramidal cone holds only μ/√2 < tan 20°, and the
-    // box slides away (1.3 m).
-    let soft = PhysicsConfig::default();
-    let d = slide(&mujoco_on_slope(&soft, GENTLE), "mujoco soft");
-    assert!(d > 1e-3, "{d}");
-    let d = slide(
-        &mujoco_on_slope(&soft, diagonal(GENTLE)),
-        "mujoco soft, diagonal",
-    );
-    assert!(d > 0.1, "{d}");
-}
-
-#[test]
-fn mujoco_stick_friction_holds_a_box_on_a_20_degree_slope() {
-    // Measured 0.06 mm in either direction.
-    let stick = stick(PhysicsConfig::default());
-    for (s, name) in [
-        (GENTLE, "mujoco stick"),
-        (diagonal(GENTLE), "mujoco stick, diagonal"),
-    ] {
-        let d = slide(&mujoco_on_slope(&stick, s), name);
-        assert!(d <= 1e-3, "{name}: {d}");
-    }
-}
-
-#[test]
 fn rapier_friction_holds_a_box_on_a_20_degree_slope() {
     let p = PhysicsConfig::default();
     for (s, name) in [(GENTLE, "rapier"), (diagonal(GENTLE), "rapier, diagonal")] {
@@ -903,37 +754,11 @@ fn rapier_friction_holds_a_box_on_a_20_degree_slope() {
 }
 
 #[test]
-fn mujoco_box_slides_down_a_30_degree_slope_at_g_sin_minus_mu_cos() {
-    let stick = stick(PhysicsConfig::default());
-    for (s, name) in [
-        (STEEP, "mujoco stick"),
-        (diagonal(STEEP), "mujoco stick, diagonal"),
-    ] {
-        assert!(slope_acceleration_error(&mujoco_on_slope(&stick, s), name) < 0.05);
-    }
-    // The soft model's kinetic friction is right along x (its cone's axes) only.
-    let soft = PhysicsConfig::default();
-    assert!(slope_acceleration_error(&mujoco_on_slope(&soft, STEEP), "mujoco soft") < 0.05);
-}
-
-#[test]
 fn rapier_box_slides_down_a_30_degree_slope_at_g_sin_minus_mu_cos() {
     let p = PhysicsConfig::default();
     for (s, name) in [(STEEP, "rapier"), (diagonal(STEEP), "rapier, diagonal")] {
         assert!(slope_acceleration_error(&rapier_on_slope(&p, s), name) < 0.05);
     }
-}
-
-#[test]
-fn mujoco_stick_sliding_box_still_stops_after_v2_over_2_mu_g() {
-    // Kinetic friction is unchanged by the stiffer friction rows.
-    let w = MujocoBackend
-        .build(&lone_cube(), &stick(PhysicsConfig::default()))
-        .unwrap();
-    let err = stopping_distance(w, |w| {
-        w.data_mut().qvel_mut()[0] = SLIDE_SPEED;
-    });
-    assert!(err < 0.05);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -998,13 +823,14 @@ fn stiff_contacts_keep_dry_friction_on_slopes_in_both_engines() {
         let mj = stiff(dt, stick(PhysicsConfig::default()));
         let ra = stiff(dt, PhysicsConfig::default());
         for s in [GENTLE, diagonal(GENTLE)] {
-            let d = slide(&mujoco_on_slope(&mj, s), "mujoco stick, stiff");
+            let d = slide(&mujoco22::mujoco_on_slope(&mj, s), "mujoco stick, stiff");
             assert!(d <= 1e-3, "mujoco {dt} s: {d}");
             let d = slide(&rapier_on_slope(&ra, s), "rapier stiff");
             assert!(d <= 1e-3, "rapier {dt} s: {d}");
         }
         for s in [STEEP, diagonal(STEEP)] {
-            let e = slope_acceleration_error(&mujoco_on_slope(&mj, s), "mujoco stick, stiff");
+            let e =
+                slope_acceleration_error(&mujoco22::mujoco_on_slope(&mj, s), "mujoco stick, stiff");
             assert!(e < 0.05, "mujoco {dt} s: {e}");
             let e = slope_acceleration_error(&rapier_on_slope(&ra, s), "rapier stiff");
             assert!(e < 0.05, "rapier {dt} s: {e}");
@@ -1213,21 +1039,9 @@ fn limit_physics(joint_limits: LimitModel) -> PhysicsConfig {
     }
 }
 
-fn mujoco_limit_rig(physics: &PhysicsConfig) -> MujocoWorld {
-    let xml = mjcf::to_mjcf(&limited_pair(), physics, "rig").unwrap();
-    let welded = xml.replace("<freejoint name=\"root\"/>", "");
-    let mut w = MujocoWorld::from_mjcf(&welded, "rig", 2).unwrap();
-    w.reset();
-    w
-}
-
 #[test]
 fn stiff_joint_limits_hold_a_driven_hinge_in_mujoco_as_rapier_does() {
     let torque = PhysicsConfig::default().torque_limit;
-    let (soft_max, soft_end) =
-        limit_overshoot(mujoco_limit_rig(&limit_physics(LimitModel::Soft)), torque);
-    let (stiff_max, stiff_end) =
-        limit_overshoot(mujoco_limit_rig(&limit_physics(LimitModel::Stiff)), torque);
     let rapier = RapierBackend {
         fixed_root: true,
         ..RapierBackend::default()
@@ -1235,20 +1049,33 @@ fn stiff_joint_limits_hold_a_driven_hinge_in_mujoco_as_rapier_does() {
     .build(&limited_pair(), &limit_physics(LimitModel::Stiff))
     .unwrap();
     let (rapier_max, rapier_end) = limit_overshoot(rapier, torque);
-    eprintln!(
-        "past a 0.1 rad stop under {torque} N·m: MuJoCo soft {soft_max:.4} (ends {soft_end:.4}), \
-         stiff {stiff_max:.4} (ends {stiff_end:.4}), Rapier {rapier_max:.2e} (ends {rapier_end:.2e}) rad"
-    );
-    // MuJoCo's default limit is as soft as its default floor: the hinge goes well past.
-    assert!(soft_max > 0.05 && soft_end > 0.015, "{soft_max} {soft_end}");
-    assert!(
-        stiff_max < 0.03 && stiff_end < 0.006,
-        "{stiff_max} {stiff_end}"
-    );
     assert!(
         rapier_max < 1e-3 && rapier_end.abs() < 1e-3,
         "{rapier_max} {rapier_end}"
     );
+    // Both MuJoCo versions.
+    let v22 = |p: &PhysicsConfig| limit_overshoot(mujoco22::mujoco_limit_rig(p), torque);
+    let v4 = |p: &PhysicsConfig| limit_overshoot(mujoco4::mujoco_limit_rig(p), torque);
+    type Overshoot<'a> = &'a dyn Fn(&PhysicsConfig) -> (f64, f64);
+    let rigs: [(&str, Overshoot); 2] = [("MuJoCo 2.2", &v22), ("current MuJoCo", &v4)];
+    for (engine, rig) in rigs {
+        let (soft_max, soft_end) = rig(&limit_physics(LimitModel::Soft));
+        let (stiff_max, stiff_end) = rig(&limit_physics(LimitModel::Stiff));
+        eprintln!(
+            "past a 0.1 rad stop under {torque} N·m: {engine} soft {soft_max:.4} (ends \
+             {soft_end:.4}), stiff {stiff_max:.4} (ends {stiff_end:.4}), Rapier \
+             {rapier_max:.2e} (ends {rapier_end:.2e}) rad"
+        );
+        // MuJoCo's default limit is as soft as its default floor: the hinge goes well past.
+        assert!(
+            soft_max > 0.05 && soft_end > 0.015,
+            "{engine}: {soft_max} {soft_end}"
+        );
+        assert!(
+            stiff_max < 0.03 && stiff_end < 0.006,
+            "{engine}: {stiff_max} {stiff_end}"
+        );
+    }
     // Only the limit changes: the soft model writes the MJCF it always wrote.
     let soft = mjcf::to_mjcf(&limited_pair(), &limit_physics(LimitModel::Soft), "rig").unwrap();
     assert!(!soft.contains("solreflimit"));
@@ -1663,3 +1490,204 @@ fn module_poses_are_the_bodys_modules_in_both_engines() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// The MuJoCo-only analytic checks, made for each MuJoCo version: `mujoco22::…` on MuJoCo
+// 2.2, `mujoco4::…` on the current MuJoCo (engine `mujoco-4`), with the same tolerances.
+
+macro_rules! mujoco_checks {
+    ($version:ident, $engine:ident) => {
+        mod $version {
+            #![allow(unused_imports)]
+            use super::*;
+            use modevo::sim::$engine::{MujocoBackend, MujocoWorld};
+
+            /// The hanging pair in MuJoCo with the first cube welded to the world (no free joint).
+            pub(crate) fn mujoco_rig(physics: &PhysicsConfig) -> MujocoWorld {
+                let body = hanging_pair();
+                let xml = mjcf::to_mjcf(&body, physics, "rig").unwrap();
+                let welded = xml.replace("<freejoint name=\"root\"/>", "");
+                assert_ne!(
+                    xml, welded,
+                    "the writer's free joint is where the rig expects it"
+                );
+                let mut w = MujocoWorld::from_mjcf(&welded, "rig", 2).unwrap();
+                w.reset();
+                w
+            }
+
+            pub(crate) fn mujoco_set_joint_speed(w: &mut MujocoWorld, speed: f64) {
+                // Welded root: the hinge is the only DOF.
+                w.data_mut().qvel_mut()[0] = speed;
+            }
+
+            #[test]
+            fn mujoco_free_fall_matches_half_g_t_squared() {
+                let w = MujocoBackend.build(&lone_cube(), &high_drop()).unwrap();
+                assert!(free_fall(w) < 0.01);
+            }
+
+            #[test]
+            fn mujoco_sliding_box_stops_after_v2_over_2_mu_g() {
+                let w = MujocoBackend
+                    .build(&lone_cube(), &PhysicsConfig::default())
+                    .unwrap();
+                let err = stopping_distance(w, |w| {
+                    w.data_mut().qvel_mut()[0] = SLIDE_SPEED;
+                });
+                assert!(err < 0.05);
+            }
+
+            #[test]
+            fn mujoco_sliding_robot_stops_after_v2_over_2_mu_g() {
+                let w = MujocoBackend
+                    .build(&sliding_pair(), &PhysicsConfig::default())
+                    .unwrap();
+                let err = stopping_distance(w, |w| {
+                    w.data_mut().qvel_mut()[0] = SLIDE_SPEED;
+                });
+                assert!(err < 0.05);
+            }
+
+            #[test]
+            fn mujoco_pendulum_period_matches_compound_pendulum() {
+                let mut w = mujoco_rig(&frictionless());
+                mujoco_set_joint_speed(&mut w, 0.5);
+                assert!(pendulum_period(w) < 0.02);
+            }
+
+            #[test]
+            fn mujoco_hinge_speed_decays_at_c_over_i() {
+                let mut w = mujoco_rig(&damped());
+                mujoco_set_joint_speed(&mut w, 1.0);
+                assert!(decay_rate_error(w) < 0.05);
+            }
+
+            #[test]
+            fn mujoco_soft_dry_friction_lets_a_joint_creep_below_the_threshold() {
+                // MuJoCo's default frictionloss is a soft constraint: a sub-threshold torque still
+                // turns the joint, slowly. Physically it should not move; this documents what the
+                // "soft" friction model (the default, today's physics) does, rather than the physics.
+                let a = creep(mujoco_rig(&sticky()));
+                eprintln!("mujoco soft: 0.1 N·m against 0.2 N·m of dry friction: {a:.2e} rad in 1 s");
+                assert!(a > 1e-3, "{a}");
+            }
+
+            #[test]
+            fn mujoco_stick_dry_friction_holds_a_joint_below_the_threshold() {
+                // Measured 1e-16 rad: noslip removes the soft constraint's creep.
+                for damping in [0.0, 0.02] {
+                    let a = creep(mujoco_rig(&stick(PhysicsConfig {
+                        joint_damping: damping,
+                        ..sticky()
+                    })));
+                    eprintln!("mujoco stick, damping {damping}: 0.1 N·m against 0.2 N·m: {a:.2e} rad in 1 s");
+                    assert!(a.abs() <= 1e-3, "{a}");
+                }
+            }
+
+            #[test]
+            fn mujoco_stick_joint_above_the_threshold_turns_at_tau_minus_friction_over_damping() {
+                assert!(steady_speed_error(mujoco_rig(&stick(sliding_joint()))) < 0.02);
+                // The soft model meets this too: its creep matters below the threshold only.
+                assert!(steady_speed_error(mujoco_rig(&sliding_joint())) < 0.02);
+            }
+
+            #[test]
+            fn mujoco_stick_friction_brakes_a_spinning_hinge_in_the_analytic_time() {
+                // Measured: 2 steps late (+12%). With noslip alone (MuJoCo's default solreffriction
+                // 0.02 s) it takes +168% and still turns at 0.011 rad/s after twice the analytic time.
+                let steps_off = stopping_time_error(mujoco_rig(&stick(braking())), |w| {
+                    mujoco_set_joint_speed(w, 5.0)
+                });
+                assert!(steps_off <= 3.0, "{steps_off} steps off");
+            }
+
+            pub(crate) fn mujoco_on_slope(physics: &PhysicsConfig, slope_: Slope) -> (Vec<f64>, f64) {
+                let flat = mjcf::to_mjcf(&lone_cube(), physics, "box").unwrap();
+                let g = slope_.gravity();
+                let slope = flat.replacen(
+                    "gravity=\"0 0 -9.81\"",
+                    &format!("gravity=\"{} {} {}\"", g[0], g[1], g[2]),
+                    1,
+                );
+                assert_ne!(
+                    flat, slope,
+                    "the writer's gravity is where the test expects it"
+                );
+                let mut w = MujocoWorld::from_mjcf(&flat, "box", 1).unwrap();
+                w.reset();
+                steps(&mut w, 0.5);
+                let mut s = MujocoWorld::from_mjcf(&slope, "box on a slope", 1).unwrap();
+                s.transfer_from(&w.snapshot().unwrap()).unwrap();
+                (slope_path(&mut s, slope_), s.timestep())
+            }
+
+            #[test]
+            fn mujoco_soft_friction_lets_a_box_creep_down_a_gentle_slope() {
+                // Documents the soft model (today's physics), as the joint creep test does: 9 mm
+                // along x; along the diagonal its pyramidal cone holds only μ/√2 < tan 20°, and the
+                // box slides away (1.3 m).
+                let soft = PhysicsConfig::default();
+                let d = slide(&mujoco_on_slope(&soft, GENTLE), "mujoco soft");
+                assert!(d > 1e-3, "{d}");
+                let d = slide(
+                    &mujoco_on_slope(&soft, diagonal(GENTLE)),
+                    "mujoco soft, diagonal",
+                );
+                assert!(d > 0.1, "{d}");
+            }
+
+            #[test]
+            fn mujoco_stick_friction_holds_a_box_on_a_20_degree_slope() {
+                // Measured 0.06 mm in either direction.
+                let stick = stick(PhysicsConfig::default());
+                for (s, name) in [
+                    (GENTLE, "mujoco stick"),
+                    (diagonal(GENTLE), "mujoco stick, diagonal"),
+                ] {
+                    let d = slide(&mujoco_on_slope(&stick, s), name);
+                    assert!(d <= 1e-3, "{name}: {d}");
+                }
+            }
+
+            #[test]
+            fn mujoco_box_slides_down_a_30_degree_slope_at_g_sin_minus_mu_cos() {
+                let stick = stick(PhysicsConfig::default());
+                for (s, name) in [
+                    (STEEP, "mujoco stick"),
+                    (diagonal(STEEP), "mujoco stick, diagonal"),
+                ] {
+                    assert!(slope_acceleration_error(&mujoco_on_slope(&stick, s), name) < 0.05);
+                }
+                // The soft model's kinetic friction is right along x (its cone's axes) only.
+                let soft = PhysicsConfig::default();
+                assert!(slope_acceleration_error(&mujoco_on_slope(&soft, STEEP), "mujoco soft") < 0.05);
+            }
+
+            #[test]
+            fn mujoco_stick_sliding_box_still_stops_after_v2_over_2_mu_g() {
+                // Kinetic friction is unchanged by the stiffer friction rows.
+                let w = MujocoBackend
+                    .build(&lone_cube(), &stick(PhysicsConfig::default()))
+                    .unwrap();
+                let err = stopping_distance(w, |w| {
+                    w.data_mut().qvel_mut()[0] = SLIDE_SPEED;
+                });
+                assert!(err < 0.05);
+            }
+
+            pub(crate) fn mujoco_limit_rig(physics: &PhysicsConfig) -> MujocoWorld {
+                let xml = mjcf::to_mjcf(&limited_pair(), physics, "rig").unwrap();
+                let welded = xml.replace("<freejoint name=\"root\"/>", "");
+                let mut w = MujocoWorld::from_mjcf(&welded, "rig", 2).unwrap();
+                w.reset();
+                w
+            }
+
+        }
+    };
+}
+
+mujoco_checks!(mujoco22, mujoco);
+mujoco_checks!(mujoco4, mujoco4);

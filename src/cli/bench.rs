@@ -8,7 +8,10 @@
 //! `stick_cost_ratio` = the wall time of evaluating the same robots with
 //! `friction_model = "stick"` ÷ with MuJoCo's default soft friction (2.0 = twice the
 //! cost); `stiff_cost_ratio` the same with `contacts = "stiff"` added (the recommended
-//! physics, configs/robust.toml); `--no-stick` skips both.
+//! physics, configs/robust.toml); `--no-stick` skips both. `mujoco4_step_cost_ratio` =
+//! MuJoCo 2.2's CPU time per step ÷ the current MuJoCo's (`mujoco-4`) evaluating the same
+//! robots under the recommended physics on one thread (1.5 = the current one is 1.5×
+//! faster), with the paper physics' ratio beside it; `--no-mujoco4` skips it.
 
 use super::{flags, Outcome};
 use anyhow::{bail, Context, Result};
@@ -65,6 +68,9 @@ pub(crate) struct BenchArgs {
     /// Skip the physics-model comparison (`stick_cost_ratio`, `stiff_cost_ratio`).
     #[arg(long)]
     no_stick: bool,
+    /// Skip the comparison of the two MuJoCo versions (`mujoco4_step_cost_ratio`).
+    #[arg(long)]
+    no_mujoco4: bool,
     /// Instead of the benchmarks above: the CPU time per generation of these configs on
     /// the same seed and population, interleaved generation by generation, and each one's
     /// ratio to the last (e.g. `--configs configs/robust.toml configs/paper.toml`).
@@ -122,6 +128,12 @@ struct Report {
     stiff_cost_ratio: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     stick: Option<modevo::bench::StickBench>,
+    /// MuJoCo 2.2's CPU time per step ÷ the current MuJoCo's (`mujoco-4`) on the same
+    /// robots under the recommended physics (1.5: the current one is 1.5× faster).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mujoco4_step_cost_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mujoco_versions: Option<modevo::bench::MujocoVersionsBench>,
 }
 
 /// Steps `data` `steps` times with the pre-drawn control sequence `ctrl` (nu per step) and
@@ -257,7 +269,14 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
     } else {
         Some(modevo::bench::stick_bench(a.repeats)?)
     };
+    let versions = if a.no_mujoco4 {
+        None
+    } else {
+        Some(modevo::bench::mujoco_versions_bench(a.repeats)?)
+    };
     let r = Report {
+        mujoco4_step_cost_ratio: versions.as_ref().map(|b| b.recommended_step_cost_ratio),
+        mujoco_versions: versions,
         stick_cost_ratio: stick.as_ref().map(|b| b.stick_s / b.soft_s),
         stiff_cost_ratio: stick.as_ref().map(|b| b.stick_stiff_s / b.soft_s),
         stick,
@@ -306,6 +325,20 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
             println!(
                 "{} robots ({:?} modules) in MuJoCo {:.2} s, in Rapier {:.2} s: rapier_speed_ratio {:.3}",
                 b.robots, b.modules, b.mujoco_s, b.rapier_s, ratio
+            );
+        }
+        if let Some(b) = &r.mujoco_versions {
+            println!(
+                "{} robots ({:?} modules), one thread: MuJoCo 2.2 / current MuJoCo time per step {:.3} (paper physics: {:.3} s / {:.3} s), {:.3} (recommended physics: {:.3} s / {:.3} s): mujoco4_step_cost_ratio {:.3}",
+                b.robots,
+                b.modules,
+                b.paper_step_cost_ratio,
+                b.paper_mujoco_s,
+                b.paper_mujoco4_s,
+                b.recommended_step_cost_ratio,
+                b.recommended_mujoco_s,
+                b.recommended_mujoco4_s,
+                b.recommended_step_cost_ratio
             );
         }
         if let (Some(b), Some(ratio)) = (&r.stick, r.stick_cost_ratio) {

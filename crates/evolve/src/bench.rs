@@ -215,6 +215,87 @@ pub fn stick_bench(repeats: u32) -> Result<StickBench> {
     })
 }
 
+/// MuJoCo 2.2 against the current MuJoCo (`mujoco-4`) on the same robots, under the
+/// paper's physics and the recommended physics (configs/robust.toml's: sticking friction,
+/// stiff contacts).
+#[derive(Clone, Debug, Serialize)]
+pub struct MujocoVersionsBench {
+    pub robots: usize,
+    pub modules: Vec<usize>,
+    /// Protocol of every measurement (shortened: the ratio does not depend on it).
+    pub settle_time: f64,
+    pub duration: f64,
+    /// Physics steps of one evaluation of the batch (the same in both engines: the step
+    /// counts are the protocol's).
+    pub steps: u64,
+    /// One-thread CPU time of evaluating the batch (s), best of the repeats.
+    pub paper_mujoco_s: f64,
+    pub paper_mujoco4_s: f64,
+    pub recommended_mujoco_s: f64,
+    pub recommended_mujoco4_s: f64,
+    /// MuJoCo 2.2's time per step ÷ the current MuJoCo's (1.5: the current one is 1.5×
+    /// faster), under each physics.
+    pub paper_step_cost_ratio: f64,
+    pub recommended_step_cost_ratio: f64,
+}
+
+/// Evaluates the same robots in both MuJoCos under both physics on one thread,
+/// interleaved (every combination once, then again, `repeats` times), the best CPU time
+/// of each.
+pub fn mujoco_versions_bench(repeats: u32) -> Result<MujocoVersionsBench> {
+    use modevo_model::physics::{ContactModel, FrictionModel};
+    let mut paper = Protocol::default();
+    paper.eval.settle_time = 0.5;
+    paper.eval.duration = 2.0;
+    let mut recommended = paper.clone();
+    recommended.physics.friction_model = FrictionModel::Stick;
+    recommended.physics.contacts = ContactModel::Stiff;
+    let batch = robots(4, None);
+    let (m22, m4) = (Engine::Mujoco.backend(), Engine::Mujoco4.backend());
+    let cells = [
+        (&paper, &m22),
+        (&paper, &m4),
+        (&recommended, &m22),
+        (&recommended, &m4),
+    ];
+    let one = pool(1)?;
+    let mut best = [f64::INFINITY; 4];
+    for _ in 0..repeats.max(1) {
+        for (k, (p, backend)) in cells.iter().enumerate() {
+            // On the pool's one thread, whose CPU time is what the evaluation costs.
+            let cpu = one.install(|| -> Result<f64> {
+                let t = thread_cpu_seconds()?;
+                evaluate(*backend, &batch, p);
+                Ok(thread_cpu_seconds()? - t)
+            })?;
+            best[k] = best[k].min(cpu);
+        }
+    }
+    let dt = paper.physics.timestep;
+    let (settle, run) = (
+        (paper.eval.settle_time / dt).round() as u64,
+        (paper.eval.duration / dt).round() as u64,
+    );
+    let steps = batch
+        .iter()
+        .map(|r| settle + (1 + paper.failures(r.body.joints.len()).len() as u64) * run)
+        .sum();
+    let round = |x: f64| (x * 1e4).round() / 1e4;
+    Ok(MujocoVersionsBench {
+        robots: batch.len(),
+        modules: batch.iter().map(|r| r.body.modules.len()).collect(),
+        settle_time: paper.eval.settle_time,
+        duration: paper.eval.duration,
+        steps,
+        paper_mujoco_s: round(best[0]),
+        paper_mujoco4_s: round(best[1]),
+        recommended_mujoco_s: round(best[2]),
+        recommended_mujoco4_s: round(best[3]),
+        paper_step_cost_ratio: round(best[0] / best[1]),
+        recommended_step_cost_ratio: round(best[2] / best[3]),
+    })
+}
+
 /// Rapier's evaluation speed relative to MuJoCo's on the same robots.
 #[derive(Serialize)]
 #[cfg_attr(not(feature = "rapier"), allow(dead_code))]

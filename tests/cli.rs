@@ -65,6 +65,7 @@ fn bench_json_has_the_documented_keys() {
         "rapier_speed_ratio",
         "stick_cost_ratio",
         "stiff_cost_ratio",
+        "mujoco4_step_cost_ratio",
     ] {
         let x = v[k]
             .as_f64()

@@ -113,6 +113,9 @@ struct Report {
     ratio: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     eval: Option<modevo::bench::EvalBench>,
+    /// The same on the current MuJoCo (`mujoco-4`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    eval_mujoco4: Option<modevo::bench::EvalBench>,
     #[serde(skip_serializing_if = "Option::is_none")]
     paper_generation: Option<modevo::bench::GenerationBench>,
     /// Rapier's evaluation speed ÷ MuJoCo's on the same robots (0.2: five times slower).
@@ -290,7 +293,18 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
         eval: if a.stepping_only {
             None
         } else {
-            Some(modevo::bench::eval_bench(a.repeats)?)
+            Some(modevo::bench::eval_bench(
+                a.repeats,
+                modevo::sim::Engine::Mujoco,
+            )?)
+        },
+        eval_mujoco4: if a.stepping_only || a.no_mujoco4 {
+            None
+        } else {
+            Some(modevo::bench::eval_bench(
+                a.repeats,
+                modevo::sim::Engine::Mujoco4,
+            )?)
         },
         paper_generation: if a.run {
             Some(modevo::bench::generation_bench()?)
@@ -311,10 +325,10 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
             r.testspeed_steps_per_s
         );
         println!("ratio (modevo time per step / testspeed's): {:.3}", r.ratio);
-        if let Some(e) = &r.eval {
+        for e in r.eval.iter().chain(&r.eval_mujoco4) {
             println!(
-                "evaluation of a {}-module robot ({} runs): {:.3} s; bare stepping of the same torques {:.3} s; eval_overhead_ratio {:.3}",
-                e.modules, e.runs, e.eval_s, e.replay_s, e.eval_overhead_ratio
+                "{}: evaluation of a {}-module robot ({} runs): {:.3} s; bare stepping of the same torques {:.3} s; eval_overhead_ratio {:.3}",
+                e.engine, e.modules, e.runs, e.eval_s, e.replay_s, e.eval_overhead_ratio
             );
             println!(
                 "{} robots: {:.2} s on 1 thread, {:.2} s on 2 threads: parallel_speedup {:.2}",

@@ -16,6 +16,8 @@ use std::time::Instant;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct EvalBench {
+    /// The engine measured ("mujoco", "mujoco-4", ...).
+    pub engine: &'static str,
     pub modules: usize,
     pub runs: usize,
     pub eval_s: f64,
@@ -72,12 +74,15 @@ fn best_of(repeats: u32, mut f: impl FnMut() -> Result<()>) -> Result<f64> {
     Ok(best)
 }
 
-/// The protocol's cost over bare physics in the default engine: one 10-module robot
-/// evaluated under the paper's protocol, against the same engine stepping the same
-/// torques with nothing else (the settle, then every run's recorded torques from the
-/// settled snapshot); and 16 robots evaluated on one thread and on two.
-pub fn eval_bench(repeats: u32) -> Result<EvalBench> {
-    let p = Protocol::default();
+/// The protocol's cost over bare physics in `engine`: one 10-module robot evaluated under
+/// the paper's protocol, against the same engine stepping the same torques with nothing
+/// else (the settle, then every run's recorded torques from the settled snapshot); and 16
+/// robots evaluated on one thread and on two.
+pub fn eval_bench(repeats: u32, engine: Engine) -> Result<EvalBench> {
+    let p = Protocol {
+        engine,
+        ..Protocol::default()
+    };
     let backend = p.engine.backend();
     let robot = robots(1, Some(10)).remove(0);
     let one = pool(1)?;
@@ -133,6 +138,7 @@ pub fn eval_bench(repeats: u32) -> Result<EvalBench> {
     })?;
     Ok(EvalBench {
         modules: robot.body.modules.len(),
+        engine: engine.name(),
         runs,
         eval_s,
         replay_s,

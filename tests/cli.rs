@@ -649,8 +649,9 @@ fn bench_configs_compares_the_cost_per_generation() {
     assert_clean_failure(&o, "nope.toml");
 }
 
-/// `bench --terrains`: the time per step of the walker on every benchmark terrain in both
-/// engines, flat first and its ratio 1; a robot that cannot be read is named.
+/// `bench --terrains`: the time per step of the walker on every benchmark terrain in every
+/// engine (both MuJoCos and Rapier), flat first and its ratio 1; a robot that cannot be
+/// read is named.
 #[test]
 fn bench_terrains_times_every_terrain_against_flat() {
     let o = modevo(&[
@@ -673,8 +674,13 @@ fn bench_terrains_times_every_terrain_against_flat() {
         .map(|c| c["terrain"].as_str().unwrap())
         .collect();
     for t in ["flat", "slope_10", "rugged_0.05", "rugged_0.02", "steps"] {
-        assert_eq!(names.iter().filter(|n| **n == t).count(), 2, "{t}: {out}");
+        assert_eq!(names.iter().filter(|n| **n == t).count(), 3, "{t}: {out}");
     }
+    let engines: std::collections::BTreeSet<&str> = costs
+        .iter()
+        .map(|c| c["engine"].as_str().unwrap())
+        .collect();
+    assert_eq!(engines, ["mujoco", "mujoco-4", "rapier"].into(), "{out}");
     for c in costs {
         assert_eq!(c["steps"].as_u64(), Some(500), "{out}");
         assert!(c["best_us_per_step"].as_f64().unwrap() > 0.0, "{out}");

@@ -87,8 +87,8 @@ pub(crate) struct BenchArgs {
     seed: u64,
     /// Instead of the benchmarks above: the wall time per physics step of one robot on
     /// flat ground, a 10° slope, the rugged field at 0.05 m and 0.02 m resolution and the
-    /// staircase, in MuJoCo and Rapier (`--no-rapier`: MuJoCo only), interleaved, and each
-    /// one's ratio to flat ground in the same engine.
+    /// staircase, in both MuJoCos and Rapier (`--no-rapier`: the MuJoCos only), interleaved,
+    /// and each one's ratio to flat ground in the same engine.
     #[arg(long, conflicts_with = "configs")]
     terrains: bool,
     /// With `--terrains`: the robot (default: the 7-module walker of tests/golden/).

@@ -579,8 +579,8 @@ fn thread_cpu_seconds() -> Result<f64> {
         .context("unexpected /proc/thread-self/schedstat")
 }
 
-/// The wall time per physics step of one robot on each of [`bench_terrains`], in MuJoCo
-/// and (with `rapier`) Rapier, on the calling thread, interleaved (every terrain and
+/// The wall time per physics step of one robot on each of [`bench_terrains`], in both
+/// MuJoCos and (with `rapier`) Rapier, on the calling thread, interleaved (every terrain and
 /// engine once, then again `repeats` times) so that a machine's load drifts over all of
 /// them alike; the best measurement of each, and its ratio to the same engine on flat
 /// ground. The physics, controller and protocol times are the config's, its
@@ -618,7 +618,7 @@ pub fn terrain_bench(
             .join(", ");
         let engines = Engine::ALL
             .iter()
-            .filter(|&&e| rapier || e == Engine::Mujoco);
+            .filter(|&&e| rapier || e.name() != "rapier");
         for &engine in engines {
             cells.push((
                 TerrainCost {

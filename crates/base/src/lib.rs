@@ -7,6 +7,7 @@ pub mod errors;
 pub mod files;
 pub mod limits;
 pub mod num;
+pub mod physical;
 
 pub use errors::{error_message, ECHO_LIMIT};
 pub use files::{read_user_file, read_user_text};

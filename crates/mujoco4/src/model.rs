@@ -265,44 +265,9 @@ impl Model {
     /// friction (finite; friction and armature ≥ 0) and the body masses (finite, ≥ 0).
     /// Joint damping must be finite but may be negative (tests use it to provoke a blow-up).
     pub fn unphysical(&self) -> Option<String> {
+        use modevo_base::physical::{unphysical, Element, Settings};
         let m = self.raw();
         let o = &m.opt;
-        let bad = |what: String, v: f64, rule: &str| {
-            Some(format!("{what} = {v} is not physical: {rule}"))
-        };
-        if !(o.timestep.is_finite() && o.timestep > 0.0) {
-            return bad(
-                "option timestep".into(),
-                o.timestep,
-                "it must be a positive number of seconds",
-            );
-        }
-        for (name, v) in [
-            ("gravity", o.gravity),
-            ("wind", o.wind),
-            ("magnetic", o.magnetic),
-        ] {
-            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                return bad(format!("option {name}"), *x, "it must be finite");
-            }
-        }
-        for (name, v) in [
-            ("density", o.density),
-            ("viscosity", o.viscosity),
-            ("tolerance", o.tolerance),
-            ("noslip_tolerance", o.noslip_tolerance),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(format!("option {name}"), v, "it must be a number ≥ 0");
-            }
-        }
-        if !(o.impratio.is_finite() && o.impratio > 0.0) {
-            return bad(
-                "option impratio".into(),
-                o.impratio,
-                "it must be a positive number",
-            );
-        }
         let (nv, njnt, ngeom, nbody) = (self.nv(), self.njnt(), self.ngeom(), self.nbody());
         // SAFETY: these arrays have the sizes given in mjmodel.h (nv, njnt, 3·ngeom, nbody)
         // and live as long as the model.
@@ -318,62 +283,32 @@ impl Model {
                 sl(m.body_mass, nbody),
             )
         };
-        let joint = |j: usize| match self.name(ObjectKind::Joint, j) {
-            Some(n) if !n.is_empty() => format!("joint {n:?}"),
-            _ => format!("joint {j}"),
+        let settings = Settings {
+            timestep: o.timestep,
+            gravity: o.gravity,
+            wind: o.wind,
+            magnetic: o.magnetic,
+            density: o.density,
+            viscosity: o.viscosity,
+            tolerance: o.tolerance,
+            noslip_tolerance: o.noslip_tolerance,
+            impratio: o.impratio,
+            dof_joint: jntid,
+            dof_frictionloss: fl,
+            dof_armature: arm,
+            dof_damping: damp,
+            joint_stiffness: stiff,
+            geom_friction: gf,
+            body_mass: mass,
         };
-        for d in 0..nv {
-            let j = jntid[d].max(0) as usize;
-            if !(fl[d].is_finite() && fl[d] >= 0.0) {
-                return bad(
-                    format!("{} frictionloss", joint(j)),
-                    fl[d],
-                    "dry friction must be a number ≥ 0",
-                );
-            }
-            if !(arm[d].is_finite() && arm[d] >= 0.0) {
-                return bad(
-                    format!("{} armature", joint(j)),
-                    arm[d],
-                    "it must be a number ≥ 0",
-                );
-            }
-            if !damp[d].is_finite() {
-                return bad(
-                    format!("{} damping", joint(j)),
-                    damp[d],
-                    "it must be finite",
-                );
-            }
-        }
-        for (j, k) in stiff.iter().enumerate() {
-            if !k.is_finite() {
-                return bad(format!("{} stiffness", joint(j)), *k, "it must be finite");
-            }
-        }
-        for (g, f) in gf.chunks(3).enumerate() {
-            if let Some(x) = f.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
-                let name = match self.name(ObjectKind::Geom, g) {
-                    Some(n) if !n.is_empty() => format!("geom {n:?}"),
-                    _ => format!("geom {g}"),
-                };
-                return bad(
-                    format!("{name} friction"),
-                    *x,
-                    "friction coefficients must be numbers ≥ 0",
-                );
-            }
-        }
-        for (b, x) in mass.iter().enumerate() {
-            if !(x.is_finite() && *x >= 0.0) {
-                let name = match self.name(ObjectKind::Body, b) {
-                    Some(n) if !n.is_empty() => format!("body {n:?}"),
-                    _ => format!("body {b}"),
-                };
-                return bad(format!("{name} mass"), *x, "it must be a number ≥ 0");
-            }
-        }
-        None
+        unphysical(&settings, |kind, i| {
+            let kind = match kind {
+                Element::Joint => ObjectKind::Joint,
+                Element::Geom => ObjectKind::Geom,
+                Element::Body => ObjectKind::Body,
+            };
+            self.name(kind, i)
+        })
     }
 
     pub(crate) fn raw(&self) -> &ffi::mjModel {

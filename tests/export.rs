@@ -765,6 +765,46 @@ fn shared_fields(v: &Value) -> BTreeMap<String, String> {
         .collect()
 }
 
+/// Exports `genome` under `config` into `dir`/`label`, evaluates it with `modevo eval
+/// --json` and drives the export with the reference driver run by `python`; asserts that
+/// both exit alike and give every shared field bit for bit. Returns modevo's JSON.
+fn export_drive_and_compare(
+    dir: &Path,
+    label: &str,
+    genome: &Path,
+    config: &Path,
+    python: &Path,
+) -> Value {
+    let out = dir.join(label.replace(' ', "_"));
+    let o = modevo(&[
+        "export",
+        genome.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{label}: {o:?}");
+    let (code, m) = eval_json(genome, config, &[]);
+    let d = Command::new(python)
+        .args([DRIVER, out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let dv: Value = serde_json::from_slice(&d.stdout)
+        .unwrap_or_else(|e| panic!("{label}: {e}: {}", String::from_utf8_lossy(&d.stderr)));
+    assert_eq!(d.status.code(), code, "{label}: exit codes");
+    let (mine, theirs) = (shared_fields(&m), shared_fields(&dv));
+    assert_eq!(
+        mine.keys().collect::<Vec<_>>(),
+        theirs.keys().collect::<Vec<_>>(),
+        "{label}"
+    );
+    for (k, v) in &mine {
+        assert_eq!(v, &theirs[k], "{label}: `{k}` differs");
+    }
+    m
+}
+
 /// The reference driver implements the robust evaluation from docs/export.md and
 /// controller.json alone: on MuJoCo 2.2.2 (its Python package `mujoco==2.2.2`,
 /// scripts/mujoco222-env.sh) its output is `modevo eval --json`'s under configs/robust.toml's
@@ -793,30 +833,7 @@ fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
     let mut identical = 0;
     let (mut perturbed, mut invalid) = (0, 0);
     for (label, genome, config) in &cases {
-        let out = dir.path().join(label.replace(' ', "_"));
-        let o = modevo(&[
-            "export",
-            genome.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--config",
-            config.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{label}: {o:?}");
-        let (code, m) = eval_json(genome, config, &[]);
-        let d = Command::new(&py)
-            .args([DRIVER, out.to_str().unwrap()])
-            .output()
-            .unwrap();
-        let dv: Value = serde_json::from_slice(&d.stdout)
-            .unwrap_or_else(|e| panic!("{label}: {e}: {}", String::from_utf8_lossy(&d.stderr)));
-        assert_eq!(d.status.code(), code, "{label}: exit codes");
-        let (mine, theirs) = (shared_fields(&m), shared_fields(&dv));
-        assert_eq!(
-            mine.keys().collect::<Vec<_>>(),
-            theirs.keys().collect::<Vec<_>>(),
-            "{label}"
-        );
+        let m = export_drive_and_compare(dir.path(), label, genome, config, &py);
         let reps = m["replicates"].as_array().unwrap();
         assert_eq!(reps.len(), 3, "{label}");
         assert_eq!(m["aggregate"]["replicates"], 3);
@@ -825,9 +842,6 @@ fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
             perturbed += usize::from(dis[1] != dis[0] || dis[2] != dis[0]);
         } else {
             invalid += 1;
-        }
-        for (k, v) in &mine {
-            assert_eq!(v, &theirs[k], "{label}: `{k}` differs");
         }
         identical += 1;
     }
@@ -892,34 +906,8 @@ fn driver_on_the_pinned_wheel_reproduces_mujoco_4_bit_for_bit() {
     ];
     let (mut perturbed, mut invalid) = (0, 0);
     for (label, genome, config) in &cases {
-        let out = dir.path().join(label.replace(' ', "_"));
-        let o = modevo(&[
-            "export",
-            genome.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--config",
-            config.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{label}: {o:?}");
-        let (code, m) = eval_json(genome, config, &[]);
+        let m = export_drive_and_compare(dir.path(), label, genome, config, py);
         assert_eq!(m["engine"], "mujoco-4", "{label}");
-        let d = Command::new(py)
-            .args([DRIVER, out.to_str().unwrap()])
-            .output()
-            .unwrap();
-        let dv: Value = serde_json::from_slice(&d.stdout)
-            .unwrap_or_else(|e| panic!("{label}: {e}: {}", String::from_utf8_lossy(&d.stderr)));
-        assert_eq!(d.status.code(), code, "{label}: exit codes");
-        let (mine, theirs) = (shared_fields(&m), shared_fields(&dv));
-        assert_eq!(
-            mine.keys().collect::<Vec<_>>(),
-            theirs.keys().collect::<Vec<_>>(),
-            "{label}"
-        );
-        for (k, v) in &mine {
-            assert_eq!(v, &theirs[k], "{label}: `{k}` differs");
-        }
         if let Some(reps) = m["replicates"].as_array() {
             if m["stable"] == true {
                 let dis: Vec<f64> = reps.iter().map(|r| r["dis"].as_f64().unwrap()).collect();

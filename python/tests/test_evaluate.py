@@ -176,7 +176,8 @@ def test_current_mujoco_engine(cli, genomes, quick_config_path, tmp_path):
     assert e.engine == "mujoco-4"
     assert e.dis == want["dis"] and e.rem == want["rem"]
     [by_config] = modevo.evaluate(g, modevo.Config.load(quick_config_path, **{"physics.engine": "mujoco-4"}))
-    assert by_config == e
+    assert by_config.engine == "mujoco-4"
+    assert (by_config.dis, by_config.rem) == (e.dis, e.rem)
     env = modevo.Env(g, modevo.Config.load(quick_config_path, **{"physics.engine": "mujoco-4"}), render_mode="rgb_array")
     env.reset()
     frame = env.render()

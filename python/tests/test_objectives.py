@@ -58,7 +58,12 @@ def test_a_callable_returning_dis_and_rem_writes_the_built_in_run_folder(config,
 
     run = modevo.Run.create(config, tmp_path / "external", threads=1, objectives=objectives)
     run.resume()
-    assert results(tmp_path / "built_in") == results(tmp_path / "external")
+    built_in, external = results(tmp_path / "built_in"), results(tmp_path / "external")
+    # The exports name the task whose objectives they carry; everything else is the same.
+    for name in [n for n in external if n.endswith("controller.json")]:
+        assert '"task": "external"' in external[name] and '"task": "paper"' in built_in[name]
+        external[name] = external[name].replace('"task": "external"', '"task": "paper"')
+    assert built_in == external
     assert seen[0] == 4, "generation 0: every robot"
     assert len(seen) == 3, "once per generation"
     assert 'kind = "external"' in (tmp_path / "external" / "config.toml").read_text()

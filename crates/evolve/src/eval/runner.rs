@@ -123,7 +123,7 @@ pub fn settle_world<W: World>(world: &mut W, p: &Protocol) -> Result<(), String>
 
 /// The body a run under `failure` simulates and the controller-side damage it drives with:
 /// the whole body and [`Damage::of`] the failure, or, for `limb_loss`, the body without
-/// the lost limbs, driven intact. `joints` is the whole body's joint count.
+/// the lost limbs, driven intact.
 pub fn damaged<'a>(
     body: &'a Phenotype,
     failure: Option<&Failure>,
@@ -183,9 +183,8 @@ pub fn start_run<'a, B: Backend>(
     let err = |e: SimError| e.to_string();
     let (run_body, damage) = damaged(body, failure, p.eval.weak_factor);
     let mut own_start = None;
-    let mut world = match failure.map(|f| f.mode) {
-        Some(FailureMode::Locked) => {
-            let f = failure.expect("matched a failure");
+    let mut world = match failure {
+        Some(f) if f.mode == FailureMode::Locked => {
             let probe = B::World::fork(&settled.snapshot).map_err(err)?;
             let mut readings = vec![ModuleReading::default(); probe.modules()];
             probe.read_sensors(&mut readings);
@@ -200,7 +199,7 @@ pub fn start_run<'a, B: Backend>(
             w.transfer_from(&settled.snapshot).map_err(err)?;
             w
         }
-        Some(FailureMode::LimbLoss) => {
+        Some(f) if f.mode == FailureMode::LimbLoss => {
             let mut w = backend
                 .build_on(&run_body, &p.physics, &p.ground)
                 .map_err(err)?;

@@ -21,7 +21,7 @@
 //!     [--no-rapier]
 
 use modevo::config::Config;
-use modevo::crossval::{median, summarise, EngineResult, Row};
+use modevo::crossval::{median, summarise, EngineResult, Engines, Row};
 use modevo::eval::{evaluate, Evaluation, Protocol, Robot};
 use modevo::genome::Genome;
 use modevo::sim::mujoco::MujocoBackend;
@@ -380,14 +380,15 @@ fn main() {
                 .zip(&robots)
                 .map(|((m, r), (label, robot))| Row {
                     label: label.clone(),
+                    copies: vec![],
                     modules: robot.body.modules.len(),
                     joints: robot.body.joints.len(),
-                    mujoco: m.clone(),
-                    rapier: r.clone().expect("checked"),
+                    reference: m.clone(),
+                    other: r.clone().expect("checked"),
                     progress: [vec![], vec![]],
                 })
                 .collect();
-            let s = summarise(&cross);
+            let s = summarise(&cross, Engines::MUJOCO_RAPIER);
             let _ = writeln!(
                 md,
                 "| {name} | {}/{} | {} | {} | {} | {} | {} / {} |",
@@ -397,8 +398,8 @@ fn main() {
                 fmt(s.heading_agreement, 2),
                 fmt(s.median_dis_ratio, 2),
                 fmt(s.spearman_worst_progress, 2),
-                fmt(s.median_dis_mujoco, 3),
-                fmt(s.median_dis_rapier, 3),
+                fmt(s.median_dis_reference, 3),
+                fmt(s.median_dis_other, 3),
             );
             let _ = writeln!(
                 engines,
@@ -409,8 +410,8 @@ fn main() {
                 fmt(s.heading_agreement, 4),
                 fmt(s.median_dis_ratio, 4),
                 fmt(s.spearman_worst_progress, 4),
-                fmt(s.median_dis_mujoco, 5),
-                fmt(s.median_dis_rapier, 5),
+                fmt(s.median_dis_reference, 5),
+                fmt(s.median_dis_other, 5),
             );
         }
     }

@@ -90,7 +90,7 @@ def distinct_robots(rows):
     rank correlation as many robots would."""
     seen, out = set(), []
     for r in rows:
-        key = (r["mujoco"]["dis"], r["mujoco"]["rem"])
+        key = (r["reference"]["dis"], r["reference"]["rem"])
         if key not in seen:
             seen.add(key)
             out.append(r)
@@ -100,8 +100,8 @@ def distinct_robots(rows):
 def agreement(rows):
     """rho(dis), rho(worst failure progress) and the dis ratios of crossval rows stable in
     both engines."""
-    both = [r for r in rows if r["mujoco"]["stable"] and r["rapier"]["stable"]]
-    m, r = [x["mujoco"] for x in both], [x["rapier"] for x in both]
+    both = [r for r in rows if r["reference"]["stable"] and r["other"]["stable"]]
+    m, r = [x["reference"] for x in both], [x["other"] for x in both]
     ratios = [b["dis"] / a["dis"] for a, b in zip(m, r) if a["dis"] > 0]
     turn = [abs((a["heading_deg"] - b["heading_deg"] + 180) % 360 - 180) for a, b in zip(m, r)]
     resilient, kept = [], 0
@@ -180,8 +180,8 @@ def group(binary, name, runs, out, every, replicates, reference, sensitivity_see
                    for i in json.load(open(os.path.join(r, "final_population.json"))))
     cvp = crossval(binary, write_genomes(pop, os.path.join(root, "population")), config,
                    os.path.join(root, "crossval_population"))
-    ratios = [r["rapier"]["dis"] / r["mujoco"]["dis"] for r in cvp["robots"]
-              if r["mujoco"]["stable"] and r["rapier"]["stable"] and r["mujoco"]["dis"] > 0]
+    ratios = [r["other"]["dis"] / r["reference"]["dis"] for r in cvp["robots"]
+              if r["reference"]["stable"] and r["other"]["stable"] and r["reference"]["dis"] > 0]
     within = sum(1 for q in ratios if abs(q - 1) <= 0.30) / len(ratios) if ratios else float("nan")
     # 3.–5. Final fronts: sensitivity, toppling, cost.
     front = distinct(i["genome"] for r in runs

@@ -71,35 +71,111 @@ fn crossval_of_genome_files_writes_table_summary_and_plots() {
         "--json",
     ]);
     let s: serde_json::Value = serde_json::from_str(ok(&o).trim()).unwrap();
-    assert_eq!(s["robots"], 4);
-    assert_eq!(s["stable_both"], 4);
+    // The front's two items are the two files' robots again: two distinct robots.
+    assert_eq!(s["genomes"], 4);
+    assert_eq!(s["robots"], 2);
+    assert_eq!(s["stable_both"], 2);
+    assert_eq!(s["engines"], serde_json::json!(["mujoco", "rapier"]));
     for k in [
         "spearman_dis",
         "spearman_rem",
         "spearman_failure_progress",
         "heading_agreement",
         "resilient_kept",
+        "walk_in_one_only",
     ] {
         assert!(s.get(k).is_some(), "summary lacks {k}: {s}");
     }
     let csv = std::fs::read_to_string(out.join("crossval.csv")).unwrap();
-    assert!(csv.starts_with("robot,modules,joints,"));
-    assert_eq!(csv.lines().count(), 5, "{csv}");
-    assert!(csv.contains("\nsnake,5,4,true,true,"), "{csv}");
-    assert!(
-        csv.contains("\n01,10,9,"),
-        "front items are numbered: {csv}"
-    );
+    assert!(csv.starts_with("robot,copies,modules,joints,"));
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(csv.contains("\nsnake,1,5,4,true,true,"), "{csv}");
+    assert!(csv.contains("\nquadruped,1,10,9,"), "{csv}");
     let md = std::fs::read_to_string(out.join("crossval.md")).unwrap();
     assert!(md.contains("Spearman"));
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("crossval.json")).unwrap()).unwrap();
-    assert_eq!(j["robots"].as_array().unwrap().len(), 4);
+    let rows = j["robots"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    // Front items are numbered, and named as the copies they are.
+    assert_eq!(rows[0]["copies"], serde_json::json!(["00"]));
+    assert_eq!(rows[1]["copies"], serde_json::json!(["01"]));
     for png in ["dis_scatter.png", "rem_scatter.png"] {
         let bytes = std::fs::read(out.join(png)).unwrap();
         assert!(bytes.starts_with(b"\x89PNG"), "{png}");
         let svg = std::fs::read_to_string(out.join(png).with_extension("svg")).unwrap();
-        assert!(svg.contains("<svg") && svg.contains("Rapier"), "{png}");
+        assert!(svg.contains("<svg") && svg.contains("rapier"), "{png}");
+    }
+}
+
+#[test]
+fn crossval_counts_a_population_of_copies_once_in_any_two_engines() {
+    let t = tempfile::tempdir().unwrap();
+    // A final population as selection leaves it: five copies of one robot, one other.
+    let front = t.path().join("final_front.json");
+    let item = |g: modevo::Genome| serde_json::json!({ "genome": g, "evaluation": null });
+    let mut population = vec![item(snake_genome()); 5];
+    population.insert(2, item(quadruped_genome()));
+    std::fs::write(&front, serde_json::to_string(&population).unwrap()).unwrap();
+    let cfg = t.path().join("short.toml");
+    std::fs::write(&cfg, SHORT).unwrap();
+    let out = t.path().join("cv");
+    let args = |engines: &str| {
+        modevo(&[
+            "crossval",
+            front.to_str().unwrap(),
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--engines",
+            engines,
+            "--json",
+        ])
+    };
+    let s: serde_json::Value = serde_json::from_str(ok(&args("mujoco-4,mujoco")).trim()).unwrap();
+    assert_eq!(s["genomes"], 6);
+    assert_eq!(s["robots"], 2, "{s}");
+    assert_eq!(s["engines"], serde_json::json!(["mujoco-4", "mujoco"]));
+    assert_eq!(s["versions"][1], "2.2.2");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("crossval.json")).unwrap()).unwrap();
+    let rows = j["robots"].as_array().unwrap();
+    assert_eq!(rows[0]["label"], "00");
+    assert_eq!(
+        rows[0]["copies"],
+        serde_json::json!(["01", "03", "04", "05"])
+    );
+    assert_eq!(rows[1]["label"], "02");
+    // Each side is its engine's `eval`, bit for bit.
+    let snake = t.path().join("snake.json");
+    snake_genome().save(&snake).unwrap();
+    for (engine, side) in [("mujoco-4", "reference"), ("mujoco", "other")] {
+        let e: serde_json::Value = serde_json::from_str(
+            ok(&modevo(&[
+                "eval",
+                snake.to_str().unwrap(),
+                "--config",
+                cfg.to_str().unwrap(),
+                "--engine",
+                engine,
+                "--json",
+            ]))
+            .trim(),
+        )
+        .unwrap();
+        assert_eq!(rows[0][side]["dis"], e["dis"], "{engine}");
+        assert_eq!(rows[0][side]["rem"], e["rem"], "{engine}");
+    }
+    let md = std::fs::read_to_string(out.join("crossval.md")).unwrap();
+    assert!(md.contains("2 distinct robots (of 6 genomes)"), "{md}");
+    for bad in ["rapier,rapier", "mujoco-4", "mujoco,bullet"] {
+        let o = args(bad);
+        assert_eq!(o.status.code(), Some(1), "{bad}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("--engines"),
+            "{bad}"
+        );
     }
 }
 

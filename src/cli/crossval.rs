@@ -1,5 +1,6 @@
-//! `modevo crossval`: re-evaluates a final front (or any genomes) in MuJoCo and in Rapier
-//! and compares the engines (crates/evolve/src/crossval, docs/notes/crossval.md).
+//! `modevo crossval`: re-evaluates a final front (or any genomes) in two engines — the
+//! config's and Rapier by default — and compares them over distinct robots
+//! (crates/evolve/src/crossval, docs/notes/crossval.md).
 
 use super::Outcome;
 use anyhow::{bail, Context, Result};
@@ -24,12 +25,32 @@ pub(crate) struct CrossvalArgs {
     /// config.toml, else the paper's).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// The two engines, reference first: `REFERENCE,OTHER` (e.g. `mujoco-4,rapier`,
+    /// `mujoco-4,mujoco`). Default: the config's `[physics] engine` against Rapier (against
+    /// `mujoco` when the config's engine is Rapier).
+    #[arg(long, value_name = "REFERENCE,OTHER", value_parser = engines)]
+    engines: Option<crossval::Engines>,
     /// Worker threads (0 = one per core; at most 16 per core, at least 64).
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
+}
+
+/// `REFERENCE,OTHER`: two different engines.
+fn engines(s: &str) -> std::result::Result<crossval::Engines, String> {
+    let Some((a, b)) = s.split_once(',') else {
+        return Err(format!(
+            "expected two engines separated by a comma (e.g. mujoco-4,rapier), not {s:?}"
+        ));
+    };
+    let parse = |n: &str| super::flags::engine(n.trim()).map_err(|e| e.to_string());
+    let (reference, other) = (parse(a)?, parse(b)?);
+    if reference == other {
+        return Err(format!("the two engines are the same ({reference})"));
+    }
+    Ok(crossval::Engines { reference, other })
 }
 
 /// Robots to compare, with labels, and the run folder config if one was found.
@@ -99,11 +120,16 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
     };
     // A damage-blind run's robots are compared under the damage they never saw.
     let protocol = config.protocol().for_damage();
-    if let Some(why) = protocol.unsupported_by(&modevo::sim::Engine::Rapier.backend()) {
-        bail!(
-            "{}: {why}",
-            config_path.map_or("the config".into(), |p| p.display().to_string())
-        );
+    let engines = a
+        .engines
+        .unwrap_or_else(|| crossval::Engines::against_default(config.engine()));
+    for e in [engines.reference, engines.other] {
+        if let Some(why) = protocol.unsupported_by(&e.backend()) {
+            bail!(
+                "{}: {why}",
+                config_path.map_or("the config".into(), |p| p.display().to_string())
+            );
+        }
     }
     let out = a.out.clone().unwrap_or_else(|| match &a.inputs[..] {
         [dir] if dir.is_dir() => dir.join("crossval"),
@@ -120,8 +146,8 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
         })
         .unzip();
     let pool = super::run::pool(a.threads)?;
-    let rows = pool.install(|| crossval::cross_evaluate(&robots, &labels, &protocol));
-    let summary = crossval::summarise(&rows);
+    let rows = pool.install(|| crossval::cross_evaluate(&robots, &labels, &protocol, engines));
+    let summary = crossval::summarise(&rows, engines);
     let source = a
         .inputs
         .iter()
@@ -142,16 +168,17 @@ pub(crate) fn run(a: CrossvalArgs) -> Result<Outcome> {
         "crossval.md",
         crossval::markdown(&source, &summary, &rows).as_bytes(),
     )?;
+    let titles = engines.titles();
     plot::scatter(
         &rows,
         plot::Quantity::Dis,
-        "Intact distance: Rapier vs MuJoCo",
+        &titles,
         &out.join("dis_scatter"),
     )?;
     plot::scatter(
         &rows,
         plot::Quantity::Rem,
-        "Worst remaining distance: Rapier vs MuJoCo",
+        &titles,
         &out.join("rem_scatter"),
     )?;
     if a.json {

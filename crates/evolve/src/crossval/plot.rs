@@ -1,5 +1,5 @@
-//! The cross-validation scatter plots: one point per robot stable in both engines, MuJoCo
-//! on x, Rapier on y, and the line y = x; drawn by the report's plot helpers
+//! The cross-validation scatter plots: one point per distinct robot stable in both engines,
+//! the reference engine on x, the other on y, and the line y = x; drawn by the report's plot helpers
 //! (`report::plot`, PNG and SVG, the same font rules).
 
 use super::Row;
@@ -16,8 +16,14 @@ pub enum Quantity {
 impl Quantity {
     fn of(self, r: &Row) -> (f64, f64) {
         match self {
-            Quantity::Dis => (r.mujoco.dis, r.rapier.dis),
-            Quantity::Rem => (r.mujoco.rem, r.rapier.rem),
+            Quantity::Dis => (r.reference.dis, r.other.dis),
+            Quantity::Rem => (r.reference.rem, r.other.rem),
+        }
+    }
+    fn title(self) -> &'static str {
+        match self {
+            Quantity::Dis => "Intact distance",
+            Quantity::Rem => "Worst remaining distance",
         }
     }
     fn label(self) -> &'static str {
@@ -29,11 +35,11 @@ impl Quantity {
 }
 
 /// Writes the scatter plot of `q` over the robots stable in both engines as `STEM.png` and
-/// `STEM.svg`; returns both paths.
+/// `STEM.svg`, the axes named after `engines` (reference, other); returns both paths.
 pub fn scatter(
     rows: &[Row],
     q: Quantity,
-    title: &str,
+    engines: &[String; 2],
     stem: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
     let points: Vec<(f64, f64)> = rows
@@ -42,10 +48,11 @@ pub fn scatter(
         .map(|r| q.of(r))
         .filter(|(a, b)| a.is_finite() && b.is_finite())
         .collect();
+    let title = format!("{}: {} against {}", q.title(), engines[1], engines[0]);
     let axes = Axes::new(
         title,
-        format!("MuJoCo {}", q.label()),
-        format!("Rapier {}", q.label()),
+        format!("{} {}", engines[0], q.label()),
+        format!("{} {}", engines[1], q.label()),
     );
     let robots = Points {
         label: "robot".into(),

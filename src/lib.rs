@@ -9,7 +9,7 @@
 //! |---|---|
 //! | [`base`] | `modevo-base`: number formatting, bounded file reads, error messages |
 //! | [`stats`], [`moo`], [`plot`] | `modevo-stats`, `modevo-moo`, `modevo-plot` |
-//! | [`mujoco`] | `modevo-mujoco22`: the MuJoCo 2.2 binding (the only unsafe code) |
+//! | [`mujoco`], [`mujoco4`] | `modevo-mujoco22`, `modevo-mujoco4`: the MuJoCo 2.2 and current-MuJoCo bindings (the only unsafe code) |
 //! | [`genome`], [`phenotype`], [`control`], [`mjcf`], [`physics`], [`terrain`] | `modevo-model` |
 //! | [`sim`] | `modevo-sim`: World/Backend and the engines |
 //! | [`config`], [`eval`], [`task`], [`experiment`], [`study`], [`recovery`], `crossval`, [`export`] | `modevo-evolve` |
@@ -21,6 +21,7 @@ pub use modevo_base as base;
 pub use modevo_model::{control, genome, mjcf, phenotype, physics, terrain};
 pub use modevo_moo as moo;
 pub use modevo_mujoco22 as mujoco;
+pub use modevo_mujoco4 as mujoco4;
 pub use modevo_plot as plot;
 pub use modevo_sim as sim;
 pub use modevo_stats as stats;

@@ -15,6 +15,41 @@ fn sim_steps_the_bench_snake() {
 }
 
 #[test]
+fn sim_runs_an_mjcf_file_in_either_mujoco_and_screens_it_for_both() {
+    let o = modevo(&[
+        "sim",
+        "benches/models/snake5.xml",
+        "--seconds",
+        "1",
+        "--engine",
+        "mujoco-4",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    let pinned = include_str!("../crates/mujoco4/MUJOCO_VERSION").trim();
+    assert!(out.contains(&format!("(MuJoCo {pinned})")), "{out}");
+    assert!(out.contains("stepped 500 steps"), "{out}");
+    let o = modevo(&["sim", "benches/models/snake5.xml", "--seconds", "0.1"]);
+    assert!(text(&o).0.contains("(MuJoCo 2.2.2)"), "{:?}", text(&o));
+    // A texture that crashed MuJoCo 2.2 is refused before either version compiles it.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("huge.xml");
+    std::fs::write(
+        &p,
+        "<mujoco>\n<asset><texture name=\"t\" type=\"2d\" builtin=\"checker\" width=\"65536\" height=\"65536\"/></asset></mujoco>",
+    )
+    .unwrap();
+    for engine in ["mujoco", "mujoco-4"] {
+        let o = modevo(&["sim", p.to_str().unwrap(), "--engine", engine]);
+        assert_clean_failure(&o, "huge.xml: <texture name=\"t\"> (line 2): width×height");
+    }
+    assert_clean_failure(
+        &modevo(&["sim", p.to_str().unwrap(), "--engine", "rapier"]),
+        "Rapier does not load MJCF",
+    );
+}
+
+#[test]
 fn sim_on_a_missing_file_is_a_clear_error() {
     assert_clean_failure(&modevo(&["sim", "/no/such/file.xml"]), "/no/such/file.xml");
 }
@@ -68,6 +103,15 @@ fn bench_json_has_the_documented_keys() {
         "mujoco4_step_cost_ratio",
     ] {
         let x = v[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("missing {k}: {out}"));
+        assert!(x.is_finite() && x > 0.0, "{k} = {x}");
+    }
+    let l = &v["mujoco4_loop"];
+    let pinned = include_str!("../crates/mujoco4/MUJOCO_VERSION").trim();
+    assert_eq!(l["version"], pinned, "{out}");
+    for k in ["modevo_steps_per_s", "wheel_steps_per_s", "ratio"] {
+        let x = l[k]
             .as_f64()
             .unwrap_or_else(|| panic!("missing {k}: {out}"));
         assert!(x.is_finite() && x > 0.0, "{k} = {x}");

@@ -11,7 +11,10 @@
 //! physics, configs/robust.toml); `--no-stick` skips both. `mujoco4_step_cost_ratio` =
 //! MuJoCo 2.2's CPU time per step ÷ the current MuJoCo's (`mujoco-4`) evaluating the same
 //! robots under the recommended physics on one thread (1.5 = the current one is 1.5×
-//! faster), with the paper physics' ratio beside it; `--no-mujoco4` skips it.
+//! faster), with the paper physics' ratio beside it; `mujoco4_loop` is modevo's stepping
+//! loop on the current MuJoCo against the `mujoco` wheel's own C loop (`mj_step` with
+//! `nstep`, called once from Python) on the same MJCF and constant controls (the wheel
+//! ships no testspeed, and a Python loop would time Python); `--no-mujoco4` skips both.
 
 use super::{flags, Outcome};
 use anyhow::{bail, Context, Result};
@@ -137,22 +140,114 @@ struct Report {
     mujoco4_step_cost_ratio: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     mujoco_versions: Option<modevo::bench::MujocoVersionsBench>,
+    /// modevo's stepping loop on the current MuJoCo against the wheel's `mj_step`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mujoco4_loop: Option<Mujoco4Loop>,
 }
 
-/// Steps `data` `steps` times with the pre-drawn control sequence `ctrl` (nu per step) and
-/// returns steps per second. This is the loop shape of the evaluation: set controls, step.
-pub(crate) fn stepping_loop(data: &mut Data, ctrl: &[f64], steps: u64) -> Result<f64> {
-    let nu = data.model().nu();
-    data.reset();
-    let start = Instant::now();
-    for s in 0..steps as usize {
-        if nu > 0 {
-            data.ctrl_mut().copy_from_slice(&ctrl[s * nu..(s + 1) * nu]);
-        }
-        data.step()?;
-    }
-    Ok(steps as f64 / start.elapsed().as_secs_f64())
+/// modevo's stepping loop on the current MuJoCo against the `mujoco` wheel's C loop, on the
+/// same MJCF and the same constant controls (best of the repeats each).
+#[derive(Serialize)]
+struct Mujoco4Loop {
+    /// The wheel's version, as it reports it (the pinned one).
+    version: String,
+    modevo_steps_per_s: f64,
+    wheel_steps_per_s: f64,
+    /// wheel steps/s ÷ modevo steps/s: modevo's time per step relative to the wheel's.
+    ratio: f64,
 }
+
+/// The wheel's own loop: `mujoco.mj_step(m, d, nstep=steps)` after setting the controls,
+/// timed inside Python around that one call.
+const WHEEL_LOOP: &str = r#"
+import sys, time
+import mujoco
+m = mujoco.MjModel.from_xml_path(sys.argv[1])
+d = mujoco.MjData(m)
+steps = int(sys.argv[2])
+if m.nu:
+    d.ctrl[:] = [float(x) for x in sys.argv[3].split(",")]
+t = time.perf_counter()
+mujoco.mj_step(m, d, nstep=steps)
+print(mujoco.__version__, steps / (time.perf_counter() - t))
+"#;
+
+/// Steps per second of the wheel's `mj_step` loop (`python3`, as `make` installs it).
+fn wheel_loop(model: &Path, steps: u64, ctrl: &[f64]) -> Result<(String, f64)> {
+    let list: Vec<String> = ctrl.iter().map(|c| format!("{c:?}")).collect();
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(WHEEL_LOOP)
+        .arg(model)
+        .arg(steps.to_string())
+        .arg(list.join(","))
+        .output()
+        .context("cannot run python3 for the current MuJoCo's own loop (--no-mujoco4 skips it)")?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let parsed = text
+        .split_once(' ')
+        .and_then(|(v, r)| r.trim().parse::<f64>().ok().map(|r| (v.to_owned(), r)));
+    match parsed {
+        Some(p) if out.status.success() => Ok(p),
+        _ => bail!(
+            "python3 with the `mujoco` wheel could not step {} ({}): {} (--no-mujoco4 skips it; `make` installs the wheel)",
+            model.display(),
+            out.status,
+            String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")
+        ),
+    }
+}
+
+/// `Mujoco4Loop` on `path`: both loops with the same constant controls, drawn once.
+fn mujoco4_loop(path: &Path, steps: u64, repeats: u32, noise: f64) -> Result<Mujoco4Loop> {
+    let model = Arc::new(modevo::mujoco4::Model::from_xml_file(path)?);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let one: Vec<f64> = (0..model.nu())
+        .map(|_| noise * rng.random_range(-1.0..=1.0))
+        .collect();
+    let ctrl: Vec<f64> = one
+        .iter()
+        .copied()
+        .cycle()
+        .take(one.len() * steps as usize)
+        .collect();
+    let mut data = modevo::mujoco4::Data::new(model)?;
+    let (mut best_m, mut best_w, mut version) = (0.0f64, 0.0f64, String::new());
+    for _ in 0..repeats {
+        best_m = best_m.max(stepping_loop4(&mut data, &ctrl, steps)?);
+        let (v, w) = wheel_loop(path, steps, &one)?;
+        best_w = best_w.max(w);
+        version = v;
+    }
+    Ok(Mujoco4Loop {
+        version,
+        modevo_steps_per_s: best_m.round(),
+        wheel_steps_per_s: best_w.round(),
+        ratio: best_w / best_m,
+    })
+}
+
+/// `fn $name(data, ctrl, steps)`: steps `data` `steps` times with the pre-drawn control
+/// sequence `ctrl` (nu per step) and returns steps per second. This is the loop shape of
+/// the evaluation: set controls, step. One per MuJoCo binding (the same API).
+macro_rules! stepping_loop {
+    ($name:ident, $data:ty) => {
+        fn $name(data: &mut $data, ctrl: &[f64], steps: u64) -> Result<f64> {
+            let nu = data.model().nu();
+            data.reset();
+            let start = Instant::now();
+            for s in 0..steps as usize {
+                if nu > 0 {
+                    data.ctrl_mut().copy_from_slice(&ctrl[s * nu..(s + 1) * nu]);
+                }
+                data.step()?;
+            }
+            Ok(steps as f64 / start.elapsed().as_secs_f64())
+        }
+    };
+}
+stepping_loop!(stepping_loop, Data);
+stepping_loop!(stepping_loop4, modevo::mujoco4::Data);
 
 #[cfg(feature = "rapier")]
 fn rapier_bench(repeats: u32) -> Result<Option<modevo::bench::RapierBench>> {
@@ -277,7 +372,13 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
     } else {
         Some(modevo::bench::mujoco_versions_bench(a.repeats)?)
     };
+    let mujoco4_loop = if a.no_mujoco4 {
+        None
+    } else {
+        Some(mujoco4_loop(&path, a.steps, a.repeats, a.ctrl_noise)?)
+    };
     let r = Report {
+        mujoco4_loop,
         mujoco4_step_cost_ratio: versions.as_ref().map(|b| b.recommended_step_cost_ratio),
         mujoco_versions: versions,
         stick_cost_ratio: stick.as_ref().map(|b| b.stick_s / b.soft_s),
@@ -325,6 +426,12 @@ pub(crate) fn run(a: BenchArgs) -> Result<Outcome> {
             r.testspeed_steps_per_s
         );
         println!("ratio (modevo time per step / testspeed's): {:.3}", r.ratio);
+        if let Some(l) = &r.mujoco4_loop {
+            println!(
+                "current MuJoCo {}: modevo loop {:.0} steps/s, the wheel's mj_step {:.0} steps/s (constant controls): ratio {:.3}",
+                l.version, l.modevo_steps_per_s, l.wheel_steps_per_s, l.ratio
+            );
+        }
         for e in r.eval.iter().chain(&r.eval_mujoco4) {
             println!(
                 "{}: evaluation of a {}-module robot ({} runs): {:.3} s; bare stepping of the same torques {:.3} s; eval_overhead_ratio {:.3}",

@@ -1,4 +1,5 @@
-//! Limits on MJCF input, checked before MuJoCo 2.2 sees a model.
+//! Limits on MJCF input, checked before either MuJoCo version sees a model (both FFI
+//! crates call [`check_file`] and [`check_str`] before they compile one).
 //!
 //! MuJoCo 2.2 multiplies sizes from the MJCF in 32-bit `int`s and trusts the product: a
 //! builtin texture of 65536 × 65536 texels, a height field of 65536 × 65536 points (in the
@@ -13,13 +14,58 @@
 //! modevo robot or scene uses (a 20-module robot has 21 bodies, a 256 × 256 floor texture)
 //! and above the sizes MuJoCo's own sample models use; docs/fuzz.md lists how each was
 //! found.
+//!
+//! The current MuJoCo (4.x, crates/mujoco4) was measured against the same inputs
+//! (docs/fuzz.md, "The screen on the current MuJoCo"): it refuses 2.2's crashes with
+//! messages of its own, but stays quadratic in keyframes, hangs on huge iteration counts,
+//! and has crashes and hangs of its own that 2.2 had no element for — `ccd_iterations`
+//! (a 32-bit size that wraps: SIGSEGV in `mj_step`), builtin meshes (`<mesh builtin
+//! params>`: an uncaught C++ exception aborts the process, or minutes of meshing),
+//! `<replicate>` and `<flexcomp>` counts, `<size memory>`, and sub-models (`<model file>`)
+//! that this scan must read too. The limits below cover both versions.
 
-use super::MujocoError;
-use modevo_base::num;
+use crate::num;
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
+
+/// Why a model did not pass the screen. Each MuJoCo binding turns it into its own error
+/// (the same words: `MuJoCo could not load …`, `FILE: …`, `cannot read MJCF file …`).
+#[derive(Debug)]
+pub enum ScreenError {
+    /// Not well-formed XML; `message` names the line.
+    Load { model: String, message: String },
+    /// The MJCF asks for more than modevo's limits; `message` names the element, its line,
+    /// the attribute and the limit.
+    Refused { model: String, message: String },
+    /// An MJCF file (the model's or an included one) could not be read.
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+impl std::fmt::Display for ScreenError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ScreenError::Load { model, message } => {
+                write!(f, "MuJoCo could not load {model}: {message}")
+            }
+            ScreenError::Refused { model, message } => write!(f, "{model}: {message}"),
+            ScreenError::Read { path, .. } => write!(f, "cannot read MJCF file {}", path.display()),
+        }
+    }
+}
+
+impl std::error::Error for ScreenError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ScreenError::Read { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
 
 /// Texels of one texture (width × height; 6 × width² for a builtin cube or skybox, whose
 /// height MuJoCo ignores): 2²⁴, e.g. 4096 × 4096 (48 MiB of RGB) or a cube of 1672².
@@ -43,17 +89,31 @@ pub const MAX_DEPTH: usize = 100;
 pub const MAX_FILE_BYTES: u64 = 64 << 20;
 /// Files a model may include (its own file not counted).
 pub const MAX_INCLUDES: usize = 100;
-/// Bodies (product of `count`) one `<composite>` may make: 30 × 30 particles take 0.3 s
-/// and 120 MiB, 60 × 60 take 7 s and 1.1 GiB, 30 × 30 × 30 do not finish.
+/// Bodies (product of `count`) one `<composite>` (MuJoCo 2.2) or `<flexcomp>` (4.x) may
+/// make: 30 × 30 particles take 0.3 s and 120 MiB in 2.2, 60 × 60 take 7 s and 1.1 GiB,
+/// 30 × 30 × 30 do not finish; a flexcomp of 30³ takes 4 s in 4.2 and then runs out of
+/// memory.
 pub const MAX_COMPOSITE_BODIES: u64 = 1_000;
-/// Smallest `<option timestep>` (s): the configs' bound, [`modevo_base::limits::MIN_TIMESTEP`].
-pub use modevo_base::limits::MIN_TIMESTEP;
+/// Smallest `<option timestep>` (s): the configs' bound, [`crate::limits::MIN_TIMESTEP`].
+pub use crate::limits::MIN_TIMESTEP;
 /// Largest absolute inline mesh vertex coordinate: 10⁶ (a thousand kilometres, or a
 /// kilometre in millimetres); qhull loses its precision on wider spreads.
 pub const MAX_COORDINATE: f64 = 1e6;
-/// Largest `<option iterations/noslip_iterations/mpr_iterations>`: each step may run that
-/// many solver iterations (MuJoCo's defaults: 100, 0, 50).
+/// Largest `<option iterations/noslip_iterations/mpr_iterations/ccd_iterations/
+/// ls_iterations>`: each step may run that many solver iterations (MuJoCo's defaults: 100,
+/// 0, 50 in 2.2; 4.x's `ccd_iterations` default is 35, and 9 099 507 of them wrap its
+/// 32-bit buffer size and crash `mj_step`).
 pub const MAX_ITERATIONS: i64 = 10_000;
+/// Largest number in a builtin mesh's `params` (`<mesh builtin="supersphere" params="res
+/// e n">`, MuJoCo 4.x): resolutions, whose meshes grow with their square (a supersphere of
+/// 1000 takes 29 s; 65536 aborts the process with an uncaught C++ exception).
+pub const MAX_BUILTIN_MESH_PARAM: f64 = 256.0;
+/// Copies that nested `<replicate count>`s (MuJoCo 4.x) may make of what they hold,
+/// together: 10 000 copies of one geom take 8 s to compile, 30 000 over a minute.
+pub const MAX_REPLICATES: u64 = 1_000;
+/// Largest `<size memory>` (MuJoCo 4.x's arena for stack and constraints): 1 GiB, what
+/// [`SIZE_LIMITS`]' `nstack` allows 2.2.
+pub const MAX_MEMORY_BYTES: u64 = 1 << 30;
 
 /// Limits of `<size>` attributes: MuJoCo allocates each as a count of numbers or rows
 /// (some once per object), so a large one exhausts memory or time.
@@ -90,7 +150,7 @@ const VISUAL_LIMITS: &[(&str, &str, i64)] = &[
 ];
 
 /// Scans the MJCF file `path` and the files it includes.
-pub(crate) fn check_file(path: &Path) -> Result<(), MujocoError> {
+pub fn check_file(path: &Path) -> Result<(), ScreenError> {
     let label = path.display().to_string();
     let dir = path.parent().map(Path::to_owned).unwrap_or_default();
     let mut scan = Scan::new(&label, dir);
@@ -103,7 +163,7 @@ pub(crate) fn check_file(path: &Path) -> Result<(), MujocoError> {
 
 /// Scans MJCF text; `<include>`s and asset files resolve against the working folder, as
 /// MuJoCo resolves them for text loaded through its virtual file system.
-pub(crate) fn check_str(xml: &str, label: &str) -> Result<(), MujocoError> {
+pub fn check_str(xml: &str, label: &str) -> Result<(), ScreenError> {
     if xml.len() as u64 > MAX_FILE_BYTES {
         return Err(refused(
             label,
@@ -116,24 +176,23 @@ pub(crate) fn check_str(xml: &str, label: &str) -> Result<(), MujocoError> {
     Scan::new(label, PathBuf::new()).document(xml, label, 1, false)
 }
 
-fn refused(label: &str, message: String) -> MujocoError {
-    MujocoError::Refused {
+fn refused(label: &str, message: String) -> ScreenError {
+    ScreenError::Refused {
         model: label.to_owned(),
         message,
     }
 }
 
 /// An MJCF file (the model's or an included one) through the shared bounded read
-/// ([`modevo_base::read_user_file`]): a folder, a device (`<include file="/dev/zero"/>`
+/// ([`crate::read_user_file`]): a folder, a device (`<include file="/dev/zero"/>`
 /// read without end), a FIFO or a file above [`MAX_FILE_BYTES`] is refused unread.
-fn read_limited(path: &Path) -> Result<String, MujocoError> {
-    let bytes =
-        modevo_base::read_user_file(path, MAX_FILE_BYTES, "an MJCF file").map_err(|source| {
-            MujocoError::Read {
-                path: path.to_owned(),
-                source,
-            }
-        })?;
+fn read_limited(path: &Path) -> Result<String, ScreenError> {
+    let bytes = crate::read_user_file(path, MAX_FILE_BYTES, "an MJCF file").map_err(|source| {
+        ScreenError::Read {
+            path: path.to_owned(),
+            source,
+        }
+    })?;
     // MuJoCo reads bytes; invalid UTF-8 is its parser's business, the scan needs none of it.
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
@@ -154,6 +213,8 @@ struct Scan {
     hfield_points: u64,
     seen: HashSet<PathBuf>,
     includes: usize,
+    /// Open `<replicate>`s: (depth, copies they and their enclosing ones make).
+    replicates: Vec<(usize, u64)>,
 }
 
 /// One element being checked: where it is, for the messages.
@@ -184,7 +245,7 @@ impl El<'_> {
         }
     }
 
-    fn refuse(&self, message: String) -> MujocoError {
+    fn refuse(&self, message: String) -> ScreenError {
         if self.label == self.model {
             refused(self.model, format!("{}: {message}", self.what()))
         } else {
@@ -232,6 +293,7 @@ impl Scan {
             hfield_points: 0,
             seen: HashSet::new(),
             includes: 0,
+            replicates: Vec::new(),
         }
     }
 
@@ -244,7 +306,7 @@ impl Scan {
         label: &str,
         root_depth: usize,
         included: bool,
-    ) -> Result<(), MujocoError> {
+    ) -> Result<(), ScreenError> {
         let model = self.model.clone();
         let mut reader = Reader::from_str(xml);
         let cfg = reader.config_mut();
@@ -266,7 +328,7 @@ impl Scan {
                 Ok(e) => e,
                 Err(e) => {
                     let line = line_of(xml, reader.error_position() as usize);
-                    return Err(MujocoError::Load {
+                    return Err(ScreenError::Load {
                         model: label.to_owned(),
                         message: format!("not well-formed XML (line {line}): {e}"),
                     });
@@ -296,7 +358,7 @@ impl Scan {
         }
     }
 
-    fn element(&mut self, el: &El, depth: usize) -> Result<(), MujocoError> {
+    fn element(&mut self, el: &El, depth: usize) -> Result<(), ScreenError> {
         self.elements += 1;
         if self.elements > MAX_ELEMENTS {
             return Err(el.refuse(format!(
@@ -314,8 +376,12 @@ impl Scan {
                 el.tag
             )));
         }
+        // A replicate closes where an element at its depth or above starts.
+        self.replicates.retain(|&(d, _)| d < depth);
         match el.tag.as_str() {
             "include" => self.include(el, depth),
+            "model" => self.sub_model(el, depth),
+            "replicate" => self.replicate(el, depth),
             "compiler" => {
                 if let Some(d) = el.get("texturedir").or(el.get("assetdir")) {
                     self.texturedir = Some(d.to_owned());
@@ -330,13 +396,13 @@ impl Scan {
             "mesh" => mesh(el, self.convexhull),
             "size" => size(el),
             "option" => option(el),
-            "composite" => composite(el),
+            "composite" | "flexcomp" => composite(el),
             "quality" | "global" => visual(el),
             _ => Ok(()),
         }
     }
 
-    fn include(&mut self, el: &El, depth: usize) -> Result<(), MujocoError> {
+    fn include(&mut self, el: &El, depth: usize) -> Result<(), ScreenError> {
         let Some(file) = el.get("file") else {
             return Ok(()); // MuJoCo reports the missing attribute
         };
@@ -360,7 +426,31 @@ impl Scan {
         self.document(&text, &label, depth - 1, true)
     }
 
-    fn texture(&mut self, el: &El) -> Result<(), MujocoError> {
+    /// `<asset><model file>` (MuJoCo 4.x): a whole model that `<attach>` grafts into this
+    /// one, scanned as if it were included (MuJoCo reads it; nothing else would look).
+    fn sub_model(&mut self, el: &El, depth: usize) -> Result<(), ScreenError> {
+        if el.get("file").is_none() {
+            return Ok(());
+        }
+        self.include(el, depth + 1)
+    }
+
+    fn replicate(&mut self, el: &El, depth: usize) -> Result<(), ScreenError> {
+        let count = el.int("count").unwrap_or(1.0).max(1.0);
+        let outer = self.replicates.last().map_or(1, |&(_, n)| n);
+        let copies = (outer as f64) * count;
+        if copies > MAX_REPLICATES as f64 {
+            return Err(el.refuse(format!(
+                "count = {} makes {} copies (with the enclosing <replicate>s), more than modevo's limit of {MAX_REPLICATES}: MuJoCo compiles 10000 copies of one geom in 8 s",
+                num(count),
+                num(copies)
+            )));
+        }
+        self.replicates.push((depth, copies as u64));
+        Ok(())
+    }
+
+    fn texture(&mut self, el: &El) -> Result<(), ScreenError> {
         let cube = matches!(el.get("type"), Some("cube") | Some("skybox"));
         let builtin = el.get("builtin").is_some_and(|b| b != "none");
         let mut texels = 0u64;
@@ -413,7 +503,7 @@ impl Scan {
         Ok(())
     }
 
-    fn hfield(&mut self, el: &El) -> Result<(), MujocoError> {
+    fn hfield(&mut self, el: &El) -> Result<(), ScreenError> {
         let r = el.int("nrow").unwrap_or(0.0);
         let c = el.int("ncol").unwrap_or(0.0);
         let mut points = 0.0;
@@ -465,7 +555,20 @@ impl Scan {
 /// `<compiler convexhull="false">`, the vertices must span a volume, with finite
 /// coordinates of at most [`MAX_COORDINATE`] (qhull, which builds the convex hull, writes
 /// pages of diagnostics to stderr for flat or degenerate point sets before MuJoCo fails).
-fn mesh(el: &El, convexhull: bool) -> Result<(), MujocoError> {
+fn mesh(el: &El, convexhull: bool) -> Result<(), ScreenError> {
+    if el.get("builtin").is_some() {
+        if let Some(x) = el
+            .numbers("params")
+            .into_iter()
+            .find(|x| x.is_nan() || x.abs() > MAX_BUILTIN_MESH_PARAM)
+        {
+            return Err(el.refuse(format!(
+                "params value {} exceeds modevo's limit of {} for a builtin mesh (a resolution: MuJoCo meshes a supersphere of 1000 for 29 s and aborts above 65535)",
+                num(x),
+                num(MAX_BUILTIN_MESH_PARAM)
+            )));
+        }
+    }
     if el.get("vertex").is_none() {
         return Ok(());
     }
@@ -502,7 +605,8 @@ fn mesh(el: &El, convexhull: bool) -> Result<(), MujocoError> {
     Ok(())
 }
 
-/// Whether the points are not all on one plane (relative tolerance 10⁻⁹ of their extent).
+/// Whether the points are not all on one plane (relative tolerance 10⁻⁶ of their extent:
+/// qhull still warns on stderr about a mesh 10⁻⁸ thick, in both versions).
 fn spans_volume(p: &[[f64; 3]]) -> bool {
     let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
@@ -523,7 +627,7 @@ fn spans_volume(p: &[[f64; 3]]) -> bool {
     if extent == 0.0 {
         return false;
     }
-    let tol = 1e-9 * extent;
+    let tol = 1e-6 * extent;
     let a = p[0];
     let Some(b) = p
         .iter()
@@ -544,7 +648,17 @@ fn spans_volume(p: &[[f64; 3]]) -> bool {
     p.iter().any(|q| (dot(n, sub(*q, a)) / len).abs() > tol)
 }
 
-fn size(el: &El) -> Result<(), MujocoError> {
+fn size(el: &El) -> Result<(), ScreenError> {
+    if let Some(m) = el.get("memory") {
+        if let Some(bytes) = memory_bytes(m) {
+            if bytes > MAX_MEMORY_BYTES as f64 {
+                return Err(el.refuse(format!(
+                    "memory = {} exceeds modevo's limit of {MAX_MEMORY_BYTES} bytes (1 GiB)",
+                    m.trim()
+                )));
+            }
+        }
+    }
     for &(key, max, what) in SIZE_LIMITS {
         if let Some(v) = el.int(key) {
             if v > max as f64 {
@@ -558,7 +672,29 @@ fn size(el: &El) -> Result<(), MujocoError> {
     Ok(())
 }
 
-fn option(el: &El) -> Result<(), MujocoError> {
+/// `<size memory>` in bytes: a number with an optional K, M, G, T, P or E suffix (powers of
+/// 1024), as MuJoCo 4.x reads it; None for what it would refuse itself.
+fn memory_bytes(text: &str) -> Option<f64> {
+    let t = text.trim();
+    let (digits, unit) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
+        _ => (t, ' '),
+    };
+    let power = match unit {
+        ' ' => 0,
+        'K' => 1,
+        'M' => 2,
+        'G' => 3,
+        'T' => 4,
+        'P' => 5,
+        'E' => 6,
+        _ => return None,
+    };
+    let n: f64 = digits.trim().parse().ok()?;
+    Some(n * 1024f64.powi(power))
+}
+
+fn option(el: &El) -> Result<(), ScreenError> {
     if let Some(dt) = el.int("timestep") {
         // Zero, negative and NaN steps are refused after compiling, with the physical
         // checks (Model::unphysical); here only the tiny positive ones.
@@ -570,7 +706,13 @@ fn option(el: &El) -> Result<(), MujocoError> {
             )));
         }
     }
-    for key in ["iterations", "noslip_iterations", "mpr_iterations"] {
+    for key in [
+        "iterations",
+        "noslip_iterations",
+        "mpr_iterations",
+        "ccd_iterations",
+        "ls_iterations",
+    ] {
         if let Some(v) = el.int(key) {
             if v > MAX_ITERATIONS as f64 {
                 return Err(el.refuse(format!(
@@ -583,12 +725,12 @@ fn option(el: &El) -> Result<(), MujocoError> {
     Ok(())
 }
 
-fn composite(el: &El) -> Result<(), MujocoError> {
+fn composite(el: &El) -> Result<(), ScreenError> {
     let count = el.numbers("count");
     let bodies: f64 = count.iter().map(|c| c.max(1.0)).product();
     if !count.is_empty() && bodies > MAX_COMPOSITE_BODIES as f64 {
         return Err(el.refuse(format!(
-            "count = {} makes {} bodies, more than modevo's limit of {MAX_COMPOSITE_BODIES} (MuJoCo 2.2 takes minutes and gigabytes for tens of thousands)",
+            "count = {} makes {} bodies, more than modevo's limit of {MAX_COMPOSITE_BODIES} (MuJoCo takes minutes and gigabytes for tens of thousands)",
             el.get("count").unwrap_or_default().trim(),
             num(bodies)
         )));
@@ -596,7 +738,7 @@ fn composite(el: &El) -> Result<(), MujocoError> {
     Ok(())
 }
 
-fn visual(el: &El) -> Result<(), MujocoError> {
+fn visual(el: &El) -> Result<(), ScreenError> {
     for &(tag, key, max) in VISUAL_LIMITS {
         if el.tag != tag {
             continue;
@@ -623,6 +765,9 @@ const CHECKED: &[&str] = &[
     "size",
     "option",
     "composite",
+    "flexcomp",
+    "model",
+    "replicate",
     "quality",
     "global",
 ];
@@ -703,7 +848,7 @@ mod tests {
 
     fn refused_text(xml: &str) -> String {
         match check_str(xml, "t.xml") {
-            Err(e @ MujocoError::Refused { .. }) => e.to_string(),
+            Err(e @ ScreenError::Refused { .. }) => e.to_string(),
             other => panic!("expected a refusal, got {other:?}"),
         }
     }
@@ -809,10 +954,81 @@ mod tests {
     }
 
     #[test]
+    fn the_current_mujocos_own_crashes_and_hangs_are_refused() {
+        let m = |body: &str| format!("<mujoco>\n{body}\n</mujoco>");
+        for (xml, needle) in [
+            (
+                m("<option ccd_iterations=\"9099507\"/>"),
+                "ccd_iterations = 9099507 exceeds",
+            ),
+            (
+                m("<option ls_iterations=\"1000000000\"/>"),
+                "ls_iterations = 1000000000 exceeds",
+            ),
+            (
+                m("<asset><mesh name=\"s\" builtin=\"supersphere\" params=\"65536 1 1\"/></asset>"),
+                "params value 65536 exceeds",
+            ),
+            (
+                m("<worldbody><replicate count=\"100\" offset=\"1 0 0\"><replicate count=\"100\" offset=\"0 1 0\"><geom size=\".1\"/></replicate></replicate></worldbody>"),
+                "makes 10000 copies",
+            ),
+            (
+                m("<worldbody><flexcomp name=\"f\" type=\"grid\" count=\"30 30 30\" dim=\"3\"/></worldbody>"),
+                "makes 27000 bodies",
+            ),
+            (m("<size memory=\"2G\"/>"), "memory = 2G exceeds"),
+        ] {
+            let e = refused_text(&xml);
+            assert!(e.contains(needle), "{e}");
+        }
+        // Their neighbours within the limits pass: sibling replicates do not multiply.
+        for ok in [
+            m("<option ccd_iterations=\"35\" ls_iterations=\"50\"/>"),
+            m("<asset><mesh name=\"s\" builtin=\"supersphere\" params=\"32 1 1\"/></asset>"),
+            m("<worldbody><replicate count=\"30\" offset=\"1 0 0\"><geom size=\".1\"/></replicate><replicate count=\"30\" offset=\"0 1 0\"><geom size=\".1\"/></replicate></worldbody>"),
+            m("<size memory=\"100M\"/>"),
+        ] {
+            check_str(&ok, "t.xml").unwrap_or_else(|e| panic!("{ok}: {e}"));
+        }
+        assert_eq!(memory_bytes("1G"), Some(1073741824.0));
+        assert_eq!(memory_bytes(" 512 k"), Some(524288.0));
+        assert_eq!(memory_bytes("12"), Some(12.0));
+        assert_eq!(memory_bytes("lots"), None);
+    }
+
+    #[test]
+    fn a_sub_model_is_scanned_like_an_include() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("sub.xml"),
+            "<mujoco>\n<asset><texture name=\"t\" type=\"2d\" builtin=\"checker\" width=\"65536\" height=\"65536\"/></asset>\n</mujoco>",
+        )
+        .unwrap();
+        let main = dir.path().join("main.xml");
+        std::fs::write(
+            &main,
+            "<mujoco><asset><model name=\"sub\" file=\"sub.xml\"/></asset><worldbody><attach model=\"sub\" prefix=\"a_\"/></worldbody></mujoco>",
+        )
+        .unwrap();
+        let e = check_file(&main).unwrap_err().to_string();
+        assert!(e.contains("sub.xml: <texture name=\"t\"> (line 2)"), "{e}");
+    }
+
+    #[test]
+    fn a_nearly_flat_mesh_is_refused_before_qhull_warns() {
+        // 10⁻⁸ thick: qhull printed a warning on stderr in both versions.
+        let e = refused_text(
+            "<mujoco><asset><mesh name=\"m\" vertex=\"0 0 0  1 0 0  0 1 0  0 0 0.00000001\"/></asset></mujoco>",
+        );
+        assert!(e.contains("do not span a volume"), "{e}");
+    }
+
+    #[test]
     fn malformed_xml_is_a_load_error() {
         assert!(matches!(
             check_str("<mujoco><a", "x"),
-            Err(MujocoError::Load { .. })
+            Err(ScreenError::Load { .. })
         ));
     }
 }

@@ -10,8 +10,8 @@
 //!   `MUJOCO_LOG.TXT` and exits). [`init`] installs handlers so that an error inside MuJoCo
 //!   unwinds back into Rust as [`MujocoError::Runtime`] and warnings are recorded, never
 //!   written to a log file (docs/architecture.md, "crates/mujoco22 — the FFI layer").
-//! * Before MuJoCo compiles a model from a user's file or text, [`screen`] scans it and
-//!   refuses what MuJoCo 2.2 cannot survive (sizes that overflow its buffers and crash the
+//! * Before MuJoCo compiles a model from a user's file or text, [`screen`] (modevo-base's,
+//!   shared with crates/mujoco4) scans it and refuses what MuJoCo cannot survive (sizes that overflow its buffers and crash the
 //!   process, counts that make its compiler run for minutes), naming the element, the
 //!   attribute and the limit ([`MujocoError::Refused`]).
 //! * [`Renderer`] (feature `render`) draws a data's scene headless, into an OSMesa context.
@@ -22,7 +22,7 @@ mod handlers;
 mod model;
 #[cfg(feature = "render")]
 mod render;
-pub mod screen;
+pub use modevo_base::screen;
 
 pub use data::{Data, Instability, Snapshot};
 pub use model::{Model, ObjectKind};
@@ -65,6 +65,17 @@ pub enum MujocoError {
     /// A name that the model does not contain.
     #[error("the model has no {kind} named {name:?}")]
     NoSuchName { kind: &'static str, name: String },
+}
+
+impl From<modevo_base::screen::ScreenError> for MujocoError {
+    fn from(e: modevo_base::screen::ScreenError) -> MujocoError {
+        use modevo_base::screen::ScreenError;
+        match e {
+            ScreenError::Load { model, message } => MujocoError::Load { model, message },
+            ScreenError::Refused { model, message } => MujocoError::Refused { model, message },
+            ScreenError::Read { path, source } => MujocoError::Read { path, source },
+        }
+    }
 }
 
 /// MuJoCo's version number as reported by the loaded library (e.g. 222).

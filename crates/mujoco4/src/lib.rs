@@ -7,8 +7,9 @@
 //!   how and why), and called through a table of function pointers: 2.2 and this version
 //!   export the same symbol names, and each engine must call its own.
 //! * [`Model`] compiles MJCF from a string (through an in-memory VFS) or a file; a compile
-//!   error carries MuJoCo's own message. Unlike crates/mujoco22 there is no screen that
-//!   scans the MJCF first: the limits there were found for 2.2's crashes.
+//!   error carries MuJoCo's own message. Before it compiles one, [`screen`] (modevo-base's,
+//!   the same as crates/mujoco22's) scans it and refuses what MuJoCo cannot survive or
+//!   would compile for minutes (docs/fuzz.md says which limits each version needs).
 //! * [`Data`] is the simulation state, reused across evaluations: reset, copy from a snapshot,
 //!   step, read positions, sensors and warnings.
 //! * [`init`] checks the library's version against the pin and installs handlers so that
@@ -26,6 +27,7 @@ mod ffi;
 mod handlers;
 mod library;
 mod model;
+pub use modevo_base::screen;
 
 pub use data::{Data, Instability, Snapshot};
 pub use library::{library_path, LIBRARY_ENV};
@@ -62,6 +64,10 @@ pub enum MujocoError {
     /// The MJCF did not compile; `message` is MuJoCo's text (element, attribute, line).
     #[error("MuJoCo could not load {model}: {message}")]
     Load { model: String, message: String },
+    /// The MJCF asks for more than modevo lets MuJoCo compile (it would crash or run for
+    /// minutes); `message` names the element, its line, the attribute and the limit.
+    #[error("{model}: {message}")]
+    Refused { model: String, message: String },
     /// An MJCF file could not be read.
     #[error("cannot read MJCF file {path}")]
     Read {
@@ -87,6 +93,17 @@ pub enum MujocoError {
     /// A name that the model does not contain.
     #[error("the model has no {kind} named {name:?}")]
     NoSuchName { kind: &'static str, name: String },
+}
+
+impl From<modevo_base::screen::ScreenError> for MujocoError {
+    fn from(e: modevo_base::screen::ScreenError) -> MujocoError {
+        use modevo_base::screen::ScreenError;
+        match e {
+            ScreenError::Load { model, message } => MujocoError::Load { model, message },
+            ScreenError::Refused { model, message } => MujocoError::Refused { model, message },
+            ScreenError::Read { path, source } => MujocoError::Read { path, source },
+        }
+    }
 }
 
 /// MuJoCo's version number as reported by the loaded library (e.g. 4002000).

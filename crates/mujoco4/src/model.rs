@@ -1,7 +1,7 @@
 //! Compiled MuJoCo models.
 
 use super::library::api;
-use super::{ffi, handlers, init, MujocoError};
+use super::{ffi, handlers, init, screen, MujocoError};
 use std::ffi::{c_char, CStr, CString};
 use std::path::Path;
 use std::ptr::NonNull;
@@ -138,8 +138,9 @@ fn one_paragraph(s: &str) -> String {
 }
 
 impl Model {
-    /// Compiles MJCF text, read through an in-memory VFS (no temporary files). `label`
-    /// names the model in error messages (e.g. the file it came from).
+    /// Compiles MJCF text, read through an in-memory VFS (no temporary files), after it is
+    /// checked against modevo's limits ([`super::screen`]). `label` names the model in
+    /// error messages (e.g. the file it came from).
     pub fn from_xml_str(xml: &str, label: &str) -> Result<Model, MujocoError> {
         Self::from_xml_str_with_files(xml, &[], label)
     }
@@ -152,6 +153,7 @@ impl Model {
         label: &str,
     ) -> Result<Model, MujocoError> {
         init()?;
+        screen::check_str(xml, label)?;
         let load_error = |message: String| MujocoError::Load {
             model: label.to_owned(),
             message,
@@ -196,16 +198,14 @@ impl Model {
     }
 
     /// Compiles an MJCF file (relative includes and assets resolve against its folder).
+    /// The file and what it includes are first checked against modevo's limits
+    /// ([`super::screen`]).
     pub fn from_xml_file(path: &Path) -> Result<Model, MujocoError> {
         init()?;
         let label = path.display().to_string();
-        // MuJoCo's own message for a missing file is vaguer than the OS's.
-        if let Err(source) = std::fs::metadata(path) {
-            return Err(MujocoError::Read {
-                path: path.to_owned(),
-                source,
-            });
-        }
+        // Also refuses what is not a regular file (with the OS's message for a missing
+        // one, clearer than MuJoCo's), before MuJoCo opens it.
+        screen::check_file(path)?;
         let cpath =
             CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| MujocoError::Load {
                 model: label.clone(),

@@ -29,7 +29,7 @@ pub const FIELD_SKIRT: f64 = 0.05;
 /// Depth of a MuJoCo height field's solid base below its lowest point (m).
 pub const FIELD_BASE: f64 = 0.1;
 /// Most points a height field may have (2²², e.g. 2048 × 2048), far below MuJoCo 2.2's
-/// buffer limit (crates/mujoco22/src/screen.rs).
+/// buffer limit (crates/base/src/screen.rs).
 pub const MAX_FIELD_POINTS: usize = 1 << 22;
 /// Largest height-map file (`terrain = "file"`) modevo reads (bytes): 256 MiB, room for
 /// [`MAX_FIELD_POINTS`] values of a CSV at 64 characters each, and 8× a 16-bit RGBA PNG of

@@ -162,8 +162,21 @@ impl PyEvaluation {
     /// The pickled form: the exact JSON of everything but the trajectories, and the
     /// trajectories' raw bytes (NaN and all, bit for bit).
     fn state(&self) -> (String, Option<Vec<PathState>>) {
+        self.state_with(self.inner.wall_time_s)
+    }
+
+    /// What `==` compares: the pickled form with the timing (`wall_time_s`) left out.
+    pub(crate) fn compared(&self) -> (String, Option<Vec<PathState>>) {
+        self.state_with(0.0)
+    }
+
+    /// The pickled form with `wall_time_s` as given.
+    fn state_with(&self, wall_time_s: f64) -> (String, Option<Vec<PathState>>) {
         let state = EvaluationState {
-            evaluation: self.inner.clone(),
+            evaluation: Evaluation {
+                wall_time_s,
+                ..self.inner.clone()
+            },
             eval: self.eval.clone(),
             engine: self.engine.clone(),
             modules: self.modules,
@@ -401,9 +414,12 @@ impl PyEvaluation {
         Ok((module_function(py, "_evaluation_from_state")?, self.state()))
     }
 
-    /// Equal when everything is, floats bit for bit (trajectories included).
+    /// Equal when everything but the timing is: every number, floats bit for bit, the
+    /// failures, replicates, note, engine, `[evaluation]` section, size and trajectories
+    /// (an Evaluation with trajectories differs from one without); `wall_time_s` is
+    /// ignored, so two evaluations of the same genomes compare equal.
     fn __eq__(&self, other: &Self) -> bool {
-        self.state() == other.state()
+        self.compared() == other.compared()
     }
 
     fn __repr__(&self) -> String {

@@ -98,3 +98,18 @@ def test_pymoo_example_keeps_history():
     assert len(res.history) == 3
     assert all(isinstance(x, modevo.Genome) for algo in res.history for x in algo.pop.get("X")[:, 0])
     assert np.all(np.isfinite(res.F))
+
+
+def test_evaluation_equality_ignores_the_timing():
+    """Two evaluate calls on the same genomes compare equal (wall times differ)."""
+    config = modevo.Config.from_toml(SHORT + "[development]\nmax_modules = 4\n")
+    genomes = modevo.Genome.random_many(4, 5, config)
+    a = modevo.evaluate(genomes, config, threads=1)
+    b = modevo.evaluate(genomes, config, threads=2)
+    assert [x == y for x, y in zip(a, b)] == [True] * 4
+    assert a[0] != a[1] or genomes[0] == genomes[1]
+    # Anything but the timing counts: another protocol is another evaluation.
+    [c] = modevo.evaluate(genomes[:1], config.replace(evaluation__duration=0.9))
+    assert c != a[0]
+    assert pickle.loads(pickle.dumps(a[0])) == b[0]
+

@@ -56,6 +56,16 @@ impl PyFailure {
         self.inner.progress
     }
 
+    /// Pickle and copy: its exact JSON (floats bit for bit).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((module_function(py, "_failure_from_json")?, (self.json(),)))
+    }
+
+    /// Equal when every field is, floats bit for bit.
+    fn __eq__(&self, other: &Self) -> bool {
+        self.json() == other.json()
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Failure(joint={}, mode={:?}, rem={}, progress={})",
@@ -65,6 +75,20 @@ impl PyFailure {
             self.inner.progress
         )
     }
+}
+
+impl PyFailure {
+    fn json(&self) -> String {
+        serde_json::to_string(&self.inner).expect("a failure outcome serialises")
+    }
+}
+
+/// A Failure from its pickled form (`Failure.__reduce__`: its JSON).
+#[pyfunction]
+pub(crate) fn _failure_from_json(text: &str) -> PyResult<PyFailure> {
+    serde_json::from_str(text)
+        .map(|inner| PyFailure { inner })
+        .map_err(|e| ModevoError::new_err(format!("a pickled Failure: {e}")))
 }
 
 /// The evaluation of one robot: intact run and every single-joint failure.

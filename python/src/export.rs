@@ -18,14 +18,15 @@ pub(crate) fn export(
     name: &str,
 ) -> PyResult<PyBody> {
     let config = config_or_default(config);
+    let develop = config.develop();
     modevo_evolve::export::export_robot_with_protocol(
         &genome.inner,
-        &config.develop(),
+        &develop,
         &config.protocol(),
         &dir,
         name,
     )
-    .map(|inner| PyBody { inner })
+    .map(|inner| PyBody::of(inner, &genome.inner, &develop))
     .map_err(|e| ModevoError::new_err(format!("cannot write into {}: {e}", dir.display())))
 }
 

@@ -105,9 +105,7 @@ impl PyGenome {
     /// The developed robot's body (the config's `[development]`; default: the paper's).
     #[pyo3(signature = (config = None))]
     fn develop(&self, config: Option<&PyConfig>) -> PyBody {
-        PyBody {
-            inner: develop(&self.inner, &config_or_default(config).develop()),
-        }
+        PyBody::grow(&self.inner, &config_or_default(config).develop())
     }
 
     /// The robot as MJCF text, the `robot.xml` of `modevo export`.

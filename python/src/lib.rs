@@ -60,6 +60,9 @@ fn _modevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(genome::_genome_from_json, m)?)?;
     m.add_function(wrap_pyfunction!(config::_config_from_json, m)?)?;
     m.add_function(wrap_pyfunction!(evaluation::_evaluation_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation::_failure_from_json, m)?)?;
+    m.add_function(wrap_pyfunction!(body::_body_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(run::_individual_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(common::_json_default, m)?)?;
     m.add_function(wrap_pyfunction!(stats::stats_mannwhitneyu, m)?)?;
     m.add_function(wrap_pyfunction!(stats::stats_a12, m)?)?;

@@ -1,9 +1,9 @@
 //! `Run` and `Individual`: an evolutionary run driven generation by generation, its
 //! population, and objectives computed by a Python callable.
 
-use crate::common::pool;
+use crate::common::{module_function, pool};
 use crate::config::PyConfig;
-use crate::errors::{message, run_error, ConfigError};
+use crate::errors::{message, run_error, ConfigError, ModevoError};
 use crate::evaluation::PyEvaluation;
 use crate::genome::PyGenome;
 use modevo_evolve::config::Config;
@@ -49,12 +49,42 @@ impl PyIndividual {
         )
     }
 
+    /// Pickle and copy: the exact JSON of the individual and of the run's configuration
+    /// (floats bit for bit).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<IndividualReduce<'py>> {
+        let ind = serde_json::to_string(&self.inner).expect("an individual serialises");
+        let config = serde_json::to_string(&*self.config).expect("a Config serialises");
+        Ok((module_function(py, "_individual_from_state")?, (ind, config)))
+    }
+
+    /// Equal when the genomes and the evaluations are (`Evaluation`'s `==`: the timing
+    /// aside).
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner.genome == other.inner.genome
+            && self.evaluation().compared() == other.evaluation().compared()
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Individual(dis={}, rem={})",
             self.inner.evaluation.dis, self.inner.evaluation.rem
         )
     }
+}
+
+/// What `Individual.__reduce__` gives pickle: the constructor and its arguments.
+type IndividualReduce<'py> = (Bound<'py, PyAny>, (String, String));
+
+/// An Individual from its pickled form (`Individual.__reduce__`).
+#[pyfunction]
+pub(crate) fn _individual_from_state(individual: &str, config: &str) -> PyResult<PyIndividual> {
+    let bad = |why: String| ModevoError::new_err(format!("a pickled Individual: {why}"));
+    let inner: Individual = serde_json::from_str(individual).map_err(|e| bad(e.to_string()))?;
+    let config: Config = serde_json::from_str(config).map_err(|e| bad(e.to_string()))?;
+    Ok(PyIndividual {
+        inner,
+        config: Arc::new(config),
+    })
 }
 
 pub(crate) fn summary_dict<'py>(
@@ -395,6 +425,19 @@ impl PyRun {
                 config: Arc::clone(&config),
             })
             .collect()
+    }
+
+    /// A Run is not pickled or copied: it is bound to its folder and holds the folder's
+    /// lock, and a second handle would supersede this one (or be refused in another
+    /// process while this one lives). Raises TypeError saying what to pass instead.
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(PyTypeError::new_err(format!(
+            "a modevo.Run cannot be pickled or copied: it is bound to its folder and holds \
+             its lock. Pass the folder instead (run.dir = {:?}) and call modevo.Run.open(dir) \
+             there once this handle is gone (del run), or modevo.load_run(dir) to read it; \
+             run.population's Individuals pickle",
+            self.run.dir.display().to_string()
+        )))
     }
 
     fn __repr__(&self) -> String {

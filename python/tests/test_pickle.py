@@ -113,3 +113,47 @@ def test_evaluation_equality_ignores_the_timing():
     assert c != a[0]
     assert pickle.loads(pickle.dumps(a[0])) == b[0]
 
+
+def _square(individual):
+    """A module-level function, so that a process pool can pickle it."""
+    return individual.evaluation.dis, individual.genome.nodes
+
+
+def test_individual_body_and_failure_pickle_and_copy(tmp_path):
+    config = modevo.Config.from_toml(SHORT + "[development]\nmax_modules = 4\n[experiment]\npopulation = 4\ngenerations = 1\n")
+    run = modevo.Run.create(config, tmp_path / "r", threads=1)
+    population = run.population
+    for ind in population:
+        for other in roundtrips(ind):
+            assert type(other) is modevo.Individual and other == ind
+            assert other.genome == ind.genome and other.evaluation == ind.evaluation
+            assert other.evaluation.to_dict() == ind.evaluation.to_dict()
+    assert population[0] == run.population[0]
+    for a in population:
+        for b in population:
+            assert (a == b) == (a.genome == b.genome and a.evaluation == b.evaluation)
+    failures = [f for ind in population for f in ind.evaluation.failures]
+    assert failures
+    for f in failures:
+        for g in roundtrips(f):
+            assert type(g) is modevo.Failure and g == f
+            assert (g.joint, g.joints, g.mode, g.final_xy, g.rem, g.progress) == (
+                f.joint, f.joints, f.mode, f.final_xy, f.rem, f.progress)
+    body = population[0].genome.develop(config)
+    for b in roundtrips(body):
+        assert type(b) is modevo.Body and b == body and b.half_sizes == body.half_sizes and b.mass == body.mass
+    assert modevo.export(population[0].genome, tmp_path / "e", config) == body
+    # Through a process pool, as `pool.map(f, run.population)`.
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        got = pool.map(_square, population)
+    assert got == [_square(i) for i in population]
+
+
+def test_a_run_refuses_pickle_and_copy_and_says_what_to_do(tmp_path):
+    config = modevo.Config.from_toml(SHORT + "[development]\nmax_modules = 4\n[experiment]\npopulation = 4\ngenerations = 1\n")
+    run = modevo.Run.create(config, tmp_path / "r", threads=1)
+    for f in (pickle.dumps, copy.copy, copy.deepcopy):
+        with pytest.raises(TypeError, match=r"Run\.open.*load_run"):
+            f(run)

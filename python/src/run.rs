@@ -3,7 +3,7 @@
 
 use crate::common::{module_function, pool};
 use crate::config::PyConfig;
-use crate::errors::{message, run_error, ConfigError, ModevoError};
+use crate::errors::{message, run_error, ConfigError, ModevoError, RunError};
 use crate::evaluation::PyEvaluation;
 use crate::genome::PyGenome;
 use modevo_evolve::config::Config;
@@ -115,10 +115,16 @@ pub(crate) fn summary_dict<'py>(
 /// bit-identical to a CLI run with the same config and seed.
 #[pyclass(name = "Run", module = "modevo")]
 pub(crate) struct PyRun {
-    run: Run,
+    /// None once the handle could not reopen its folder after a failed generation.
+    run: Option<Run>,
+    /// The run folder (kept when `run` is gone, for the messages).
+    dir: PathBuf,
     threads: Option<usize>,
     /// The Python exception the objectives callable raised, if it did (re-raised as is).
     raised: Arc<std::sync::Mutex<Option<PyErr>>>,
+    /// The objectives callable of an external-objectives run, to rebuild the run's
+    /// objectives when it rewinds to its last checkpoint.
+    objectives: Option<Py<PyAny>>,
 }
 
 /// The `[task]` section of objectives computed by a Python callable.
@@ -211,6 +217,66 @@ impl PyRun {
             .take()
             .unwrap_or_else(|| run_error(e))
     }
+
+    /// How to open the folder again, for the messages.
+    fn reopen_hint(&self) -> String {
+        let f = if self.objectives.is_some() {
+            ", objectives=f"
+        } else {
+            ""
+        };
+        format!("modevo.Run.open({:?}{f})", self.dir.display().to_string())
+    }
+
+    /// The run, or the error of a handle that no longer has one.
+    fn run(&self) -> PyResult<&Run> {
+        self.run.as_ref().ok_or_else(|| self.gone())
+    }
+
+    fn run_mut(&mut self) -> PyResult<&mut Run> {
+        if self.run.is_none() {
+            return Err(self.gone());
+        }
+        Ok(self.run.as_mut().expect("checked above"))
+    }
+
+    fn gone(&self) -> PyErr {
+        RunError::new_err(format!(
+            "{}: this handle could not go back to the run's last checkpoint after a failed \
+             generation, and no longer drives the run: open the folder again with {}",
+            self.dir.display(),
+            self.reopen_hint()
+        ))
+    }
+
+    /// After a generation failed (the objectives raised, a write failed, Ctrl-C): back to
+    /// the last checkpoint, by opening the folder again as `Run.open` does, so that a
+    /// retried `advance` continues exactly the run a fresh `Run.open` would (the state in
+    /// memory, the random generator's above all, had moved past the checkpoint). A
+    /// handle that another `Run.open` superseded is left as it is: it refuses to write
+    /// anyway. When the folder cannot be opened again, the handle no longer has a run and
+    /// says so on every later call.
+    fn rewind(&mut self, py: Python<'_>) {
+        let Some(run) = self.run.take() else {
+            return;
+        };
+        if !run.holds_folder() {
+            self.run = Some(run);
+            return;
+        }
+        let external = self.objectives.as_ref().map(|f| {
+            external_objectives(
+                f.clone_ref(py),
+                run.config.evaluation.clone(),
+                run.config.engine().name(),
+                Arc::clone(&self.raised),
+            )
+        });
+        // Releases the folder, to claim it again.
+        drop(run);
+        self.run = Run::open_with(&self.dir, external).ok().map(|(r, _)| r);
+        self.raised.lock().unwrap_or_else(|p| p.into_inner()).take();
+    }
 }
 
 #[pymethods]
@@ -240,6 +306,7 @@ impl PyRun {
     ) -> PyResult<Self> {
         let mut config = config.inner.clone();
         let raised = Arc::new(std::sync::Mutex::new(None));
+        let callable = objectives.as_ref().map(|f| f.clone_ref(py));
         let external = match objectives {
             None => {
                 if senses.is_some() || names.is_some() || invalid.is_some() {
@@ -275,9 +342,11 @@ impl PyRun {
             py.allow_threads(|| pool.install(|| Run::create_with(&config, index, &dir, external)));
         match result {
             Ok(run) => Ok(PyRun {
-                run,
+                dir: run.dir.clone(),
+                run: Some(run),
                 threads,
                 raised,
+                objectives: callable,
             }),
             Err(e) => Err(raised
                 .lock()
@@ -290,8 +359,14 @@ impl PyRun {
     /// Opens a run folder to continue it from its last checkpoint (`modevo resume`).
     #[staticmethod]
     #[pyo3(signature = (dir, threads = None, objectives = None))]
-    fn open(dir: PathBuf, threads: Option<usize>, objectives: Option<Py<PyAny>>) -> PyResult<Self> {
+    fn open(
+        py: Python<'_>,
+        dir: PathBuf,
+        threads: Option<usize>,
+        objectives: Option<Py<PyAny>>,
+    ) -> PyResult<Self> {
         let raised = Arc::new(std::sync::Mutex::new(None));
+        let callable = objectives.as_ref().map(|f| f.clone_ref(py));
         let external = match objectives {
             None => None,
             Some(f) => {
@@ -326,15 +401,20 @@ impl PyRun {
         }
         let threads = threads.or(Some(run.config.experiment.threads));
         Ok(PyRun {
-            run,
+            dir: run.dir.clone(),
+            run: Some(run),
             threads,
             raised,
+            objectives: callable,
         })
     }
 
     /// Runs `generations` more generations (fewer if the run ends first; None = to the
     /// end), checkpointing after each, with the GIL released. Returns the new rows of
-    /// `generations.csv` as dicts. The final files are written when the run ends.
+    /// `generations.csv` as dicts. The final files are written when the run ends. When a
+    /// generation fails (the objectives raise, a write fails), its exception propagates
+    /// and the handle goes back to the last checkpoint, so calling `advance` again gives
+    /// exactly the run an uninterrupted call would have.
     #[pyo3(signature = (generations = Some(1)))]
     fn advance<'py>(
         &mut self,
@@ -348,7 +428,7 @@ impl PyRun {
         let stop = AtomicBool::new(false);
         let done = AtomicUsize::new(0);
         let mut rows = Vec::new();
-        let run = &mut self.run;
+        let run = self.run_mut()?;
         let status = py.allow_threads(|| {
             pool.install(|| {
                 run.advance(&stop, |s| {
@@ -360,7 +440,11 @@ impl PyRun {
                 })
             })
         });
-        status.map_err(|e| self.error(e))?;
+        if let Err(e) = status {
+            let err = self.error(e);
+            self.rewind(py);
+            return Err(err);
+        }
         rows.iter().map(|s| summary_dict(py, s)).collect()
     }
 
@@ -371,52 +455,55 @@ impl PyRun {
 
     /// Sets the run's last generation (extends a finished run), as `resume --generations`.
     fn set_generations(&mut self, generations: usize) -> PyResult<()> {
-        self.run.set_generations(generations).map_err(run_error)
+        self.run_mut()?
+            .set_generations(generations)
+            .map_err(run_error)
     }
 
     /// The run folder.
     #[getter]
     fn dir(&self) -> PathBuf {
-        self.run.dir.clone()
+        self.dir.clone()
     }
 
     /// The run's configuration.
     #[getter]
-    fn config(&self) -> PyConfig {
-        PyConfig {
-            inner: self.run.config.clone(),
-        }
+    fn config(&self) -> PyResult<PyConfig> {
+        Ok(PyConfig {
+            inner: self.run()?.config.clone(),
+        })
     }
 
     /// The run's seed (derived from the master seed and the run index).
     #[getter]
-    fn seed(&self) -> u64 {
-        self.run.info.seed
+    fn seed(&self) -> PyResult<u64> {
+        Ok(self.run()?.info.seed)
     }
 
     /// Last completed generation (0 = the random initial population).
     #[getter]
-    fn generation(&self) -> usize {
-        self.run.checkpoint.generation
+    fn generation(&self) -> PyResult<usize> {
+        Ok(self.run()?.checkpoint.generation)
     }
 
     /// The generation the run stops after.
     #[getter]
-    fn generations(&self) -> usize {
-        self.run.config.experiment.generations
+    fn generations(&self) -> PyResult<usize> {
+        Ok(self.run()?.config.experiment.generations)
     }
 
     /// True once every generation is done.
     #[getter]
-    fn finished(&self) -> bool {
-        self.run.is_finished()
+    fn finished(&self) -> PyResult<bool> {
+        Ok(self.run()?.is_finished())
     }
 
     /// The current population (μ individuals), in the checkpoint's order.
     #[getter]
-    fn population(&self) -> Vec<PyIndividual> {
-        let config = Arc::new(self.run.config.clone());
-        self.run
+    fn population(&self) -> PyResult<Vec<PyIndividual>> {
+        let run = self.run()?;
+        let config = Arc::new(run.config.clone());
+        Ok(run
             .checkpoint
             .population
             .iter()
@@ -424,7 +511,7 @@ impl PyRun {
                 inner: i.clone(),
                 config: Arc::clone(&config),
             })
-            .collect()
+            .collect())
     }
 
     /// A Run is not pickled or copied: it is bound to its folder and holds the folder's
@@ -436,16 +523,18 @@ impl PyRun {
              its lock. Pass the folder instead (run.dir = {:?}) and call modevo.Run.open(dir) \
              there once this handle is gone (del run), or modevo.load_run(dir) to read it; \
              run.population's Individuals pickle",
-            self.run.dir.display().to_string()
+            self.dir.display().to_string()
         )))
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "Run(dir={:?}, generation={}/{})",
-            self.run.dir.display().to_string(),
-            self.run.checkpoint.generation,
-            self.run.config.experiment.generations
-        )
+        let dir = self.dir.display().to_string();
+        match &self.run {
+            Some(run) => format!(
+                "Run(dir={dir:?}, generation={}/{})",
+                run.checkpoint.generation, run.config.experiment.generations
+            ),
+            None => format!("Run(dir={dir:?}, no longer driving the run)"),
+        }
     }
 }

@@ -151,3 +151,33 @@ def test_objectives_replace_only_the_paper_task(tmp_path):
         modevo.Run.create(modevo.Config.from_toml(SHORT), tmp_path / "s", senses=("max", "min"))
     with pytest.raises(modevo.ConfigError, match="senses"):
         modevo.Run.create(modevo.Config.from_toml(SHORT), tmp_path / "t", objectives=paper, senses=("up", "min"))
+
+
+def test_a_retried_advance_after_the_callable_raised_continues_the_clean_run(config, tmp_path):
+    """The notebook retry loop: the failed generation is redone from the last checkpoint,
+    so the run is the one an uninterrupted call gives, not one with other offspring."""
+    calls = {"n": 0}
+
+    def flaky(evaluations):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise RuntimeError("once, in generation 1")
+        return paper(evaluations)
+
+    run = modevo.Run.create(config, tmp_path / "r", objectives=flaky)
+    failures = 0
+    while run.generation < 1:
+        try:
+            run.advance(1)
+        except RuntimeError:
+            failures += 1
+            assert run.generation == 0
+    assert failures == 1
+    population = run.population
+    run.resume()
+    clean = modevo.Run.create(config, tmp_path / "clean", objectives=paper)
+    clean.advance(1)
+    assert [i.genome for i in population] == [i.genome for i in clean.population], "other offspring"
+    assert population == clean.population
+    clean.resume()
+    assert results(tmp_path / "r") == results(tmp_path / "clean")

@@ -828,6 +828,12 @@ impl Run {
         files::write_atomic(&p, self.config.to_toml().as_bytes()).map_err(io_err(&p))
     }
 
+    /// Whether this handle still writes to its folder: false once a later open in this
+    /// process superseded it (lock.rs).
+    pub fn holds_folder(&self) -> bool {
+        self.lock.check().is_ok()
+    }
+
     /// True once every generation is done.
     pub fn is_finished(&self) -> bool {
         self.checkpoint.generation >= self.config.experiment.generations

@@ -9,7 +9,7 @@ use crate::genome::PyGenome;
 use modevo_evolve::config::Config;
 use modevo_evolve::eval::{EvalConfig, Robot};
 use modevo_evolve::experiment::{
-    ExternalObjectives, GenerationSummary, Individual, Run, Simulated,
+    Edits, ExternalObjectives, GenerationSummary, Individual, Run, Simulated,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -125,6 +125,59 @@ pub(crate) struct PyRun {
     /// The objectives callable of an external-objectives run, to rebuild the run's
     /// objectives when it rewinds to its last checkpoint.
     objectives: Option<Py<PyAny>>,
+}
+
+/// What a `Run.create` that fails removes again: the folders it made (the run folder
+/// and any missing parent), or, in a folder that existed, the entries it added.
+enum Made {
+    /// The topmost folder that did not exist.
+    Folder(PathBuf),
+    /// The names the existing folder held.
+    Entries(std::collections::HashSet<std::ffi::OsString>),
+    /// The folder could not be read: touch nothing.
+    Unknown,
+}
+
+impl Made {
+    fn before(dir: &std::path::Path) -> Made {
+        if dir.exists() {
+            return match std::fs::read_dir(dir) {
+                Ok(entries) => Made::Entries(entries.flatten().map(|e| e.file_name()).collect()),
+                Err(_) => Made::Unknown,
+            };
+        }
+        let mut top = dir;
+        while let Some(parent) = top.parent() {
+            if parent.as_os_str().is_empty() || parent.exists() {
+                break;
+            }
+            top = parent;
+        }
+        Made::Folder(top.to_owned())
+    }
+
+    /// Removes what the failed create made (best effort: the error that made it fail is
+    /// the one the caller sees).
+    fn undo(&self, dir: &std::path::Path) {
+        match self {
+            Made::Folder(top) => {
+                let _ = std::fs::remove_dir_all(top);
+            }
+            Made::Entries(before) => {
+                for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+                    if !before.contains(&e.file_name()) {
+                        let p = e.path();
+                        let _ = if p.is_dir() && !p.is_symlink() {
+                            std::fs::remove_dir_all(&p)
+                        } else {
+                            std::fs::remove_file(&p)
+                        };
+                    }
+                }
+            }
+            Made::Unknown => {}
+        }
+    }
 }
 
 /// The `[task]` section of objectives computed by a Python callable.
@@ -305,6 +358,26 @@ impl PyRun {
         invalid: Option<(f64, f64)>,
     ) -> PyResult<Self> {
         let mut config = config.inner.clone();
+        if let Some(f) = &objectives {
+            if !f.bind(py).is_callable() {
+                return Err(PyTypeError::new_err(format!(
+                    "objectives must be a callable (evaluations -> one pair per robot), not {}",
+                    f.bind(py).get_type().name()?
+                )));
+            }
+        }
+        if dir.join("checkpoint.json").exists() || dir.join("run.json").exists() {
+            let f = if objectives.is_some() {
+                ", objectives=f"
+            } else {
+                ""
+            };
+            return Err(RunError::new_err(format!(
+                "{}: already holds a run: continue it with modevo.Run.open(dir{f}), or choose \
+                 another folder",
+                dir.display()
+            )));
+        }
         let raised = Arc::new(std::sync::Mutex::new(None));
         let callable = objectives.as_ref().map(|f| f.clone_ref(py));
         let external = match objectives {
@@ -338,8 +411,12 @@ impl PyRun {
         };
         let threads = threads.or(Some(config.experiment.threads));
         let pool = pool(threads)?;
+        let made = Made::before(&dir);
         let result =
             py.allow_threads(|| pool.install(|| Run::create_with(&config, index, &dir, external)));
+        if result.is_err() {
+            made.undo(&dir);
+        }
         match result {
             Ok(run) => Ok(PyRun {
                 dir: run.dir.clone(),
@@ -357,14 +434,26 @@ impl PyRun {
     }
 
     /// Opens a run folder to continue it from its last checkpoint (`modevo resume`).
+    /// `objectives`: the callable of a run created with one. A folder edited since modevo
+    /// wrote it is refused unless `accept_edits` (the edits are then recorded in
+    /// run.json, as `modevo resume --accept-edits` does).
     #[staticmethod]
-    #[pyo3(signature = (dir, threads = None, objectives = None))]
+    #[pyo3(signature = (dir, threads = None, objectives = None, accept_edits = false))]
     fn open(
         py: Python<'_>,
         dir: PathBuf,
         threads: Option<usize>,
         objectives: Option<Py<PyAny>>,
+        accept_edits: bool,
     ) -> PyResult<Self> {
+        if let Some(f) = &objectives {
+            if !f.bind(py).is_callable() {
+                return Err(PyTypeError::new_err(format!(
+                    "objectives must be a callable (evaluations -> one pair per robot), not {}",
+                    f.bind(py).get_type().name()?
+                )));
+            }
+        }
         let raised = Arc::new(std::sync::Mutex::new(None));
         let callable = objectives.as_ref().map(|f| f.clone_ref(py));
         let external = match objectives {
@@ -381,12 +470,25 @@ impl PyRun {
                 ))
             }
         };
-        let (run, warning) = Run::open_with(&dir, external).map_err(|e| {
+        let edits = if accept_edits {
+            Edits::Accept
+        } else {
+            Edits::Refuse
+        };
+        let external_run = external.is_some();
+        let (run, warning) = Run::open_checked(&dir, external, edits).map_err(|e| {
             raised
                 .lock()
                 .unwrap_or_else(|p| p.into_inner())
                 .take()
-                .unwrap_or_else(|| run_error(e))
+                .unwrap_or_else(|| {
+                    // The CLI's way on is not Python's (nor possible for external objectives).
+                    let f = if external_run { ", objectives=f" } else { "" };
+                    RunError::new_err(message(e).replace(
+                        "`modevo resume --accept-edits`",
+                        &format!("modevo.Run.open(dir{f}, accept_edits=True)"),
+                    ))
+                })
         })?;
         if let Some(w) = warning {
             Python::with_gil(|py| {

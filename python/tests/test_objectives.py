@@ -181,3 +181,46 @@ def test_a_retried_advance_after_the_callable_raised_continues_the_clean_run(con
     assert population == clean.population
     clean.resume()
     assert results(tmp_path / "r") == results(tmp_path / "clean")
+
+
+def test_a_failed_create_leaves_no_folder_and_a_rerun_works(config, tmp_path):
+    d = tmp_path / "new" / "run_000"
+    with pytest.raises(TypeError, match="callable"):
+        modevo.Run.create(config, d, objectives=5)
+    assert not (tmp_path / "new").exists()
+
+    def broken(evaluations):
+        raise ValueError("a bug in generation 0")
+
+    with pytest.raises(ValueError, match="a bug"):
+        modevo.Run.create(config, d, objectives=broken)
+    assert not (tmp_path / "new").exists(), "the folders it made are removed, parents too"
+    # In a folder that existed, only what the run wrote goes.
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    with pytest.raises(ValueError, match="a bug"):
+        modevo.Run.create(config, mine, objectives=broken)
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+    # The rerun is not refused.
+    run = modevo.Run.create(config, d, objectives=paper)
+    assert run.generation == 0
+    # A folder that does hold a run is refused in Python's words, never `modevo resume`'s.
+    with pytest.raises(modevo.RunError) as e:
+        modevo.Run.create(config, d, objectives=paper)
+    assert "modevo.Run.open(dir, objectives=f)" in str(e.value) and "modevo resume" not in str(e.value)
+    assert (d / "checkpoint.json").exists(), "the refused create removed nothing"
+
+
+def test_an_edited_external_run_is_refused_in_pythons_words(config, tmp_path):
+    d = tmp_path / "r"
+    run = modevo.Run.create(config, d, objectives=paper)
+    del run
+    p = d / "config.toml"
+    p.write_text(p.read_text().replace("duration = 1.0", "duration = 1.5"))
+    with pytest.raises(modevo.RunError) as e:
+        modevo.Run.open(d, objectives=paper)
+    assert "modevo.Run.open(dir, objectives=f, accept_edits=True)" in str(e.value)
+    assert "modevo resume" not in str(e.value)
+    again = modevo.Run.open(d, objectives=paper, accept_edits=True)
+    assert again.generation == 0 and "amendments" in (d / "run.json").read_text()

@@ -39,6 +39,7 @@ from ._modevo import (
     stats_median,
 )
 from .runs import ExperimentData, RunData, load_experiment, load_run
+from .tables import to_dataframe
 
 
 
@@ -83,4 +84,5 @@ __all__ = [
     "stats_holm",
     "stats_mannwhitneyu",
     "stats_median",
+    "to_dataframe",
 ]

@@ -80,3 +80,8 @@ pub(crate) fn f64_array<'py>(
         )?
         .call_method1("reshape", (shape.to_vec(),))
 }
+
+/// A float as Python's `repr` writes it (`0.1`, `nan`, `1e-05`): for the classes' reprs.
+pub(crate) fn float_repr(py: Python<'_>, x: f64) -> PyResult<String> {
+    Ok(pyo3::types::PyFloat::new(py, x).repr()?.to_string())
+}

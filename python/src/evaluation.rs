@@ -1,7 +1,7 @@
 //! `Evaluation` and `Failure`: one robot's evaluation and its failure runs, their pickled
 //! form, and `evaluation_arrays`.
 
-use crate::common::{f64_array, json_to_py, module_function, np_array};
+use crate::common::{f64_array, float_repr, json_to_py, module_function, np_array};
 use crate::errors::ModevoError;
 use modevo_evolve::eval::json::{evaluation_json, Placeholders, Size};
 use modevo_evolve::eval::{
@@ -66,14 +66,15 @@ impl PyFailure {
         self.json() == other.json()
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "Failure(joint={}, mode={:?}, rem={}, progress={})",
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
+            "Failure(joint={}, joints={:?}, mode='{}', rem={}, progress={})",
             self.inner.joint,
+            self.inner.joints,
             self.inner.mode.name(),
-            self.inner.rem,
-            self.inner.progress
-        )
+            float_repr(py, self.inner.rem)?,
+            float_repr(py, self.inner.progress)?
+        ))
     }
 }
 
@@ -278,14 +279,14 @@ impl PyEvaluation {
     /// Distance travelled by the intact robot (m): the first objective (maximised). NaN
     /// for an invalid robot (`stable` False).
     #[getter]
-    fn dis(&self) -> f64 {
+    pub(crate) fn dis(&self) -> f64 {
         or_nan(self.inner.stable, self.inner.dis)
     }
 
     /// Worst remaining distance to the target 1 m ahead over the failures (m): the second
     /// objective (minimised; ×1.5 when dis < 0.20 m). NaN for an invalid robot.
     #[getter]
-    fn rem(&self) -> f64 {
+    pub(crate) fn rem(&self) -> f64 {
         or_nan(self.inner.stable, self.inner.rem)
     }
 
@@ -298,7 +299,7 @@ impl PyEvaluation {
 
     /// False when a run blew up or the `max_com_drop` guard caught a fall (see `note`).
     #[getter]
-    fn stable(&self) -> bool {
+    pub(crate) fn stable(&self) -> bool {
         self.inner.stable
     }
 
@@ -446,14 +447,15 @@ impl PyEvaluation {
         self.compared() == other.compared()
     }
 
-    fn __repr__(&self) -> String {
-        format!(
+    /// Python's spelling: `Evaluation(dis=0.05, rem=0.98, stable=True, failures=6)`.
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
             "Evaluation(dis={}, rem={}, stable={}, failures={})",
-            self.dis(),
-            self.rem(),
-            self.inner.stable,
+            float_repr(py, self.dis())?,
+            float_repr(py, self.rem())?,
+            if self.inner.stable { "True" } else { "False" },
             self.inner.failures.len()
-        )
+        ))
     }
 }
 

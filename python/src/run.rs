@@ -1,7 +1,7 @@
 //! `Run` and `Individual`: an evolutionary run driven generation by generation, its
 //! population, and objectives computed by a Python callable.
 
-use crate::common::{module_function, pool};
+use crate::common::{float_repr, module_function, pool};
 use crate::config::PyConfig;
 use crate::errors::{message, run_error, ConfigError, ModevoError, RunError};
 use crate::evaluation::PyEvaluation;
@@ -64,11 +64,14 @@ impl PyIndividual {
             && self.evaluation().compared() == other.evaluation().compared()
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "Individual(dis={}, rem={})",
-            self.inner.evaluation.dis, self.inner.evaluation.rem
-        )
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let e = self.evaluation();
+        Ok(format!(
+            "Individual(dis={}, rem={}, stable={})",
+            float_repr(py, e.dis())?,
+            float_repr(py, e.rem())?,
+            if e.stable() { "True" } else { "False" }
+        ))
     }
 }
 
@@ -115,8 +118,10 @@ pub(crate) fn summary_dict<'py>(
 /// bit-identical to a CLI run with the same config and seed.
 #[pyclass(name = "Run", module = "modevo")]
 pub(crate) struct PyRun {
-    /// None once the handle could not reopen its folder after a failed generation.
+    /// None once closed, or once the handle could not reopen its folder after a failed
+    /// generation (`closed` says which).
     run: Option<Run>,
+    closed: bool,
     /// The run folder (kept when `run` is gone, for the messages).
     dir: PathBuf,
     threads: Option<usize>,
@@ -294,6 +299,13 @@ impl PyRun {
     }
 
     fn gone(&self) -> PyErr {
+        if self.closed {
+            return RunError::new_err(format!(
+                "{}: this Run handle is closed: open the folder again with {}",
+                self.dir.display(),
+                self.reopen_hint()
+            ));
+        }
         RunError::new_err(format!(
             "{}: this handle could not go back to the run's last checkpoint after a failed \
              generation, and no longer drives the run: open the folder again with {}",
@@ -421,6 +433,7 @@ impl PyRun {
             Ok(run) => Ok(PyRun {
                 dir: run.dir.clone(),
                 run: Some(run),
+                closed: false,
                 threads,
                 raised,
                 objectives: callable,
@@ -505,6 +518,7 @@ impl PyRun {
         Ok(PyRun {
             dir: run.dir.clone(),
             run: Some(run),
+            closed: false,
             threads,
             raised,
             objectives: callable,
@@ -553,6 +567,32 @@ impl PyRun {
     /// Runs to the last generation (`modevo resume`); returns the new rows.
     fn resume<'py>(&mut self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         self.advance(py, None)
+    }
+
+    /// Releases the run folder (its lock), so that another process — `modevo resume`,
+    /// `modevo status` — or another handle can use it; the handle's other methods then
+    /// raise RunError (`dir` still answers). Closing twice does nothing. `with
+    /// Run.open(dir) as run:` closes at the end of the block.
+    fn close(&mut self) {
+        self.run = None;
+        self.closed = true;
+    }
+
+    /// True once `close()` was called.
+    #[getter]
+    fn closed(&self) -> bool {
+        self.closed
+    }
+
+    fn __enter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
+        slf
+    }
+
+    /// Closes the run (whether or not the block raised; the exception propagates).
+    #[pyo3(signature = (*_args))]
+    fn __exit__(&mut self, _args: &Bound<'_, pyo3::types::PyTuple>) -> bool {
+        self.close();
+        false
     }
 
     /// Sets the run's last generation (extends a finished run), as `resume --generations`.
@@ -623,7 +663,7 @@ impl PyRun {
         Err(PyTypeError::new_err(format!(
             "a modevo.Run cannot be pickled or copied: it is bound to its folder and holds \
              its lock. Pass the folder instead (run.dir = {:?}) and call modevo.Run.open(dir) \
-             there once this handle is gone (del run), or modevo.load_run(dir) to read it; \
+             there once this handle is closed (run.close()), or modevo.load_run(dir) to read it; \
              run.population's Individuals pickle",
             self.dir.display().to_string()
         )))
@@ -636,6 +676,7 @@ impl PyRun {
                 "Run(dir={dir:?}, generation={}/{})",
                 run.checkpoint.generation, run.config.experiment.generations
             ),
+            None if self.closed => format!("Run(dir={dir:?}, closed)"),
             None => format!("Run(dir={dir:?}, no longer driving the run)"),
         }
     }

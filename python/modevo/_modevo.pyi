@@ -15,14 +15,23 @@ UNSTABLE_REM: float
 class ModevoError(Exception):
     """Base class of modevo's errors; the message is the CLI's, without ``error: ``."""
 
-class ConfigError(ModevoError):
-    """A config file or dict that cannot be read or is invalid."""
+class ConfigError(ModevoError, ValueError):
+    """A config file or dict that cannot be read or is invalid; a ValueError."""
 
-class GenomeError(ModevoError):
-    """A genome that cannot be read or is invalid."""
+class GenomeError(ModevoError, ValueError):
+    """A genome that cannot be read or is invalid; a ValueError."""
 
-class RunError(ModevoError):
-    """A run or experiment folder that cannot be created, read or continued."""
+class RunError(ModevoError, RuntimeError):
+    """A run or experiment folder that cannot be created, read or continued; a RuntimeError."""
+
+class ConfigFileNotFoundError(FileNotFoundError, ConfigError):
+    """A config file that does not exist."""
+
+class GenomeFileNotFoundError(FileNotFoundError, GenomeError):
+    """A genome file that does not exist."""
+
+class RunFolderNotFoundError(FileNotFoundError, RunError):
+    """A run or experiment folder (or a file it needs) that does not exist."""
 
 class Config:
     """An experiment configuration (the TOML files of configs/), validated as the CLI does."""

@@ -23,6 +23,15 @@ fn with_overrides(
         return Ok(config);
     };
     let mut tree = serde_json::to_value(&config).expect("a Config always serialises");
+    // The sections a written config leaves out when they hold their defaults (the paper's
+    // task, flat ground) are there to be changed all the same.
+    let sections = tree.as_object_mut().expect("a Config is a table");
+    sections
+        .entry("task")
+        .or_insert_with(|| serde_json::to_value(&config.task).expect("a task serialises"));
+    sections.entry("environment").or_insert_with(|| {
+        serde_json::to_value(&config.environment).expect("a terrain serialises")
+    });
     let mut names = Vec::new();
     for (key, value) in overrides.iter() {
         let key: String = key.extract()?;
@@ -34,6 +43,12 @@ fn with_overrides(
         if path.len() < 2 || path.iter().any(|p| p.is_empty()) {
             return Err(ConfigError::new_err(format!(
                 "{label}: override {key:?}: name a key by its section, as \"evaluation.duration\" (or evaluation__duration)"
+            )));
+        }
+        if let Some(at) = non_finite(&value, "")? {
+            return Err(ConfigError::new_err(format!(
+                "{label}: override {key:?}: {at}is not a finite number (NaN and infinities are \
+                 not config values)"
             )));
         }
         let value: Value = serde_json::from_str(&py_to_json(py, &value)?)
@@ -61,6 +76,51 @@ fn with_overrides(
         serde_json::from_value(tree).map_err(|e| ConfigError::new_err(format!("{label}: {e}")))?;
     config.validate(&label).map_err(config_error)?;
     Ok(config)
+}
+
+/// Where in `value` (dicts, lists, numbers) a float is NaN or infinite: `"key.sub = nan "`
+/// with `at` the path so far (empty at the top), None when every number is finite.
+fn non_finite(value: &Bound<'_, PyAny>, at: &str) -> PyResult<Option<String>> {
+    let here = |k: &str| {
+        if at.is_empty() {
+            k.to_string()
+        } else {
+            format!("{at}.{k}")
+        }
+    };
+    if let Ok(d) = value.downcast::<PyDict>() {
+        for (k, v) in d.iter() {
+            if let Some(p) = non_finite(&v, &here(&k.str()?.to_string()))? {
+                return Ok(Some(p));
+            }
+        }
+        return Ok(None);
+    }
+    if value.is_instance_of::<pyo3::types::PyString>() || value.hasattr("keys")? {
+        return Ok(None);
+    }
+    if let Ok(items) = value.try_iter() {
+        for (k, v) in items.enumerate() {
+            if let Some(p) = non_finite(&v?, &format!("{at}[{k}]"))? {
+                return Ok(Some(p));
+            }
+        }
+        return Ok(None);
+    }
+    if value.is_instance_of::<pyo3::types::PyInt>() {
+        return Ok(None);
+    }
+    match value.extract::<f64>() {
+        Ok(x) if !x.is_finite() => {
+            let shown = value.repr()?.to_string();
+            Ok(Some(if at.is_empty() {
+                format!("{shown} ")
+            } else {
+                format!("{at} = {shown} ")
+            }))
+        }
+        _ => Ok(None),
+    }
 }
 
 /// An experiment configuration: the TOML file of `configs/`, validated as the CLI does.
@@ -146,6 +206,11 @@ impl PyConfig {
     #[pyo3(signature = (sections, label = "<dict>"))]
     fn from_dict(py: Python<'_>, sections: &Bound<'_, PyAny>, label: &str) -> PyResult<Self> {
         // Config's serde rules (unknown keys refused, defaults filled) and its validation.
+        if let Some(at) = non_finite(sections, "")? {
+            return Err(ConfigError::new_err(format!(
+                "{label}: {at}is not a finite number (NaN and infinities are not config values)"
+            )));
+        }
         let text = py_to_json(py, sections)?;
         let config: Config = serde_json::from_str(&text)
             .map_err(|e| ConfigError::new_err(format!("{label}: {e}")))?;

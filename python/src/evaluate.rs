@@ -76,7 +76,7 @@ pub(crate) fn evaluate<'py>(
         None => config.engine(),
         Some(e) => e
             .parse()
-            .map_err(|e: modevo_sim::UnknownEngine| ModevoError::new_err(e.to_string()))?,
+            .map_err(|e: modevo_sim::UnknownEngine| ConfigError::new_err(e.to_string()))?,
     };
     protocol.engine = engine;
     let backend = engine.backend();

@@ -26,7 +26,10 @@ mod run_data;
 mod stats;
 mod study;
 
-use errors::{ConfigError, GenomeError, ModevoError, RunError};
+use errors::{
+    ConfigError, ConfigFileNotFoundError, GenomeError, GenomeFileNotFoundError, ModevoError,
+    RunError, RunFolderNotFoundError,
+};
 use modevo_evolve::eval::UNSTABLE_REM;
 use pyo3::prelude::*;
 
@@ -37,6 +40,19 @@ fn _modevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("GenomeError", py.get_type::<GenomeError>())?;
     m.add("RunError", py.get_type::<RunError>())?;
+    m.add(
+        "ConfigFileNotFoundError",
+        py.get_type::<ConfigFileNotFoundError>(),
+    )?;
+    m.add(
+        "GenomeFileNotFoundError",
+        py.get_type::<GenomeFileNotFoundError>(),
+    )?;
+    m.add(
+        "RunFolderNotFoundError",
+        py.get_type::<RunFolderNotFoundError>(),
+    )?;
+    errors::add_builtin_bases(py)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("MUJOCO_VERSION", modevo_mujoco22::version_string())?;
     m.add("UNSTABLE_REM", UNSTABLE_REM)?;

@@ -3,7 +3,9 @@
 
 use crate::common::{float_repr, module_function, pool};
 use crate::config::PyConfig;
-use crate::errors::{message, run_error, ConfigError, ModevoError, RunError};
+use crate::errors::{
+    config_error, message, run_error, run_error_at, ConfigError, ModevoError, RunError,
+};
 use crate::evaluation::PyEvaluation;
 use crate::genome::PyGenome;
 use modevo_evolve::config::Config;
@@ -409,6 +411,15 @@ impl PyRun {
                         config.task.kind
                     )));
                 }
+                if let Some((a, b)) = &senses {
+                    for x in [a, b] {
+                        if x != "max" && x != "min" {
+                            return Err(ConfigError::new_err(format!(
+                                "senses = ({a:?}, {b:?}): each must be \"max\" or \"min\", got {x:?}"
+                            )));
+                        }
+                    }
+                }
                 config.task = external_task(senses, names, invalid);
                 config
                     .validate("objectives=")
@@ -469,11 +480,13 @@ impl PyRun {
         }
         let raised = Arc::new(std::sync::Mutex::new(None));
         let callable = objectives.as_ref().map(|f| f.clone_ref(py));
+        let p = dir.join("config.toml");
         let external = match objectives {
+            // Without its config.toml the folder is no run: opening says why.
+            Some(_) if !p.exists() => None,
             None => None,
             Some(f) => {
-                let p = dir.join("config.toml");
-                let c = Config::load(&p).map_err(|e| ConfigError::new_err(message(e)))?;
+                let c = Config::load(&p).map_err(config_error)?;
                 let engine = c.engine().name();
                 Some(external_objectives(
                     f,
@@ -496,11 +509,16 @@ impl PyRun {
                 .take()
                 .unwrap_or_else(|| {
                     // The CLI's way on is not Python's (nor possible for external objectives).
-                    let f = if external_run { ", objectives=f" } else { "" };
-                    RunError::new_err(message(e).replace(
-                        "`modevo resume --accept-edits`",
-                        &format!("modevo.Run.open(dir{f}, accept_edits=True)"),
-                    ))
+                    let cli = "`modevo resume --accept-edits`";
+                    let e = anyhow::Error::from(e);
+                    let msg = modevo_base::error_message(&e);
+                    if msg.contains(cli) {
+                        let f = if external_run { ", objectives=f" } else { "" };
+                        let python = format!("modevo.Run.open(dir{f}, accept_edits=True)");
+                        RunError::new_err(msg.replace(cli, &python))
+                    } else {
+                        run_error_at(e, &dir)
+                    }
                 })
         })?;
         if let Some(w) = warning {

@@ -1,7 +1,7 @@
 //! `read_run` and `run_folders`: run and experiment folders read by the report's reader
 //! (the core of `modevo.load_run`).
 
-use crate::errors::run_error;
+use crate::errors::{run_error, run_error_at};
 use crate::genome::PyGenome;
 use crate::run::summary_dict;
 use pyo3::prelude::*;
@@ -14,7 +14,7 @@ use std::path::PathBuf;
 #[pyfunction]
 pub(crate) fn read_run<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict>> {
     let data = modevo_report::run_data::load_runs(std::slice::from_ref(&dir))
-        .map_err(run_error)?
+        .map_err(|e| run_error_at(e, &dir))?
         .pop()
         .expect("one folder in, one run out");
     let out = PyDict::new(py);
@@ -61,5 +61,6 @@ fn read_fronts<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Vec<Boun
 /// The run folders of an experiment folder (or the folder itself if it is a run), sorted.
 #[pyfunction]
 pub(crate) fn run_folders(dir: PathBuf) -> PyResult<Vec<PathBuf>> {
-    modevo_report::run_data::run_folders(&[dir]).map_err(run_error)
+    modevo_report::run_data::run_folders(std::slice::from_ref(&dir))
+        .map_err(|e| run_error_at(e, &dir))
 }

@@ -9,7 +9,7 @@ use crate::errors::{
 use crate::evaluation::PyEvaluation;
 use crate::genome::PyGenome;
 use modevo_evolve::config::Config;
-use modevo_evolve::eval::{EvalConfig, Robot};
+use modevo_evolve::eval::{Cancel, EvalConfig, Robot};
 use modevo_evolve::experiment::{
     Edits, ExternalObjectives, GenerationSummary, Individual, Run, Simulated,
 };
@@ -18,7 +18,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
 
 /// One member of a run's population.
 #[pyclass(name = "Individual", module = "modevo", frozen)]
@@ -56,7 +57,10 @@ impl PyIndividual {
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<IndividualReduce<'py>> {
         let ind = serde_json::to_string(&self.inner).expect("an individual serialises");
         let config = serde_json::to_string(&*self.config).expect("a Config serialises");
-        Ok((module_function(py, "_individual_from_state")?, (ind, config)))
+        Ok((
+            module_function(py, "_individual_from_state")?,
+            (ind, config),
+        ))
     }
 
     /// Equal when the genomes and the evaluations are (`Evaluation`'s `==`: the timing
@@ -132,6 +136,8 @@ pub(crate) struct PyRun {
     /// The objectives callable of an external-objectives run, to rebuild the run's
     /// objectives when it rewinds to its last checkpoint.
     objectives: Option<Py<PyAny>>,
+    /// Set on Ctrl-C: abandons the generation in flight (`Run::set_cancel`).
+    cancel: Arc<AtomicBool>,
 }
 
 /// What a `Run.create` that fails removes again: the folders it made (the run folder
@@ -185,6 +191,53 @@ impl Made {
             Made::Unknown => {}
         }
     }
+}
+
+/// How often a call that runs generations looks for Ctrl-C (as `evaluate` does).
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Runs `work` on a thread of its own with the GIL released, looking for Ctrl-C every
+/// 50 ms; on a signal's exception (KeyboardInterrupt) sets every flag of `on_signal`, so
+/// that the work winds down as soon as its runs in flight end (a fraction of a second),
+/// and returns that exception beside the work's result.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    on_signal: &[&AtomicBool],
+    work: impl FnOnce() -> T + Send,
+) -> (T, Option<PyErr>) {
+    std::thread::scope(|s| {
+        let (tx, rx) = mpsc::channel::<()>();
+        let worker = s.spawn(move || {
+            let out = work();
+            let _ = tx.send(());
+            out
+        });
+        // Receiver is Send but not Sync: a Mutex lets the GIL-free waits borrow it.
+        let rx = std::sync::Mutex::new(rx);
+        let mut signal = None;
+        loop {
+            let got = py.allow_threads(|| {
+                rx.lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .recv_timeout(SIGNAL_POLL)
+            });
+            if !matches!(got, Err(mpsc::RecvTimeoutError::Timeout)) {
+                break;
+            }
+            if signal.is_none() {
+                if let Err(e) = py.check_signals() {
+                    for flag in on_signal {
+                        flag.store(true, Ordering::SeqCst);
+                    }
+                    signal = Some(e);
+                }
+            }
+        }
+        match worker.join() {
+            Ok(out) => (out, signal),
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+    })
 }
 
 /// The `[task]` section of objectives computed by a Python callable.
@@ -341,7 +394,10 @@ impl PyRun {
         });
         // Releases the folder, to claim it again.
         drop(run);
-        self.run = Run::open_with(&self.dir, external).ok().map(|(r, _)| r);
+        self.run = Run::open_with(&self.dir, external).ok().map(|(mut r, _)| {
+            r.set_cancel(Arc::clone(&self.cancel));
+            r
+        });
         self.raised.lock().unwrap_or_else(|p| p.into_inner()).take();
     }
 }
@@ -435,8 +491,19 @@ impl PyRun {
         let threads = threads.or(Some(config.experiment.threads));
         let pool = pool(threads)?;
         let made = Made::before(&dir);
-        let result =
-            py.allow_threads(|| pool.install(|| Run::create_with(&config, index, &dir, external)));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let (result, signal) = interruptible(py, &[cancel.as_ref()], || {
+            pool.install(|| {
+                Run::create_cancellable(&config, index, &dir, external, Cancel::on(cancel.clone()))
+            })
+        });
+        if let Some(signal) = signal {
+            // An interrupted create is a failed one, even if generation 0 just finished.
+            drop(result);
+            made.undo(&dir);
+            raised.lock().unwrap_or_else(|p| p.into_inner()).take();
+            return Err(signal);
+        }
         if result.is_err() {
             made.undo(&dir);
         }
@@ -448,6 +515,7 @@ impl PyRun {
                 threads,
                 raised,
                 objectives: callable,
+                cancel,
             }),
             Err(e) => Err(raised
                 .lock()
@@ -533,6 +601,9 @@ impl PyRun {
             })?;
         }
         let threads = threads.or(Some(run.config.experiment.threads));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let mut run = run;
+        run.set_cancel(Arc::clone(&cancel));
         Ok(PyRun {
             dir: run.dir.clone(),
             run: Some(run),
@@ -540,6 +611,7 @@ impl PyRun {
             threads,
             raised,
             objectives: callable,
+            cancel,
         })
     }
 
@@ -562,8 +634,10 @@ impl PyRun {
         let stop = AtomicBool::new(false);
         let done = AtomicUsize::new(0);
         let mut rows = Vec::new();
+        let cancel = Arc::clone(&self.cancel);
+        cancel.store(false, Ordering::SeqCst);
         let run = self.run_mut()?;
-        let status = py.allow_threads(|| {
+        let (status, signal) = interruptible(py, &[cancel.as_ref(), &stop], || {
             pool.install(|| {
                 run.advance(&stop, |s| {
                     rows.push(s.clone());
@@ -574,12 +648,16 @@ impl PyRun {
                 })
             })
         });
-        if let Err(e) = status {
-            let err = self.error(e);
-            self.rewind(py);
-            return Err(err);
+        match (status, signal) {
+            (Ok(_), None) => rows.iter().map(|s| summary_dict(py, s)).collect(),
+            // Ctrl-C once the generation in flight was recorded: nothing to undo.
+            (Ok(_), Some(signal)) => Err(signal),
+            (Err(e), signal) => {
+                let err = self.error(e);
+                self.rewind(py);
+                Err(signal.unwrap_or(err))
+            }
         }
-        rows.iter().map(|s| summary_dict(py, s)).collect()
     }
 
     /// Runs to the last generation (`modevo resume`); returns the new rows.

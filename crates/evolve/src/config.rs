@@ -282,6 +282,7 @@ impl Config {
             ground: Arc::new(self.environment.ground().expect(
                 "a validated config's terrain builds (a file terrain is read by Config::load)",
             )),
+            cancel: Default::default(),
         }
     }
 

@@ -159,6 +159,34 @@ impl EvalConfig {
     }
 }
 
+/// A flag that abandons an evaluation in flight (Ctrl-C in a program driving a run): once
+/// it is set, every run not yet started is skipped and comes out unstable, noted
+/// "cancelled", so the evaluation ends as soon as the runs in flight do. Such results mean
+/// nothing: [`crate::experiment::Run`] throws the generation away. It is no part of what
+/// the protocol computes: every `Cancel` equals every other.
+#[derive(Clone, Debug, Default)]
+pub struct Cancel(Option<std::sync::Arc<std::sync::atomic::AtomicBool>>);
+
+impl Cancel {
+    /// Abandons the evaluation once `flag` is set.
+    pub fn on(flag: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Cancel {
+        Cancel(Some(flag))
+    }
+
+    /// Whether the evaluation is to be abandoned.
+    pub fn is_set(&self) -> bool {
+        self.0
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst))
+    }
+}
+
+impl PartialEq for Cancel {
+    fn eq(&self, _: &Cancel) -> bool {
+        true
+    }
+}
+
 /// Everything the protocol needs: three config sections and the task, which says which
 /// damaged runs to simulate and how runs become objectives (`crate::task`).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -172,6 +200,8 @@ pub struct Protocol {
     /// The engine experiments, studies and recovery simulate in (MuJoCo 2.2 by default;
     /// evaluation functions take a backend of their own and ignore it).
     pub engine: modevo_sim::Engine,
+    /// Abandons the evaluation when set (never, by default).
+    pub cancel: Cancel,
 }
 
 impl Protocol {

@@ -94,6 +94,9 @@ pub fn settle<B: Backend>(
     body: &Phenotype,
     p: &Protocol,
 ) -> Result<Settled<B::World>, String> {
+    if p.cancel.is_set() {
+        return Err("cancelled".into());
+    }
     let mut world = backend
         .build_on(body, &p.physics, &p.ground)
         .map_err(|e| e.to_string())?;
@@ -310,6 +313,15 @@ pub(crate) fn run<B: Backend>(
     record: bool,
 ) -> RunOutcome {
     let t = Instant::now();
+    if p.cancel.is_set() {
+        return RunOutcome {
+            final_com: [f64::NAN; 3],
+            stable: false,
+            note: Some(format!("{} run cancelled", kind.describe())),
+            seconds: 0.0,
+            trajectory: None,
+        };
+    }
     let result = (|| -> Result<([f64; 3], bool, Option<Trajectory>), String> {
         let mut s = start_run(backend, settled, &robot.body, p, kind.failure(), dv)?;
         let (end, stable, traj) =

@@ -27,7 +27,7 @@ pub use offspring::{
 pub use variation::RobotVariation;
 
 use crate::config::{Config, ConfigError};
-use crate::eval::{Evaluation, Robot, TaskRef};
+use crate::eval::{Cancel, Evaluation, Robot, TaskRef};
 use crate::export::export_robot_with_protocol;
 use modevo_model::genome::Genome;
 use modevo_moo::{
@@ -69,6 +69,10 @@ pub enum RunError {
     /// A request the folder cannot serve (an array task past the study's last run).
     #[error("{0}")]
     OutOfRange(String),
+    /// The generation in flight was abandoned ([`Run::set_cancel`]'s flag was set); it was
+    /// not recorded.
+    #[error("the generation in flight was interrupted; it was not recorded")]
+    Interrupted,
 }
 
 /// A run [`Run::open_or_create`] made ready to advance.
@@ -356,13 +360,18 @@ fn evaluate_generation(
     known: &[Individual],
     mu: usize,
 ) -> Result<(Vec<Individual>, EvalStats), RunError> {
-    match external {
+    let done = match external {
         Some(f) => offspring::evaluate_external(config, protocol, genomes, known, f)
             .map_err(RunError::Objectives),
         None => Ok(offspring::evaluate_offspring(
             config, protocol, genomes, known, mu,
         )),
+    };
+    // A cancelled evaluation's results mean nothing, whatever came of them.
+    if protocol.cancel.is_set() {
+        return Err(RunError::Interrupted);
     }
+    done
 }
 
 /// Indices of the first front, ascending.
@@ -461,6 +470,8 @@ pub struct Run {
     history: HistoryDigests,
     /// What `digests.json` holds.
     digests: Digests,
+    /// Abandons the generation in flight when set ([`Run::set_cancel`]).
+    cancel: Cancel,
 }
 
 const CHECKPOINT: &str = "checkpoint.json";
@@ -501,6 +512,19 @@ impl Run {
         index: usize,
         dir: &Path,
         external: Option<ExternalObjectives>,
+    ) -> Result<Run, RunError> {
+        Run::create_cancellable(config, index, dir, external, Cancel::default())
+    }
+
+    /// [`Run::create_with`] whose generation 0 is abandoned when `cancel` is set
+    /// ([`RunError::Interrupted`]; the folder is left as a run stopped before its first
+    /// checkpoint, which opening starts over); the run keeps `cancel` ([`Run::set_cancel`]).
+    pub fn create_cancellable(
+        config: &Config,
+        index: usize,
+        dir: &Path,
+        external: Option<ExternalObjectives>,
+        cancel: Cancel,
     ) -> Result<Run, RunError> {
         check_external(config, &external, "the run's config")?;
         if dir.join(CHECKPOINT).exists() || dir.join("run.json").exists() {
@@ -548,7 +572,7 @@ impl Run {
             ..info
         };
         write_info(dir, &info)?;
-        Run::first_generation(config, dir, info, lock, external, None)
+        Run::first_generation(config, dir, info, lock, external, None, cancel)
     }
 
     /// Evaluates the random initial population (generation 0) and checkpoints it. Without
@@ -563,6 +587,7 @@ impl Run {
         lock: FolderLock,
         mut external: Option<ExternalObjectives>,
         replay: Option<Replay>,
+        cancel: Cancel,
     ) -> Result<Run, RunError> {
         if replay.is_none() {
             for name in [CHECKPOINT, CHECKPOINT_PREV] {
@@ -590,9 +615,13 @@ impl Run {
             .map(|_| Genome::random_initial(&mut rng, &config.genome))
             .collect();
         // The initial population survives whole: nobody can be stopped.
+        let protocol = crate::eval::Protocol {
+            cancel: cancel.clone(),
+            ..config.protocol()
+        };
         let (population, stats) = evaluate_generation(
             config,
-            &config.protocol(),
+            &protocol,
             external.as_mut(),
             genomes,
             &[],
@@ -614,6 +643,7 @@ impl Run {
             history: HistoryDigests::default(),
             digests: Digests::default(),
             replay,
+            cancel,
         };
         run.record_generation(t.elapsed().as_secs_f64(), &stats)?;
         Ok(run)
@@ -710,7 +740,15 @@ impl Run {
                 if legacy || !changes.is_empty() {
                     amend(&mut info, changes)?;
                 }
-                let run = Run::first_generation(&config, dir, info, lock, external, None)?;
+                let run = Run::first_generation(
+                    &config,
+                    dir,
+                    info,
+                    lock,
+                    external,
+                    None,
+                    Cancel::default(),
+                )?;
                 return Ok((run, warning));
             }
             Start::Replay => {
@@ -722,7 +760,15 @@ impl Run {
                     }
                     amend(&mut info, changes)?;
                 }
-                let run = Run::first_generation(&config, dir, info, lock, external, Some(replay))?;
+                let run = Run::first_generation(
+                    &config,
+                    dir,
+                    info,
+                    lock,
+                    external,
+                    Some(replay),
+                    Cancel::default(),
+                )?;
                 return Ok((run, warning));
             }
             Start::Checkpoint(c) => c,
@@ -794,6 +840,7 @@ impl Run {
                 replay: None,
                 history,
                 digests,
+                cancel: Cancel::default(),
             },
             warning,
         ))
@@ -826,6 +873,14 @@ impl Run {
         self.config.experiment.generations = generations;
         let p = self.dir.join("config.toml");
         files::write_atomic(&p, self.config.to_toml().as_bytes()).map_err(io_err(&p))
+    }
+
+    /// Abandons the generation in flight whenever `flag` is set: its runs not yet started
+    /// are skipped and [`Run::advance`] returns [`RunError::Interrupted`] without
+    /// recording it. The handle's state in memory has then moved past the checkpoint (the
+    /// offspring were drawn): open the folder again to continue.
+    pub fn set_cancel(&mut self, flag: std::sync::Arc<AtomicBool>) {
+        self.cancel = Cancel::on(flag);
     }
 
     /// Whether this handle still writes to its folder: false once a later open in this
@@ -866,7 +921,10 @@ impl Run {
         let cfg = &self.config;
         let e = &cfg.experiment;
         let ck = &mut self.checkpoint;
-        let protocol = cfg.protocol();
+        let protocol = crate::eval::Protocol {
+            cancel: self.cancel.clone(),
+            ..cfg.protocol()
+        };
         let senses = protocol.task.senses();
         let pts: Vec<[f64; 2]> = ck.population.iter().map(Individual::objectives).collect();
         let rc = RankCrowding::new(&pts, &senses);

@@ -237,6 +237,10 @@ pub fn evaluate_external(
             runs,
         })
         .collect();
+    if protocol.cancel.is_set() {
+        // The runs were abandoned: the objectives would score nothing real.
+        return Err("the evaluation was cancelled".into());
+    }
     let values = objectives(&batch)?;
     if values.len() != batch.len() {
         return Err(format!(

@@ -16,14 +16,17 @@ from ._modevo import (
     Body,
     Config,
     ConfigError,
+    ConfigFileNotFoundError,
     Evaluation,
     Failure,
     Genome,
     GenomeError,
+    GenomeFileNotFoundError,
     Individual,
     ModevoError,
     Run,
     RunError,
+    RunFolderNotFoundError,
     __version__,
     evaluate,
     evaluation_arrays,
@@ -39,6 +42,7 @@ from ._modevo import (
     stats_median,
 )
 from .runs import ExperimentData, RunData, load_experiment, load_run
+from .tables import to_dataframe
 
 
 
@@ -58,16 +62,19 @@ __all__ = [
     "Body",
     "Config",
     "ConfigError",
+    "ConfigFileNotFoundError",
     "Evaluation",
     "ExperimentData",
     "Failure",
     "Genome",
     "GenomeError",
+    "GenomeFileNotFoundError",
     "Individual",
     "ModevoError",
     "Run",
     "RunData",
     "RunError",
+    "RunFolderNotFoundError",
     "__version__",
     "evaluate",
     "evaluation_arrays",
@@ -83,4 +90,5 @@ __all__ = [
     "stats_holm",
     "stats_mannwhitneyu",
     "stats_median",
+    "to_dataframe",
 ]

@@ -1,7 +1,7 @@
 //! `Evaluation` and `Failure`: one robot's evaluation and its failure runs, their pickled
 //! form, and `evaluation_arrays`.
 
-use crate::common::{f64_array, json_to_py, module_function, np_array};
+use crate::common::{f64_array, float_repr, json_to_py, module_function, np_array};
 use crate::errors::ModevoError;
 use modevo_evolve::eval::json::{evaluation_json, Placeholders, Size};
 use modevo_evolve::eval::{
@@ -56,15 +56,40 @@ impl PyFailure {
         self.inner.progress
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "Failure(joint={}, mode={:?}, rem={}, progress={})",
-            self.inner.joint,
-            self.inner.mode.name(),
-            self.inner.rem,
-            self.inner.progress
-        )
+    /// Pickle and copy: its exact JSON (floats bit for bit).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((module_function(py, "_failure_from_json")?, (self.json(),)))
     }
+
+    /// Equal when every field is, floats bit for bit.
+    fn __eq__(&self, other: &Self) -> bool {
+        self.json() == other.json()
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
+            "Failure(joint={}, joints={:?}, mode='{}', rem={}, progress={})",
+            self.inner.joint,
+            self.inner.joints,
+            self.inner.mode.name(),
+            float_repr(py, self.inner.rem)?,
+            float_repr(py, self.inner.progress)?
+        ))
+    }
+}
+
+impl PyFailure {
+    fn json(&self) -> String {
+        serde_json::to_string(&self.inner).expect("a failure outcome serialises")
+    }
+}
+
+/// A Failure from its pickled form (`Failure.__reduce__`: its JSON).
+#[pyfunction]
+pub(crate) fn _failure_from_json(text: &str) -> PyResult<PyFailure> {
+    serde_json::from_str(text)
+        .map(|inner| PyFailure { inner })
+        .map_err(|e| ModevoError::new_err(format!("a pickled Failure: {e}")))
 }
 
 /// The evaluation of one robot: intact run and every single-joint failure.
@@ -162,8 +187,21 @@ impl PyEvaluation {
     /// The pickled form: the exact JSON of everything but the trajectories, and the
     /// trajectories' raw bytes (NaN and all, bit for bit).
     fn state(&self) -> (String, Option<Vec<PathState>>) {
+        self.state_with(self.inner.wall_time_s)
+    }
+
+    /// What `==` compares: the pickled form with the timing (`wall_time_s`) left out.
+    pub(crate) fn compared(&self) -> (String, Option<Vec<PathState>>) {
+        self.state_with(0.0)
+    }
+
+    /// The pickled form with `wall_time_s` as given.
+    fn state_with(&self, wall_time_s: f64) -> (String, Option<Vec<PathState>>) {
         let state = EvaluationState {
-            evaluation: self.inner.clone(),
+            evaluation: Evaluation {
+                wall_time_s,
+                ..self.inner.clone()
+            },
             eval: self.eval.clone(),
             engine: self.engine.clone(),
             modules: self.modules,
@@ -241,14 +279,14 @@ impl PyEvaluation {
     /// Distance travelled by the intact robot (m): the first objective (maximised). NaN
     /// for an invalid robot (`stable` False).
     #[getter]
-    fn dis(&self) -> f64 {
+    pub(crate) fn dis(&self) -> f64 {
         or_nan(self.inner.stable, self.inner.dis)
     }
 
     /// Worst remaining distance to the target 1 m ahead over the failures (m): the second
     /// objective (minimised; ×1.5 when dis < 0.20 m). NaN for an invalid robot.
     #[getter]
-    fn rem(&self) -> f64 {
+    pub(crate) fn rem(&self) -> f64 {
         or_nan(self.inner.stable, self.inner.rem)
     }
 
@@ -261,7 +299,7 @@ impl PyEvaluation {
 
     /// False when a run blew up or the `max_com_drop` guard caught a fall (see `note`).
     #[getter]
-    fn stable(&self) -> bool {
+    pub(crate) fn stable(&self) -> bool {
         self.inner.stable
     }
 
@@ -401,19 +439,23 @@ impl PyEvaluation {
         Ok((module_function(py, "_evaluation_from_state")?, self.state()))
     }
 
-    /// Equal when everything is, floats bit for bit (trajectories included).
+    /// Equal when everything but the timing is: every number, floats bit for bit, the
+    /// failures, replicates, note, engine, `[evaluation]` section, size and trajectories
+    /// (an Evaluation with trajectories differs from one without); `wall_time_s` is
+    /// ignored, so two evaluations of the same genomes compare equal.
     fn __eq__(&self, other: &Self) -> bool {
-        self.state() == other.state()
+        self.compared() == other.compared()
     }
 
-    fn __repr__(&self) -> String {
-        format!(
+    /// Python's spelling: `Evaluation(dis=0.05, rem=0.98, stable=True, failures=6)`.
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
             "Evaluation(dis={}, rem={}, stable={}, failures={})",
-            self.dis(),
-            self.rem(),
-            self.inner.stable,
+            float_repr(py, self.dis())?,
+            float_repr(py, self.rem())?,
+            if self.inner.stable { "True" } else { "False" },
             self.inner.failures.len()
-        )
+        ))
     }
 }
 

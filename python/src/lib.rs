@@ -26,7 +26,10 @@ mod run_data;
 mod stats;
 mod study;
 
-use errors::{ConfigError, GenomeError, ModevoError, RunError};
+use errors::{
+    ConfigError, ConfigFileNotFoundError, GenomeError, GenomeFileNotFoundError, ModevoError,
+    RunError, RunFolderNotFoundError,
+};
 use modevo_evolve::eval::UNSTABLE_REM;
 use pyo3::prelude::*;
 
@@ -37,6 +40,19 @@ fn _modevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("GenomeError", py.get_type::<GenomeError>())?;
     m.add("RunError", py.get_type::<RunError>())?;
+    m.add(
+        "ConfigFileNotFoundError",
+        py.get_type::<ConfigFileNotFoundError>(),
+    )?;
+    m.add(
+        "GenomeFileNotFoundError",
+        py.get_type::<GenomeFileNotFoundError>(),
+    )?;
+    m.add(
+        "RunFolderNotFoundError",
+        py.get_type::<RunFolderNotFoundError>(),
+    )?;
+    errors::add_builtin_bases(py)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("MUJOCO_VERSION", modevo_mujoco22::version_string())?;
     m.add("UNSTABLE_REM", UNSTABLE_REM)?;
@@ -60,6 +76,9 @@ fn _modevo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(genome::_genome_from_json, m)?)?;
     m.add_function(wrap_pyfunction!(config::_config_from_json, m)?)?;
     m.add_function(wrap_pyfunction!(evaluation::_evaluation_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluation::_failure_from_json, m)?)?;
+    m.add_function(wrap_pyfunction!(body::_body_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(run::_individual_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(common::_json_default, m)?)?;
     m.add_function(wrap_pyfunction!(stats::stats_mannwhitneyu, m)?)?;
     m.add_function(wrap_pyfunction!(stats::stats_a12, m)?)?;

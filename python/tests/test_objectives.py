@@ -151,3 +151,76 @@ def test_objectives_replace_only_the_paper_task(tmp_path):
         modevo.Run.create(modevo.Config.from_toml(SHORT), tmp_path / "s", senses=("max", "min"))
     with pytest.raises(modevo.ConfigError, match="senses"):
         modevo.Run.create(modevo.Config.from_toml(SHORT), tmp_path / "t", objectives=paper, senses=("up", "min"))
+
+
+def test_a_retried_advance_after_the_callable_raised_continues_the_clean_run(config, tmp_path):
+    """The notebook retry loop: the failed generation is redone from the last checkpoint,
+    so the run is the one an uninterrupted call gives, not one with other offspring."""
+    calls = {"n": 0}
+
+    def flaky(evaluations):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise RuntimeError("once, in generation 1")
+        return paper(evaluations)
+
+    run = modevo.Run.create(config, tmp_path / "r", objectives=flaky)
+    failures = 0
+    while run.generation < 1:
+        try:
+            run.advance(1)
+        except RuntimeError:
+            failures += 1
+            assert run.generation == 0
+    assert failures == 1
+    population = run.population
+    run.resume()
+    clean = modevo.Run.create(config, tmp_path / "clean", objectives=paper)
+    clean.advance(1)
+    assert [i.genome for i in population] == [i.genome for i in clean.population], "other offspring"
+    assert population == clean.population
+    clean.resume()
+    assert results(tmp_path / "r") == results(tmp_path / "clean")
+
+
+def test_a_failed_create_leaves_no_folder_and_a_rerun_works(config, tmp_path):
+    d = tmp_path / "new" / "run_000"
+    with pytest.raises(TypeError, match="callable"):
+        modevo.Run.create(config, d, objectives=5)
+    assert not (tmp_path / "new").exists()
+
+    def broken(evaluations):
+        raise ValueError("a bug in generation 0")
+
+    with pytest.raises(ValueError, match="a bug"):
+        modevo.Run.create(config, d, objectives=broken)
+    assert not (tmp_path / "new").exists(), "the folders it made are removed, parents too"
+    # In a folder that existed, only what the run wrote goes.
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    with pytest.raises(ValueError, match="a bug"):
+        modevo.Run.create(config, mine, objectives=broken)
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+    # The rerun is not refused.
+    run = modevo.Run.create(config, d, objectives=paper)
+    assert run.generation == 0
+    # A folder that does hold a run is refused in Python's words, never `modevo resume`'s.
+    with pytest.raises(modevo.RunError) as e:
+        modevo.Run.create(config, d, objectives=paper)
+    assert "modevo.Run.open(dir, objectives=f)" in str(e.value) and "modevo resume" not in str(e.value)
+    assert (d / "checkpoint.json").exists(), "the refused create removed nothing"
+
+
+def test_an_edited_external_run_is_refused_in_pythons_words(config, tmp_path):
+    d = tmp_path / "r"
+    run = modevo.Run.create(config, d, objectives=paper)
+    del run
+    p = d / "config.toml"
+    p.write_text(p.read_text().replace("duration = 1.0", "duration = 1.5"))
+    with pytest.raises(modevo.RunError) as e:
+        modevo.Run.open(d, objectives=paper)
+    assert "modevo.Run.open(dir, objectives=f, accept_edits=True)" in str(e.value)
+    assert "modevo resume" not in str(e.value)
+    again = modevo.Run.open(d, objectives=paper, accept_edits=True)
+    assert again.generation == 0 and "amendments" in (d / "run.json").read_text()

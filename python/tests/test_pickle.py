@@ -98,3 +98,62 @@ def test_pymoo_example_keeps_history():
     assert len(res.history) == 3
     assert all(isinstance(x, modevo.Genome) for algo in res.history for x in algo.pop.get("X")[:, 0])
     assert np.all(np.isfinite(res.F))
+
+
+def test_evaluation_equality_ignores_the_timing():
+    """Two evaluate calls on the same genomes compare equal (wall times differ)."""
+    config = modevo.Config.from_toml(SHORT + "[development]\nmax_modules = 4\n")
+    genomes = modevo.Genome.random_many(4, 5, config)
+    a = modevo.evaluate(genomes, config, threads=1)
+    b = modevo.evaluate(genomes, config, threads=2)
+    assert [x == y for x, y in zip(a, b)] == [True] * 4
+    assert a[0] != a[1] or genomes[0] == genomes[1]
+    # Anything but the timing counts: another protocol is another evaluation.
+    [c] = modevo.evaluate(genomes[:1], config.replace(evaluation__duration=0.9))
+    assert c != a[0]
+    assert pickle.loads(pickle.dumps(a[0])) == b[0]
+
+
+def _square(individual):
+    """A module-level function, so that a process pool can pickle it."""
+    return individual.evaluation.dis, individual.genome.nodes
+
+
+def test_individual_body_and_failure_pickle_and_copy(tmp_path):
+    config = modevo.Config.from_toml(SHORT + "[development]\nmax_modules = 4\n[experiment]\npopulation = 4\ngenerations = 1\n")
+    run = modevo.Run.create(config, tmp_path / "r", threads=1)
+    population = run.population
+    for ind in population:
+        for other in roundtrips(ind):
+            assert type(other) is modevo.Individual and other == ind
+            assert other.genome == ind.genome and other.evaluation == ind.evaluation
+            assert other.evaluation.to_dict() == ind.evaluation.to_dict()
+    assert population[0] == run.population[0]
+    for a in population:
+        for b in population:
+            assert (a == b) == (a.genome == b.genome and a.evaluation == b.evaluation)
+    failures = [f for ind in population for f in ind.evaluation.failures]
+    assert failures
+    for f in failures:
+        for g in roundtrips(f):
+            assert type(g) is modevo.Failure and g == f
+            assert (g.joint, g.joints, g.mode, g.final_xy, g.rem, g.progress) == (
+                f.joint, f.joints, f.mode, f.final_xy, f.rem, f.progress)
+    body = population[0].genome.develop(config)
+    for b in roundtrips(body):
+        assert type(b) is modevo.Body and b == body and b.half_sizes == body.half_sizes and b.mass == body.mass
+    assert modevo.export(population[0].genome, tmp_path / "e", config) == body
+    # Through a process pool, as `pool.map(f, run.population)`.
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        got = pool.map(_square, population)
+    assert got == [_square(i) for i in population]
+
+
+def test_a_run_refuses_pickle_and_copy_and_says_what_to_do(tmp_path):
+    config = modevo.Config.from_toml(SHORT + "[development]\nmax_modules = 4\n[experiment]\npopulation = 4\ngenerations = 1\n")
+    run = modevo.Run.create(config, tmp_path / "r", threads=1)
+    for f in (pickle.dumps, copy.copy, copy.deepcopy):
+        with pytest.raises(TypeError, match=r"Run\.open.*load_run"):
+            f(run)

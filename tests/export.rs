@@ -816,8 +816,11 @@ fn export_drive_and_compare(
 #[test]
 fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
     let dir = tempfile::tempdir().unwrap();
-    let worst = config_with(dir.path(), "robust", &SHORT);
-    let mut median_edits = SHORT.to_vec();
+    // robust.toml's protocol on MuJoCo 2.2, the engine of the wheel the driver runs on.
+    let mut on_22 = SHORT.to_vec();
+    on_22.push(("engine", "\"mujoco\""));
+    let worst = config_with(dir.path(), "robust", &on_22);
+    let mut median_edits = on_22.clone();
     median_edits.push(("aggregate", "\"median\""));
     let median = config_with(dir.path(), "robust", &median_edits);
     let snake = dir.path().join("snake.json");
@@ -864,7 +867,11 @@ fn driver_robust_evaluation_is_bit_identical_to_modevo_eval_json() {
 /// `path`'s config with `[physics] engine = "mujoco-4"` added.
 fn on_mujoco_4(path: &Path) -> PathBuf {
     let text = std::fs::read_to_string(path).unwrap();
-    let text = if text.contains("[physics]\n") {
+    let text = if text.contains("engine = \"mujoco\"") {
+        text.replacen("engine = \"mujoco\"", "engine = \"mujoco-4\"", 1)
+    } else if text.contains("engine = \"mujoco-4\"") {
+        text
+    } else if text.contains("[physics]\n") {
         text.replacen("[physics]\n", "[physics]\nengine = \"mujoco-4\"\n", 1)
     } else {
         format!("{text}\n[physics]\nengine = \"mujoco-4\"\n")

@@ -29,7 +29,7 @@ const MAKEFILE: &str = "Makefile";
 const MIN_BLOCKS: usize = 10;
 
 /// The tiny config every `configs/*.toml` of the guide becomes.
-const TINY: &str = r#"# tests/guide.rs: configs/quick.toml's physics and replicates, at a few seconds' scale.
+const TINY: &str = r#"# tests/guide.rs: configs/quick.toml's engine, physics and replicates, at a few seconds' scale.
 [experiment]
 name = "guide"
 seed = 1
@@ -39,6 +39,7 @@ generations = 2
 threads = 1
 
 [physics]
+engine = "mujoco-4"
 friction_model = "stick"
 contacts = "stiff"
 joint_limits = "stiff"

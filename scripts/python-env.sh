@@ -27,6 +27,12 @@ if ! "$VENV/bin/python" -c "import maturin, pytest, numpy, pandas, matplotlib, p
     "maturin>=1.5,<2" pytest numpy pandas matplotlib "pymoo>=0.6" "gymnasium>=1.0" "scipy>=1.11"
 fi
 
+# The current MuJoCo's wheel is the system python3's (scripts/install-deps.sh), and
+# crates/mujoco4/build.rs finds it through `python3`; the build below puts the venv's
+# python3 first on PATH. So that binding is built first, on this PATH (a no-op when
+# `cargo build` already did), and the extension's build reuses it.
+"${CARGO:-cargo}" build --release --quiet -p modevo-mujoco4
+
 # Build the extension with the workspace's cargo and target folder (the core is shared with
 # `cargo build --release`), and install it into the venv (editable: python/modevo/ is used
 # in place).

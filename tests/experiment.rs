@@ -287,6 +287,10 @@ fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_chan
     assert_eq!(robust.evaluation.aggregate, modevo::eval::Aggregate::Worst);
     robust.evaluation.replicates = paper.evaluation.replicates;
     robust.evaluation.aggregate = paper.evaluation.aggregate;
+    // ... on the current MuJoCo, where the paper's config stays on MuJoCo 2.2.
+    assert_eq!(robust.engine(), modevo::sim::Engine::Mujoco4);
+    assert_eq!(paper.engine(), modevo::sim::Engine::Mujoco);
+    robust.physics.engine = paper.physics.engine.clone();
     assert_eq!(first.physics.contacts, modevo::physics::ContactModel::Soft);
     assert_eq!(
         robust.physics.joint_limits,
@@ -305,8 +309,9 @@ fn every_shipped_config_loads_and_guard_and_robust_are_the_paper_plus_their_chan
         c.experiment.name = paper.experiment.name.clone();
         assert_eq!(c.to_toml(), paper.to_toml());
     }
-    // make run's quick config is on the recommended physics.
+    // make run's quick config is on the recommended physics, on the current MuJoCo.
     let quick = Config::load(Path::new("configs/quick.toml")).unwrap();
+    assert_eq!(quick.engine(), modevo::sim::Engine::Mujoco4);
     assert_eq!(
         quick.physics.friction_model,
         modevo::physics::FrictionModel::Stick

@@ -15,7 +15,7 @@ deps:
 build: deps
 	$(CARGO) build --release
 
-# The quick experiment end to end (configs/quick.toml, ~3 min on 2 cores) into a new
+# The quick experiment end to end (configs/quick.toml, ~4.5 min on 2 cores) into a new
 # time-stamped folder under runs/, then its report (figures, tables, renders, index.html).
 RUN_STAMP := $(shell date +%Y%m%d-%H%M%S)
 RUN_DIR ?= runs/quick-$(RUN_STAMP)
